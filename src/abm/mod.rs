@@ -1,0 +1,1 @@
+//! Agent-based model (MODEL.md §5–7).

@@ -1,0 +1,1 @@
+//! dolfinx backend through PyO3.

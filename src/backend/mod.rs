@@ -1,0 +1,85 @@
+//! The hydrogel backend trait: one implicit Euler step of MODEL.md §4 and the observables of §8.
+//!
+//! Only plain arrays cross this trait, so the native solver and the dolfinx one are
+//! interchangeable. Vertex arrays are indexed `k = j * (n + 1) + i` for the vertex
+//! (x, y) = (i/n, j/n); the state vector is in the backend's own dof order and only ever handed
+//! back to the same backend (`save`/`restore`).
+
+pub mod native;
+#[cfg(feature = "fenicsx")]
+pub mod fenicsx;
+
+use thiserror::Error;
+
+/// Why a solve failed. Each one is a result for the caller to report, never a panic.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SolveError {
+    #[error("Newton did not converge in {iterations} iterations (|R| = {residual:.3e}, |R0| = {initial:.3e})")]
+    NotConverged { iterations: usize, residual: f64, initial: f64 },
+    #[error("Gent network beyond its limit: tr(C - I) = {trc:.6} >= J_m = {jm} at x = ({x:.4}, {y:.4})")]
+    GentLimit { trc: f64, jm: f64, x: f64, y: f64 },
+    #[error("det F = {det:.3e} <= 0 at x = ({x:.4}, {y:.4})")]
+    NonPositiveDetF { det: f64, x: f64, y: f64 },
+    #[error("solvent fraction phi = {phi:.6} outside (0,1) at x = ({x:.4}, {y:.4})")]
+    PhiOutOfRange { phi: f64, x: f64, y: f64 },
+    #[error("non-finite value (NaN or inf) in the {what}")]
+    NonFinite { what: &'static str },
+    #[error("linear solver failed: {0}")]
+    Linear(String),
+    #[error("{0}")]
+    Backend(String),
+}
+
+/// What one implicit Euler step cost.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepReport {
+    /// Newton iterations (0 when the initial guess already met the stopping rule).
+    pub newton_iterations: usize,
+    /// |R| at the initial guess and at the end.
+    pub initial_residual: f64,
+    pub final_residual: f64,
+}
+
+/// Vertex values of the fields, for outputs and pictures (`None` where the scene has no such field).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct VertexFields {
+    pub u: Vec<[f64; 2]>,
+    pub c: Option<Vec<f64>>,
+    pub eta: Option<Vec<f64>>,
+    pub p: Option<Vec<f64>>,
+    /// tr(C̄ − I₃) at the vertices (cell averages of the adjacent quadrature values are fine).
+    pub trc: Vec<f64>,
+}
+
+/// A nodal point load on the vertex (i, j).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VertexLoad {
+    pub i: usize,
+    pub j: usize,
+    pub f: [f64; 2],
+}
+
+pub trait Backend {
+    fn name(&self) -> &'static str;
+    /// Squares per side of the mesh.
+    fn n(&self) -> usize;
+    /// Back to the reference state: u = 0, c = c̄, η = 0, p = 0.
+    fn reset(&mut self);
+    /// The full state vector (backend's own dof order).
+    fn save(&self) -> Vec<f64>;
+    fn restore(&mut self, state: &[f64]) -> Result<(), SolveError>;
+    /// Replace all nodal point loads (several loads on one vertex add up).
+    fn set_loads(&mut self, loads: &[VertexLoad]);
+    /// One implicit Euler step of size `dt` from the current state (it is q_old and the initial
+    /// guess), with u = (0, top) on Γ_top and u = 0 on Γ_bot. On error the state is unchanged.
+    fn step(&mut self, top: f64, dt: f64) -> Result<StepReport, SolveError>;
+    /// Predictor of MODEL.md §6.5: u_y += slope · y on the whole displacement field.
+    fn add_predictor(&mut self, slope: f64);
+    /// Vertex values of u.
+    fn vertex_u(&self) -> Vec<[f64; 2]>;
+    fn vertex_fields(&self) -> VertexFields;
+    /// E of MODEL.md §3 at the current state.
+    fn energy(&self) -> f64;
+    /// σ_eng of MODEL.md §8 at the current state.
+    fn stress(&self) -> f64;
+}

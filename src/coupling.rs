@@ -1,0 +1,1 @@
+//! The coupled loop (MODEL.md §6).

@@ -1,0 +1,1 @@
+//! Native finite elements (MODEL.md §1–4, §8).

@@ -1,0 +1,1 @@
+//! Output files (INTERFACE.md, Output directory).

@@ -1,0 +1,14 @@
+//! abm-fenicsx: cell populations on a thin hydrogel sheet (see `../shared/spec/MODEL.md`).
+//!
+//! - [`config`]: the scene file (INTERFACE.md).
+//! - [`abm`]: lattice, cells, proposal/acceptance rules, CPython-compatible random stream (§5–7).
+//! - [`fem`]: the native finite-element discretization (§1–4, §8).
+//! - [`backend`]: the hydrogel trait and its two implementations (native, fenicsx).
+//! - [`coupling`]: the coupled loop of §6 and the load-free stretching runs.
+//! - [`io`]: output files (CSV, JSONL, VTU, PNG).
+pub mod abm;
+pub mod backend;
+pub mod config;
+pub mod coupling;
+pub mod fem;
+pub mod io;
