@@ -124,7 +124,13 @@ pub struct Scene {
 
 impl Default for RunCfg {
     fn default() -> Self {
-        RunCfg { steps: 5000, dt: 1e-3, seed: 30, substeps: 2, backend: BackendKind::Native }
+        RunCfg {
+            steps: 5000,
+            dt: 1e-3,
+            seed: 30,
+            substeps: 2,
+            backend: BackendKind::Native,
+        }
     }
 }
 impl Default for MeshCfg {
@@ -134,7 +140,12 @@ impl Default for MeshCfg {
 }
 impl Default for MaterialCfg {
     fn default() -> Self {
-        MaterialCfg { law: Law::NeoHooke, kinematics: Kinematics::PlaneStress, mu: 1.0, jm: 2.0 }
+        MaterialCfg {
+            law: Law::NeoHooke,
+            kinematics: Kinematics::PlaneStress,
+            mu: 1.0,
+            jm: 2.0,
+        }
     }
 }
 impl Default for SolventCfg {
@@ -152,22 +163,35 @@ impl Default for SolventCfg {
 }
 impl Default for StretchCfg {
     fn default() -> Self {
-        StretchCfg { strain_max: 0.0, ramp_time: 1.0 }
+        StretchCfg {
+            strain_max: 0.0,
+            ramp_time: 1.0,
+        }
     }
 }
 impl Default for CellsCfg {
     fn default() -> Self {
-        CellsCfg { count: 500, traction: 1e-3 }
+        CellsCfg {
+            count: 500,
+            traction: 1e-3,
+        }
     }
 }
 impl Default for SolverCfg {
     fn default() -> Self {
-        SolverCfg { atol: 1e-10, rtol: 1e-10, max_iterations: 25 }
+        SolverCfg {
+            atol: 1e-10,
+            rtol: 1e-10,
+            max_iterations: 25,
+        }
     }
 }
 impl Default for OutputCfg {
     fn default() -> Self {
-        OutputCfg { fields_every: 100, trajectory_every: 1 }
+        OutputCfg {
+            fields_every: 100,
+            trajectory_every: 1,
+        }
     }
 }
 

@@ -5,9 +5,9 @@
 //! (x, y) = (i/n, j/n); the state vector is in the backend's own dof order and only ever handed
 //! back to the same backend (`save`/`restore`).
 
-pub mod native;
 #[cfg(feature = "fenicsx")]
 pub mod fenicsx;
+pub mod native;
 
 use thiserror::Error;
 
@@ -15,8 +15,14 @@ use thiserror::Error;
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SolveError {
     #[error("Newton did not converge in {iterations} iterations (|R| = {residual:.3e}, |R0| = {initial:.3e})")]
-    NotConverged { iterations: usize, residual: f64, initial: f64 },
-    #[error("Gent network beyond its limit: tr(C - I) = {trc:.6} >= J_m = {jm} at x = ({x:.4}, {y:.4})")]
+    NotConverged {
+        iterations: usize,
+        residual: f64,
+        initial: f64,
+    },
+    #[error(
+        "Gent network beyond its limit: tr(C - I) = {trc:.6} >= J_m = {jm} at x = ({x:.4}, {y:.4})"
+    )]
     GentLimit { trc: f64, jm: f64, x: f64, y: f64 },
     #[error("det F = {det:.3e} <= 0 at x = ({x:.4}, {y:.4})")]
     NonPositiveDetF { det: f64, x: f64, y: f64 },

@@ -1,1 +1,124 @@
-//! Native backend.
+//! The native backend: [`crate::fem`]'s Newton solver behind the [`Backend`] trait.
+
+use super::{Backend, SolveError, StepReport, VertexFields, VertexLoad};
+use crate::config::Scene;
+use crate::fem::assembly::Assembler;
+use crate::fem::material::Material;
+use crate::fem::mesh::Mesh;
+use crate::fem::newton::{Newton, NewtonParams};
+
+pub struct Native {
+    pub newton: Newton,
+    x: Vec<f64>,
+    loads: Vec<f64>,
+    pub params: NewtonParams,
+}
+
+impl Native {
+    /// Mesh, pattern and dofs for the scene (the symbolic factorization follows at the first solve).
+    pub fn new(scene: &Scene) -> Native {
+        let asm = Assembler::new(Mesh::unit_square(scene.mesh.n), Material::from_scene(scene));
+        let x = asm.reference_state();
+        let loads = vec![0.0; asm.dofs.ndof];
+        Native {
+            newton: Newton::new(asm),
+            x,
+            loads,
+            params: NewtonParams {
+                atol: scene.solver.atol,
+                rtol: scene.solver.rtol,
+                max_iterations: scene.solver.max_iterations,
+            },
+        }
+    }
+
+    pub fn asm(&self) -> &Assembler {
+        &self.newton.asm
+    }
+
+    /// The state vector (read-only view).
+    pub fn state(&self) -> &[f64] {
+        &self.x
+    }
+
+    pub fn state_mut(&mut self) -> &mut Vec<f64> {
+        &mut self.x
+    }
+
+    pub fn loads(&self) -> &[f64] {
+        &self.loads
+    }
+
+    fn vertex_block(&self, off: Option<usize>) -> Option<Vec<f64>> {
+        let nv = self.asm().dofs.n_vertices;
+        off.map(|o| self.x[o..o + nv].to_vec())
+    }
+}
+
+impl Backend for Native {
+    fn name(&self) -> &'static str {
+        "native"
+    }
+    fn n(&self) -> usize {
+        self.asm().mesh.n
+    }
+    fn reset(&mut self) {
+        self.x = self.asm().reference_state();
+    }
+    fn save(&self) -> Vec<f64> {
+        self.x.clone()
+    }
+    fn restore(&mut self, state: &[f64]) -> Result<(), SolveError> {
+        if state.len() != self.x.len() {
+            return Err(SolveError::Backend(format!(
+                "state of length {} does not fit this mesh ({} dofs)",
+                state.len(),
+                self.x.len()
+            )));
+        }
+        self.x.copy_from_slice(state);
+        Ok(())
+    }
+    fn set_loads(&mut self, loads: &[VertexLoad]) {
+        self.loads.fill(0.0);
+        let nv = self.n() + 1;
+        for l in loads {
+            if l.i < nv && l.j < nv {
+                let m = self.asm().mesh.vertex_node(l.j * nv + l.i);
+                self.loads[2 * m] += l.f[0];
+                self.loads[2 * m + 1] += l.f[1];
+            }
+        }
+    }
+    fn step(&mut self, top: f64, dt: f64) -> Result<StepReport, SolveError> {
+        let old = self.x.clone();
+        let params = self.params;
+        self.newton
+            .solve(&mut self.x, &old, dt, &self.loads, top, &params)
+    }
+    fn add_predictor(&mut self, slope: f64) {
+        let asm = &self.newton.asm;
+        for m in 0..asm.mesh.num_p2_nodes() {
+            self.x[2 * m + 1] += slope * asm.mesh.p2_coords(m)[1];
+        }
+    }
+    fn vertex_u(&self) -> Vec<[f64; 2]> {
+        self.asm().vertex_u(&self.x)
+    }
+    fn vertex_fields(&self) -> VertexFields {
+        let d = &self.asm().dofs;
+        VertexFields {
+            u: self.vertex_u(),
+            c: self.vertex_block(d.c),
+            eta: self.vertex_block(d.eta),
+            p: self.vertex_block(d.p),
+            trc: self.asm().vertex_trace(&self.x),
+        }
+    }
+    fn energy(&self) -> f64 {
+        self.asm().energy(&self.x).unwrap_or(f64::NAN)
+    }
+    fn stress(&self) -> f64 {
+        self.asm().stress(&self.x).unwrap_or(f64::NAN)
+    }
+}

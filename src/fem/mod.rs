@@ -1,1 +1,11 @@
-//! Native finite elements (MODEL.md §1–4, §8).
+//! Native finite elements (MODEL.md §1–4, §8): the structured left/right mesh, P2 vector and P1
+//! scalar Lagrange elements, the 7-point degree-5 rule, energy densities over dual numbers,
+//! assembly into a fixed CSC pattern, and Newton with faer sparse factorizations.
+pub mod assembly;
+pub mod dofs;
+pub mod dual;
+pub mod element;
+pub mod material;
+pub mod mesh;
+pub mod newton;
+pub mod quadrature;

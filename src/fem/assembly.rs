@@ -1,0 +1,410 @@
+//! Global assembly (MODEL.md §3–4, §8): energy E, the residual R and its Jacobian, the
+//! engineering stress, all by the 7-point rule, with a local/global split.
+//!
+//! Per element, the energy part comes from [`Material::density`] over [`Dual2`] in the variables
+//! z = (F₁₁, F₁₂, F₂₁, F₂₂ [, c, ∂ₓc, ∂ᵧc] [, p]): r_e = Σ_q w_q Bᵀ ∂W/∂z, K_e = Σ_q w_q Bᵀ ∂²W/∂z² B,
+//! with B = ∂z/∂(local dofs). The solvent evolution adds the bilinear terms
+//! −∫ η δc + ∫ (c − c_old)/τ δη + ∫ m ∇η·∇δη + ∫ n η δη with exact P1 mass and stiffness.
+//! Point loads and Dirichlet rows are the Newton solver's business ([`super::newton`]).
+//!
+//! The sparsity pattern and the element-to-CSC map are computed once per mesh.
+
+use super::dofs::{DofMap, MAX_LOCAL};
+use super::dual::Dual2;
+use super::element::{p2_grads, p2_values};
+use super::material::{Material, PointError, PointState};
+use super::mesh::Mesh;
+use super::quadrature::{line3, triangle7};
+
+/// A density undefined at a physical point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Located {
+    pub err: PointError,
+    pub x: [f64; 2],
+}
+
+/// What varies between assemblies: the state, the old concentration (vertex array) and τ.
+#[derive(Debug, Clone, Copy)]
+pub struct EvalInput<'a> {
+    pub x: &'a [f64],
+    pub x_old: &'a [f64],
+    pub dt: f64,
+}
+
+/// Mesh, material, dofs and the fixed CSC pattern of the Jacobian.
+#[derive(Debug, Clone)]
+pub struct Assembler {
+    pub mesh: Mesh,
+    pub mat: Material,
+    pub dofs: DofMap,
+    pub col_ptr: Vec<usize>,
+    pub row_idx: Vec<usize>,
+    /// Value index of local entry (r, c) of element e at `e·nloc² + r·nloc + c`.
+    elem_map: Vec<u32>,
+    /// Dirichlet dofs (u on Γ_bot and Γ_top) and, for each, its prescribed factor of the top value:
+    /// g = top · factor (1 for u_y on Γ_top, 0 otherwise).
+    pub dirichlet: Vec<(usize, f64)>,
+    pub is_dirichlet: Vec<bool>,
+}
+
+type Local = [f64; MAX_LOCAL];
+type LocalMat = [[f64; MAX_LOCAL]; MAX_LOCAL];
+
+impl Assembler {
+    pub fn new(mesh: Mesh, mat: Material) -> Assembler {
+        let dofs = DofMap::new(&mesh, mat.plane_strain, mat.solvent.is_some());
+        let nloc = dofs.nloc;
+        let ne = mesh.triangles.len();
+        let mut pairs: Vec<u64> = Vec::with_capacity(ne * nloc * nloc);
+        for e in 0..ne {
+            let (d, _) = dofs.element_dofs(&mesh, e);
+            for &c in &d[..nloc] {
+                for &r in &d[..nloc] {
+                    pairs.push(((c as u64) << 32) | r as u64);
+                }
+            }
+        }
+        pairs.sort_unstable();
+        pairs.dedup();
+        let mut col_ptr = vec![0usize; dofs.ndof + 1];
+        let mut row_idx = Vec::with_capacity(pairs.len());
+        for p in &pairs {
+            col_ptr[(p >> 32) as usize + 1] += 1;
+            row_idx.push((p & 0xffff_ffff) as usize);
+        }
+        drop(pairs);
+        for k in 0..dofs.ndof {
+            col_ptr[k + 1] += col_ptr[k];
+        }
+        let mut elem_map = vec![0u32; ne * nloc * nloc];
+        for e in 0..ne {
+            let (d, _) = dofs.element_dofs(&mesh, e);
+            for c in 0..nloc {
+                let rows = &row_idx[col_ptr[d[c]]..col_ptr[d[c] + 1]];
+                for r in 0..nloc {
+                    // The pattern holds every element pair by construction.
+                    let pos = rows.binary_search(&d[r]).unwrap_or(0);
+                    elem_map[e * nloc * nloc + r * nloc + c] = (col_ptr[d[c]] + pos) as u32;
+                }
+            }
+        }
+        let ng = 2 * mesh.n + 1;
+        let mut dirichlet = Vec::new();
+        let mut is_dirichlet = vec![false; dofs.ndof];
+        for b in [0, ng - 1] {
+            for a in 0..ng {
+                let m = b * ng + a;
+                for k in 0..2 {
+                    let factor = if b == ng - 1 && k == 1 { 1.0 } else { 0.0 };
+                    dirichlet.push((2 * m + k, factor));
+                    is_dirichlet[2 * m + k] = true;
+                }
+            }
+        }
+        Assembler {
+            mesh,
+            mat,
+            dofs,
+            col_ptr,
+            row_idx,
+            elem_map,
+            dirichlet,
+            is_dirichlet,
+        }
+    }
+
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    /// The reference state: u = 0, p = 0, η = 0, c = c̄.
+    pub fn reference_state(&self) -> Vec<f64> {
+        let mut x = vec![0.0; self.dofs.ndof];
+        if let (Some(off), Some(s)) = (self.dofs.c, &self.mat.solvent) {
+            x[off..off + self.dofs.n_vertices].fill(s.c_bar);
+        }
+        x
+    }
+
+    /// Residual (without point loads and Dirichlet rows) into `res`, and, when `vals` is given,
+    /// the Jacobian values in the CSC pattern. Both are overwritten.
+    pub fn assemble(
+        &self,
+        inp: &EvalInput,
+        res: &mut [f64],
+        mut vals: Option<&mut [f64]>,
+    ) -> Result<(), Located> {
+        res.fill(0.0);
+        if let Some(v) = vals.as_deref_mut() {
+            v.fill(0.0);
+        }
+        let nloc = self.dofs.nloc;
+        let mut rl: Local = [0.0; MAX_LOCAL];
+        let mut kl: LocalMat = [[0.0; MAX_LOCAL]; MAX_LOCAL];
+        let want_k = vals.is_some();
+        for e in 0..self.mesh.triangles.len() {
+            let (d, _) = self.dofs.element_dofs(&self.mesh, e);
+            match (self.mat.solvent.is_some(), self.mat.plane_strain) {
+                (false, false) => self.element::<4>(e, &d, inp, want_k, &mut rl, &mut kl)?,
+                (false, true) => self.element::<5>(e, &d, inp, want_k, &mut rl, &mut kl)?,
+                (true, false) => self.element::<7>(e, &d, inp, want_k, &mut rl, &mut kl)?,
+                (true, true) => self.element::<8>(e, &d, inp, want_k, &mut rl, &mut kl)?,
+            }
+            for r in 0..nloc {
+                res[d[r]] += rl[r];
+            }
+            if let Some(v) = vals.as_deref_mut() {
+                let map = &self.elem_map[e * nloc * nloc..(e + 1) * nloc * nloc];
+                for r in 0..nloc {
+                    for c in 0..nloc {
+                        v[map[r * nloc + c] as usize] += kl[r][c];
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Field values of element `e` at barycentric point `l`, as `Dual2` variables (F: 0–3, then
+    /// c, ∇c, then p, as the scene has them; variables past `N` are constants).
+    fn point_state<const N: usize>(&self, e: usize, xl: &Local, l: &[f64; 3]) -> PointState<N> {
+        let gl = &self.mesh.grad_lambda[e];
+        let g2 = p2_grads(l, gl);
+        let mut f = [1.0, 0.0, 0.0, 1.0];
+        for a in 0..6 {
+            for i in 0..2 {
+                for j in 0..2 {
+                    f[2 * i + j] += xl[2 * a + i] * g2[a][j];
+                }
+            }
+        }
+        let hyd = self.mat.solvent.is_some();
+        let ic = 4;
+        let ip = if hyd { 7 } else { 4 };
+        let p1 = |off: Option<usize>| {
+            off.map_or((0.0, [0.0; 2]), |o| {
+                let mut v = 0.0;
+                let mut g = [0.0; 2];
+                for a in 0..3 {
+                    v += l[a] * xl[o + a];
+                    g[0] += gl[a][0] * xl[o + a];
+                    g[1] += gl[a][1] * xl[o + a];
+                }
+                (v, g)
+            })
+        };
+        let (c, gc) = p1(self.dofs.local_c());
+        let (p, _) = p1(self.dofs.local_p());
+        let big = usize::MAX;
+        PointState {
+            f: [0, 1, 2, 3].map(|k| Dual2::var(f[k], k)),
+            c: Dual2::var(c, if hyd { ic } else { big }),
+            grad_c: [
+                Dual2::var(gc[0], if hyd { ic + 1 } else { big }),
+                Dual2::var(gc[1], if hyd { ic + 2 } else { big }),
+            ],
+            p: Dual2::var(p, if self.mat.plane_strain { ip } else { big }),
+        }
+    }
+
+    fn gather(&self, d: &[usize; MAX_LOCAL], x: &[f64]) -> Local {
+        let mut xl = [0.0; MAX_LOCAL];
+        for r in 0..self.dofs.nloc {
+            xl[r] = x[d[r]];
+        }
+        xl
+    }
+
+    fn element<const N: usize>(
+        &self,
+        e: usize,
+        d: &[usize; MAX_LOCAL],
+        inp: &EvalInput,
+        want_k: bool,
+        rl: &mut Local,
+        kl: &mut LocalMat,
+    ) -> Result<(), Located> {
+        let nloc = self.dofs.nloc;
+        let xl = self.gather(d, inp.x);
+        rl[..nloc].fill(0.0);
+        if want_k {
+            for row in kl[..nloc].iter_mut() {
+                row[..nloc].fill(0.0);
+            }
+        }
+        let gl = &self.mesh.grad_lambda[e];
+        let area = self.mesh.area[e];
+        let lc = self.dofs.local_c();
+        let lp = self.dofs.local_p();
+        let hyd = lc.is_some();
+        for (l, w) in triangle7() {
+            let q = self.point_state::<N>(e, &xl, &l);
+            let dens = self.mat.density(&q).map_err(|err| Located {
+                err,
+                x: self.mesh.point(e, &l),
+            })?;
+            let wq = w * area;
+            // B = ∂z/∂(local dofs), dense N × nloc.
+            let g2 = p2_grads(&l, gl);
+            let mut b = [[0.0; MAX_LOCAL]; N];
+            for a in 0..6 {
+                for i in 0..2 {
+                    for j in 0..2 {
+                        b[2 * i + j][2 * a + i] = g2[a][j];
+                    }
+                }
+            }
+            if let Some(o) = lc {
+                for a in 0..3 {
+                    b[4][o + a] = l[a];
+                    b[5][o + a] = gl[a][0];
+                    b[6][o + a] = gl[a][1];
+                }
+            }
+            if let Some(o) = lp {
+                let ip = if hyd { 7 } else { 4 };
+                for a in 0..3 {
+                    b[ip][o + a] = l[a];
+                }
+            }
+            for r in 0..nloc {
+                let mut s = 0.0;
+                for z in 0..N {
+                    s += dens.g[z] * b[z][r];
+                }
+                rl[r] += wq * s;
+            }
+            if want_k {
+                let mut hb = [[0.0; MAX_LOCAL]; N];
+                for z in 0..N {
+                    for z2 in 0..N {
+                        let h = dens.h[z][z2];
+                        if h != 0.0 {
+                            for c in 0..nloc {
+                                hb[z][c] += h * b[z2][c];
+                            }
+                        }
+                    }
+                }
+                for r in 0..nloc {
+                    for z in 0..N {
+                        let bzr = b[z][r];
+                        if bzr != 0.0 {
+                            let s = wq * bzr;
+                            for c in 0..nloc {
+                                kl[r][c] += s * hb[z][c];
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // Solvent evolution terms (bilinear, exact P1 mass and stiffness).
+        if let (Some(s), Some(le), Some(lc)) = (&self.mat.solvent, self.dofs.local_eta(), lc) {
+            let tri = &self.mesh.triangles[e];
+            let c_off = self.dofs.c.unwrap_or(0);
+            for a in 0..3 {
+                for bb in 0..3 {
+                    let m = area / 12.0 * if a == bb { 2.0 } else { 1.0 };
+                    let k = area * (gl[a][0] * gl[bb][0] + gl[a][1] * gl[bb][1]);
+                    let eta_b = xl[le + bb];
+                    let dc = xl[lc + bb] - inp.x_old[c_off + tri[bb]];
+                    rl[lc + a] -= m * eta_b;
+                    rl[le + a] += m * dc / inp.dt + (s.mobility * k + s.reaction * m) * eta_b;
+                    if want_k {
+                        kl[lc + a][le + bb] -= m;
+                        kl[le + a][lc + bb] += m / inp.dt;
+                        kl[le + a][le + bb] += s.mobility * k + s.reaction * m;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// E = ∫ W (MODEL.md §3).
+    pub fn energy(&self, x: &[f64]) -> Result<f64, Located> {
+        let mut total = 0.0;
+        for e in 0..self.mesh.triangles.len() {
+            let (d, _) = self.dofs.element_dofs(&self.mesh, e);
+            let xl = self.gather(&d, x);
+            for (l, w) in triangle7() {
+                let q = self.point_state::<0>(e, &xl, &l);
+                let dens = self.mat.density(&q).map_err(|err| Located {
+                    err,
+                    x: self.mesh.point(e, &l),
+                })?;
+                total += w * self.mesh.area[e] * dens.v;
+            }
+        }
+        Ok(total)
+    }
+
+    /// σ_eng = ∫_{Γ_top} n·P n ds = ∫ ∂W/∂F₂₂ ds (MODEL.md §8), 3-point Gauss per edge.
+    pub fn stress(&self, x: &[f64]) -> Result<f64, Located> {
+        let h = 1.0 / self.mesh.n as f64;
+        let mut total = 0.0;
+        for &(e, [a, b]) in &self.mesh.top_edges {
+            let (d, _) = self.dofs.element_dofs(&self.mesh, e);
+            let xl = self.gather(&d, x);
+            for (s, w) in line3() {
+                let mut l = [0.0; 3];
+                l[a] = 1.0 - s;
+                l[b] = s;
+                let q = self.point_state::<4>(e, &xl, &l);
+                let dens = self.mat.density(&q).map_err(|err| Located {
+                    err,
+                    x: self.mesh.point(e, &l),
+                })?;
+                total += w * h * dens.g[3];
+            }
+        }
+        Ok(total)
+    }
+
+    /// tr(C̄ − I₃) at each vertex, averaged over the triangles that share it.
+    pub fn vertex_trace(&self, x: &[f64]) -> Vec<f64> {
+        let nv = self.dofs.n_vertices;
+        let mut sum = vec![0.0; nv];
+        let mut count = vec![0usize; nv];
+        for e in 0..self.mesh.triangles.len() {
+            let (d, _) = self.dofs.element_dofs(&self.mesh, e);
+            let xl = self.gather(&d, x);
+            for a in 0..3 {
+                let mut l = [0.0; 3];
+                l[a] = 1.0;
+                let q = self.point_state::<0>(e, &xl, &l);
+                let f = q.f.map(|v| v.v);
+                let k = self.mesh.triangles[e][a];
+                sum[k] += self.mat.trace_c(f, q.c.v);
+                count[k] += 1;
+            }
+        }
+        sum.iter()
+            .zip(&count)
+            .map(|(s, &c)| s / c.max(1) as f64)
+            .collect()
+    }
+
+    /// Vertex values of u.
+    pub fn vertex_u(&self, x: &[f64]) -> Vec<[f64; 2]> {
+        (0..self.dofs.n_vertices)
+            .map(|k| {
+                let m = self.mesh.vertex_node(k);
+                [x[2 * m], x[2 * m + 1]]
+            })
+            .collect()
+    }
+
+    /// u(x) at a point of element `e` (P2 interpolation), for tests.
+    pub fn u_at(&self, x: &[f64], e: usize, l: &[f64; 3]) -> [f64; 2] {
+        let (d, _) = self.dofs.element_dofs(&self.mesh, e);
+        let v = p2_values(l);
+        let mut u = [0.0; 2];
+        for a in 0..6 {
+            u[0] += v[a] * x[d[2 * a]];
+            u[1] += v[a] * x[d[2 * a + 1]];
+        }
+        u
+    }
+}

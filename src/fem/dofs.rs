@@ -1,0 +1,79 @@
+//! Unknowns of MODEL.md §2 and their global numbering.
+//!
+//! u (P2 vector): dof `2m + k` for P2 node m, component k; then, where the scene has them, one P1
+//! block each for p (plane strain), η and c (hydrogel), indexed by vertex. Elastic scenes have no
+//! η, c blocks at all. Element-local order: the 12 u dofs (node a, component k → 2a + k), then
+//! 3 p, 3 η, 3 c.
+
+use super::mesh::Mesh;
+
+pub const MAX_LOCAL: usize = 21;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct DofMap {
+    pub n_u: usize,
+    pub n_vertices: usize,
+    pub p: Option<usize>,
+    pub eta: Option<usize>,
+    pub c: Option<usize>,
+    pub ndof: usize,
+    /// Dofs per element.
+    pub nloc: usize,
+}
+
+impl DofMap {
+    pub fn new(mesh: &Mesh, plane_strain: bool, hydrogel: bool) -> DofMap {
+        let n_u = 2 * mesh.num_p2_nodes();
+        let nv = mesh.num_vertices();
+        let mut next = n_u;
+        let mut block = |on: bool| {
+            on.then(|| {
+                let off = next;
+                next += nv;
+                off
+            })
+        };
+        let p = block(plane_strain);
+        let eta = block(hydrogel);
+        let c = block(hydrogel);
+        let nloc = 12 + 3 * (p.is_some() as usize + 2 * hydrogel as usize);
+        DofMap {
+            n_u,
+            n_vertices: nv,
+            p,
+            eta,
+            c,
+            ndof: next,
+            nloc,
+        }
+    }
+
+    /// Global dofs of element `e` in local order.
+    pub fn element_dofs(&self, mesh: &Mesh, e: usize) -> ([usize; MAX_LOCAL], usize) {
+        let mut d = [0usize; MAX_LOCAL];
+        let nodes = &mesh.p2[e];
+        for a in 0..6 {
+            d[2 * a] = 2 * nodes[a];
+            d[2 * a + 1] = 2 * nodes[a] + 1;
+        }
+        let mut k = 12;
+        for off in [self.p, self.eta, self.c].into_iter().flatten() {
+            for a in 0..3 {
+                d[k] = off + mesh.triangles[e][a];
+                k += 1;
+            }
+        }
+        (d, k)
+    }
+
+    /// Local offset of the p, η, c blocks within an element.
+    pub fn local_p(&self) -> Option<usize> {
+        self.p.map(|_| 12)
+    }
+    pub fn local_eta(&self) -> Option<usize> {
+        self.eta.map(|_| 12 + 3 * self.p.is_some() as usize)
+    }
+    pub fn local_c(&self) -> Option<usize> {
+        self.c.map(|_| 15 + 3 * self.p.is_some() as usize)
+    }
+}

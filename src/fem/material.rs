@@ -1,0 +1,223 @@
+//! Energy densities of MODEL.md §3, written once over [`Dual2`] so that the residual (gradient)
+//! and tangent (Hessian) integrands follow from the same expression.
+//!
+//! F = I + ∇u, J̄ = 1 + α(c − c̄) (hydrogel) or 1 (elastic), F₃₃ = J̄ / det F,
+//! I₁ = tr(C̄ − I₃) = |F|² + F₃₃² − 3, and
+//! - neo-Hooke: W_el = μ/2 (I₁ − 2 ln J̄)
+//! - Gent: W_el = −μ/2 (J_m ln(1 − I₁/J_m) + 2 ln J̄), only while I₁ < J_m
+//! - Flory–Huggins, φ = αc/J̄: W_ch = (C₀/2 (φ/N ln φ + (1−φ) ln(1−φ) − ln(αc̄)) + γ/2 |∇c|²) J̄
+//! - plane strain: + p (det F − J̄).
+
+use super::dual::Dual2;
+use crate::config::{Kinematics, Law, Scene};
+
+/// Material and solvent parameters of one scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Material {
+    pub law: Law,
+    pub mu: f64,
+    pub jm: f64,
+    pub plane_strain: bool,
+    pub solvent: Option<Solvent>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solvent {
+    pub c0: f64,
+    pub alpha: f64,
+    pub c_bar: f64,
+    pub gamma: f64,
+    pub n_mono: f64,
+    /// m of MODEL.md §4 (∫ m ∇η·∇δη).
+    pub mobility: f64,
+    /// n of MODEL.md §4 (∫ n η δη): `mobility` for Allen–Cahn, 0 for Cahn–Hilliard.
+    pub reaction: f64,
+}
+
+/// Why a density is undefined at a point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PointError {
+    DetF(f64),
+    Gent(f64),
+    Phi(f64),
+}
+
+/// Field values at one quadrature point (each may carry derivatives).
+#[derive(Debug, Clone, Copy)]
+pub struct PointState<const N: usize> {
+    /// F11, F12, F21, F22.
+    pub f: [Dual2<N>; 4],
+    pub c: Dual2<N>,
+    pub grad_c: [Dual2<N>; 2],
+    pub p: Dual2<N>,
+}
+
+impl Material {
+    pub fn from_scene(s: &Scene) -> Material {
+        Material {
+            law: s.material.law,
+            mu: s.material.mu,
+            jm: s.material.jm,
+            plane_strain: s.material.kinematics == Kinematics::PlaneStrain,
+            solvent: s.solvent.as_ref().map(|v| Solvent {
+                c0: v.c0,
+                alpha: v.alpha,
+                c_bar: v.c_bar,
+                gamma: v.gamma,
+                n_mono: v.n_mono,
+                mobility: v.mobility,
+                reaction: match v.dynamics {
+                    crate::config::Dynamics::AllenCahn => v.mobility,
+                    crate::config::Dynamics::CahnHilliard => 0.0,
+                },
+            }),
+        }
+    }
+
+    /// J̄ (a constant 1 for elastic sheets).
+    pub fn swelling<const N: usize>(&self, c: Dual2<N>) -> Dual2<N> {
+        match &self.solvent {
+            Some(s) => (c - s.c_bar) * s.alpha + 1.0,
+            None => Dual2::cst(1.0),
+        }
+    }
+
+    /// tr(C̄ − I₃) and det F at F (plain values), for pictures and checks.
+    pub fn trace_c(&self, f: [f64; 4], c: f64) -> f64 {
+        let jb = self.swelling::<0>(Dual2::cst(c)).v;
+        let det = f[0] * f[3] - f[1] * f[2];
+        let f33 = jb / det;
+        f.iter().map(|x| x * x).sum::<f64>() + f33 * f33 - 3.0
+    }
+
+    /// The total energy density W_el + W_ch [+ p(J − J̄)].
+    pub fn density<const N: usize>(&self, q: &PointState<N>) -> Result<Dual2<N>, PointError> {
+        let f = q.f;
+        let det = f[0] * f[3] - f[1] * f[2];
+        if !(det.v > 0.0) {
+            return Err(PointError::DetF(det.v));
+        }
+        let jb = self.swelling(q.c);
+        let f33 = jb / det;
+        let i1 = f[0].sq() + f[1].sq() + f[2].sq() + f[3].sq() + f33.sq() - 3.0;
+        let ln_jb = if self.solvent.is_some() {
+            jb.ln()
+        } else {
+            Dual2::cst(0.0)
+        };
+        let mut w = match self.law {
+            Law::NeoHooke => (i1 - ln_jb * 2.0) * (0.5 * self.mu),
+            Law::Gent => {
+                let arg = Dual2::cst(1.0) - i1 * (1.0 / self.jm);
+                if !(arg.v > 0.0) {
+                    return Err(PointError::Gent(i1.v));
+                }
+                (arg.ln() * self.jm + ln_jb * 2.0) * (-0.5 * self.mu)
+            }
+        };
+        if let Some(s) = &self.solvent {
+            if !(jb.v > 0.0) {
+                return Err(PointError::Phi(f64::NAN));
+            }
+            let phi = q.c * s.alpha / jb;
+            if !(phi.v > 0.0 && phi.v < 1.0) {
+                return Err(PointError::Phi(phi.v));
+            }
+            let one_minus = Dual2::cst(1.0) - phi;
+            let mix = phi * phi.ln() * (1.0 / s.n_mono) + one_minus * one_minus.ln()
+                - (s.alpha * s.c_bar).ln();
+            let grad2 = q.grad_c[0].sq() + q.grad_c[1].sq();
+            w = w + (mix * (0.5 * s.c0) + grad2 * (0.5 * s.gamma)) * jb;
+        }
+        if self.plane_strain {
+            w = w + q.p * (det - jb);
+        }
+        Ok(w)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{Dynamics, SolventCfg};
+
+    fn materials() -> Vec<Material> {
+        let mut out = Vec::new();
+        for law in [Law::NeoHooke, Law::Gent] {
+            for kin in [Kinematics::PlaneStress, Kinematics::PlaneStrain] {
+                for dynamics in [
+                    None,
+                    Some(Dynamics::AllenCahn),
+                    Some(Dynamics::CahnHilliard),
+                ] {
+                    let mut s = Scene::default();
+                    s.material.law = law;
+                    s.material.kinematics = kin;
+                    s.solvent = dynamics.map(|d| SolventCfg {
+                        dynamics: d,
+                        ..SolventCfg::default()
+                    });
+                    out.push(Material::from_scene(&s));
+                }
+            }
+        }
+        out
+    }
+
+    fn state(x: &[f64; 8], seed: usize) -> PointState<8> {
+        let v = |i: usize| Dual2::<8>::var(x[i], i + 8 * seed);
+        PointState {
+            f: [v(0), v(1), v(2), v(3)],
+            c: v(4),
+            grad_c: [v(5), v(6)],
+            p: v(7),
+        }
+    }
+
+    /// Gradient and Hessian of every density against central differences of its value.
+    #[test]
+    fn density_derivatives_match_finite_differences() {
+        let x0 = [1.05, 0.1, -0.07, 0.93, 0.21, 0.3, -0.2, 0.4];
+        for m in materials() {
+            let d = m.density(&state(&x0, 0)).unwrap();
+            let val = |x: &[f64; 8]| m.density(&state(x, 1)).unwrap().v;
+            let grad = |x: &[f64; 8]| m.density(&state(x, 0)).unwrap().g;
+            let h = 1e-6;
+            for i in 0..8 {
+                let (mut xp, mut xm) = (x0, x0);
+                xp[i] += h;
+                xm[i] -= h;
+                let fd = (val(&xp) - val(&xm)) / (2.0 * h);
+                assert!(
+                    (d.g[i] - fd).abs() < 1e-7 * (1.0 + fd.abs()),
+                    "{m:?} g[{i}] {} {fd}",
+                    d.g[i]
+                );
+                let (gp, gm) = (grad(&xp), grad(&xm));
+                for j in 0..8 {
+                    let fd = (gp[j] - gm[j]) / (2.0 * h);
+                    assert!(
+                        (d.h[j][i] - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+                        "{m:?} h[{j}][{i}] {} {fd}",
+                        d.h[j][i]
+                    );
+                }
+            }
+        }
+    }
+
+    /// The reference state u = 0, c = c̄, p = 0 is stress free and, for hydrogels, at zero chemical
+    /// potential (MODEL.md §3: the −ln(αc̄) term).
+    #[test]
+    fn reference_state_is_stationary() {
+        for m in materials() {
+            let c = m.solvent.as_ref().map_or(0.2, |s| s.c_bar);
+            let d = m
+                .density(&state(&[1.0, 0.0, 0.0, 1.0, c, 0.0, 0.0, 0.0], 0))
+                .unwrap();
+            for i in 0..5 {
+                assert!(d.g[i].abs() < 1e-13, "{m:?} {i} {}", d.g[i]);
+            }
+        }
+    }
+}

@@ -1,0 +1,283 @@
+//! Newton's method for one implicit Euler step (MODEL.md §4): full steps from the initial guess,
+//! stopping when ‖R‖₂ < atol or ‖R‖₂/‖R₀‖₂ < rtol, R₀ the residual at the guess, with the
+//! Dirichlet rows of R holding x − g. A guess that already meets the rule costs no iteration.
+//!
+//! R = ∂E/∂q + (solvent terms) − f, f the nodal point loads. The linear systems are solved with
+//! faer: the symbolic factorization is computed once per mesh and reused. Dirichlet conditions
+//! are eliminated symmetrically, so the elastic plane-stress tangent (the Hessian of a convex
+//! energy near stable states) is factored by sparse Cholesky; every other variant (saddle
+//! points from p, the η–c coupling) by sparse LU. A Cholesky failure falls back to LU.
+
+use super::assembly::{Assembler, EvalInput, Located};
+use super::material::PointError;
+use crate::backend::{SolveError, StepReport};
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::Side;
+use std::time::{Duration, Instant};
+
+/// Stopping rule and iteration cap.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonParams {
+    pub atol: f64,
+    pub rtol: f64,
+    pub max_iterations: usize,
+}
+
+/// Which factorization the system's structure allows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Factorization {
+    Cholesky,
+    Lu,
+}
+
+/// Accumulated wall time per phase (for benchmarks).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Timings {
+    pub assembly: Duration,
+    pub factorization: Duration,
+    pub solve: Duration,
+    pub iterations: usize,
+}
+
+/// The Newton solver of one mesh and material: the assembler, the fixed pattern, the symbolic
+/// factorization and work arrays.
+pub struct Newton {
+    pub asm: Assembler,
+    pub kind: Factorization,
+    sym_llt: Option<SymbolicLlt<usize>>,
+    sym_lu: Option<SymbolicLu<usize>>,
+    vals: Vec<f64>,
+    res: Vec<f64>,
+    pub timings: Timings,
+}
+
+pub fn locate(l: Located) -> SolveError {
+    let [x, y] = l.x;
+    match l.err {
+        PointError::DetF(det) => SolveError::NonPositiveDetF { det, x, y },
+        PointError::Gent(trc) => SolveError::GentLimit {
+            trc,
+            jm: f64::NAN,
+            x,
+            y,
+        },
+        PointError::Phi(phi) => SolveError::PhiOutOfRange { phi, x, y },
+    }
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+impl Newton {
+    pub fn new(asm: Assembler) -> Newton {
+        let kind = if asm.mat.solvent.is_none() && !asm.mat.plane_strain {
+            Factorization::Cholesky
+        } else {
+            Factorization::Lu
+        };
+        let nnz = asm.nnz();
+        let ndof = asm.dofs.ndof;
+        Newton {
+            asm,
+            kind,
+            sym_llt: None,
+            sym_lu: None,
+            vals: vec![0.0; nnz],
+            res: vec![0.0; ndof],
+            timings: Timings::default(),
+        }
+    }
+
+    fn pattern(&self) -> SymbolicSparseColMatRef<'_, usize> {
+        let n = self.asm.dofs.ndof;
+        SymbolicSparseColMatRef::new_checked(n, n, &self.asm.col_ptr, None, &self.asm.row_idx)
+    }
+
+    fn gent_jm(&self, e: SolveError) -> SolveError {
+        match e {
+            SolveError::GentLimit { trc, x, y, .. } => SolveError::GentLimit {
+                trc,
+                jm: self.asm.mat.jm,
+                x,
+                y,
+            },
+            other => other,
+        }
+    }
+
+    /// R(x) − f with Dirichlet rows x − g, into `self.res`; returns ‖R‖₂.
+    fn residual(
+        &mut self,
+        inp: &EvalInput,
+        loads: &[f64],
+        top: f64,
+        with_matrix: bool,
+    ) -> Result<f64, SolveError> {
+        let t = Instant::now();
+        let vals = if with_matrix {
+            Some(&mut self.vals[..])
+        } else {
+            None
+        };
+        self.asm
+            .assemble(inp, &mut self.res, vals)
+            .map_err(|l| self.gent_jm(locate(l)))?;
+        for (r, f) in self.res.iter_mut().zip(loads) {
+            *r -= f;
+        }
+        for &(d, factor) in &self.asm.dirichlet {
+            self.res[d] = inp.x[d] - factor * top;
+        }
+        self.timings.assembly += t.elapsed();
+        let r = norm(&self.res);
+        if !r.is_finite() {
+            return Err(SolveError::NonFinite { what: "residual" });
+        }
+        Ok(r)
+    }
+
+    /// Solves J δ = −R (with the current `self.vals`, `self.res`), eliminating Dirichlet dofs
+    /// symmetrically; returns δ.
+    fn linear_solve(&mut self) -> Result<Vec<f64>, SolveError> {
+        let n = self.asm.dofs.ndof;
+        let mut rhs: Vec<f64> = self.res.iter().map(|r| -r).collect();
+        // Dirichlet rows: δ_d = −(x_d − g_d); move J_{:,d} δ_d to the right-hand side.
+        for &(d, _) in &self.asm.dirichlet {
+            let dd = rhs[d];
+            for k in self.asm.col_ptr[d]..self.asm.col_ptr[d + 1] {
+                let r = self.asm.row_idx[k];
+                if !self.asm.is_dirichlet[r] && dd != 0.0 {
+                    rhs[r] -= self.vals[k] * dd;
+                }
+            }
+        }
+        for c in 0..n {
+            let cd = self.asm.is_dirichlet[c];
+            for k in self.asm.col_ptr[c]..self.asm.col_ptr[c + 1] {
+                let r = self.asm.row_idx[k];
+                if cd || self.asm.is_dirichlet[r] {
+                    self.vals[k] = if r == c { 1.0 } else { 0.0 };
+                }
+            }
+        }
+        if self.vals.iter().any(|v| !v.is_finite()) {
+            return Err(SolveError::NonFinite { what: "Jacobian" });
+        }
+        let t = Instant::now();
+        let lin = |e: String| SolveError::Linear(e);
+        let mut solved = false;
+        if self.kind == Factorization::Cholesky {
+            if self.sym_llt.is_none() {
+                let s = SymbolicLlt::try_new(self.pattern(), Side::Lower)
+                    .map_err(|e| lin(format!("{e:?}")))?;
+                self.sym_llt = Some(s);
+            }
+            let sym = self
+                .sym_llt
+                .clone()
+                .ok_or_else(|| lin("no symbolic factorization".into()))?;
+            let mat = SparseColMatRef::new(self.pattern(), &self.vals);
+            match Llt::try_new_with_symbolic(sym, mat, Side::Lower) {
+                Ok(llt) => {
+                    self.timings.factorization += t.elapsed();
+                    let t2 = Instant::now();
+                    llt.solve_in_place(faer::ColMut::from_slice_mut(&mut rhs).as_mat_mut());
+                    self.timings.solve += t2.elapsed();
+                    solved = true;
+                }
+                Err(_) => {
+                    // Not positive definite (e.g. past a material instability): use LU.
+                    self.kind = Factorization::Lu;
+                }
+            }
+        }
+        if !solved {
+            let t = Instant::now();
+            if self.sym_lu.is_none() {
+                let s = SymbolicLu::try_new(self.pattern()).map_err(|e| lin(format!("{e:?}")))?;
+                self.sym_lu = Some(s);
+            }
+            let sym = self
+                .sym_lu
+                .clone()
+                .ok_or_else(|| lin("no symbolic factorization".into()))?;
+            let mat = SparseColMatRef::new(self.pattern(), &self.vals);
+            let lu = Lu::try_new_with_symbolic(sym, mat).map_err(|e| lin(format!("LU: {e:?}")))?;
+            self.timings.factorization += t.elapsed();
+            let t2 = Instant::now();
+            lu.solve_in_place(faer::ColMut::from_slice_mut(&mut rhs).as_mat_mut());
+            self.timings.solve += t2.elapsed();
+        }
+        if rhs.iter().any(|v| !v.is_finite()) {
+            return Err(SolveError::NonFinite {
+                what: "Newton update",
+            });
+        }
+        Ok(rhs)
+    }
+
+    /// One implicit Euler step: `x` is the initial guess on entry (and `x_old` the previous
+    /// state), the solution on success; on failure `x` is left at the guess.
+    pub fn solve(
+        &mut self,
+        x: &mut Vec<f64>,
+        x_old: &[f64],
+        dt: f64,
+        loads: &[f64],
+        top: f64,
+        p: &NewtonParams,
+    ) -> Result<StepReport, SolveError> {
+        let guess = x.clone();
+        let result = self.iterate(x, x_old, dt, loads, top, p);
+        if result.is_err() {
+            *x = guess;
+        }
+        result
+    }
+
+    fn iterate(
+        &mut self,
+        x: &mut Vec<f64>,
+        x_old: &[f64],
+        dt: f64,
+        loads: &[f64],
+        top: f64,
+        p: &NewtonParams,
+    ) -> Result<StepReport, SolveError> {
+        let r0 = self.residual(&EvalInput { x, x_old, dt }, loads, top, false)?;
+        let done = |r: f64| r < p.atol || r / r0 < p.rtol;
+        if done(r0) {
+            return Ok(StepReport {
+                newton_iterations: 0,
+                initial_residual: r0,
+                final_residual: r0,
+            });
+        }
+        let mut r = r0;
+        for it in 1..=p.max_iterations {
+            // The tangent at the current iterate (R is recomputed alongside; same values).
+            self.residual(&EvalInput { x, x_old, dt }, loads, top, true)?;
+            let delta = self.linear_solve()?;
+            for (xi, di) in x.iter_mut().zip(&delta) {
+                *xi += di;
+            }
+            self.timings.iterations += 1;
+            r = self.residual(&EvalInput { x, x_old, dt }, loads, top, false)?;
+            if done(r) {
+                return Ok(StepReport {
+                    newton_iterations: it,
+                    initial_residual: r0,
+                    final_residual: r,
+                });
+            }
+        }
+        Err(SolveError::NotConverged {
+            iterations: p.max_iterations,
+            residual: r,
+            initial: r0,
+        })
+    }
+}
