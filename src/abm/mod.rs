@@ -17,7 +17,9 @@ pub mod rules;
 pub use lattice::{point_loads, Cell, Lattice, Orientation, OrientationCounts, Pos};
 pub use population::Population;
 pub use random::PyRandom;
-pub use rules::{accept, propose, revert, Decision, DefMap, Move, TIE_TOLERANCE};
+pub use rules::{
+    accept, propose, recorded_reverts, revert, Decision, DefMap, Inconsistent, Move, TIE_TOLERANCE,
+};
 
 use thiserror::Error;
 

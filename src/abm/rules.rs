@@ -156,6 +156,65 @@ pub fn accept(
     Ok(out)
 }
 
+/// The recorded list after a step is not what the proposals of that step can lead to.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("recorded list does not follow from the proposals: {reason}")]
+pub struct Inconsistent {
+    pub reason: String,
+}
+
+/// Derive the recorded acceptance decisions of a step from the recorded list after it.
+///
+/// `proposed` is the population after step 1 (all `moves` applied), `next` the recorded list after
+/// the step. Under the rules of step 3 a move `m` was reverted iff its new position is empty in
+/// `next`: a kept move's cell stays at `m.to` (nothing moves in step 3 but reverted cells), and a
+/// reverted position cannot be refilled, since a revert into `m.to` would need an earlier move out
+/// of `m.to`, whose old position was then occupied by `m`'s cell when it was decided. The derived
+/// decisions are then checked by applying them in order (each revert needing its old position
+/// empty) and comparing the result with `next` entry by entry, so the derivation is exact or an
+/// error.
+pub fn recorded_reverts(
+    proposed: &Population,
+    moves: &[Move],
+    next: &Population,
+) -> Result<Vec<bool>, Inconsistent> {
+    let reverts: Vec<bool> = moves.iter().map(|m| !next.is_occupied(m.to)).collect();
+    let mut pop = proposed.clone();
+    for (m, &r) in moves.iter().zip(&reverts) {
+        if r {
+            if pop.is_occupied(m.from) {
+                return Err(Inconsistent {
+                    reason: format!(
+                        "move {:?} -> {:?} reverted while its old position was occupied",
+                        m.from, m.to
+                    ),
+                });
+            }
+            revert(&mut pop, m).map_err(|e| Inconsistent {
+                reason: e.to_string(),
+            })?;
+        }
+    }
+    if pop.cells() != next.cells() {
+        let k = pop
+            .cells()
+            .iter()
+            .zip(next.cells())
+            .position(|(a, b)| a != b);
+        return Err(Inconsistent {
+            reason: match k {
+                Some(k) => format!(
+                    "entry {k}: expected {:?}, recorded {:?}",
+                    pop.cells()[k].to_triple(),
+                    next.cells()[k].to_triple()
+                ),
+                None => format!("{} cells expected, {} recorded", pop.len(), next.len()),
+            },
+        });
+    }
+    Ok(reverts)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
