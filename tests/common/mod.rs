@@ -12,8 +12,11 @@ pub fn reference_dir() -> PathBuf {
     PathBuf::from("/work/shared/reference/abm_elastic_nh_plane_stress_seed30")
 }
 
-/// trajectory.jsonl → [(step, [(i, j, code)])].
-pub fn read_trajectory(path: &Path) -> Vec<(usize, Vec<(usize, usize, u8)>)> {
+/// One recorded cell list: `(i, j, code)` in list order.
+pub type Triples = Vec<(usize, usize, u8)>;
+
+/// trajectory.jsonl → [(step, cells)].
+pub fn read_trajectory(path: &Path) -> Vec<(usize, Triples)> {
     let text = std::fs::read_to_string(path).expect("reading trajectory.jsonl");
     text.lines()
         .filter(|l| !l.trim().is_empty())
