@@ -1,0 +1,40 @@
+//! Runs `coupling::replay` over the published seed-30 recording
+//! (`/work/shared/reference/abm_elastic_nh_plane_stress_seed30/`: trajectory.jsonl, vertex_u.csv,
+//! scene n = 100, 500 cells, 20 steps) with the fake backend of `tests/common/fake.rs`. With the
+//! fake hydrogel the decisions themselves are meaningless; what is checked is that the machinery
+//! follows the real recording end to end: our seeding matches step 0, every step's recorded list
+//! follows from our proposals (else replay fails with a recording error), one decision per
+//! proposed move, and `max_du` is reported exactly at the steps vertex_u.csv holds (0, 1, 20).
+//! With the real FEM backend the expectation is differ = 0 (ties allowed, MODEL.md §6 quirk).
+
+use abm_fenicsx::config::Scene;
+use abm_fenicsx::coupling::replay;
+use std::sync::atomic::AtomicBool;
+
+mod common;
+
+#[test]
+fn replay_follows_the_published_recording() {
+    let dir = common::reference_dir();
+    let traj = common::read_trajectory(&dir.join("trajectory.jsonl"));
+    let lists: Vec<_> = traj.into_iter().map(|(_, c)| c).collect();
+    let vu = common::read_vertex_u(&dir.join("vertex_u.csv"), 100);
+    let mut sc = Scene::default();
+    sc.mesh.n = 100;
+    sc.cells.count = 500;
+    sc.run.steps = 20;
+    let mut b = common::fake::FakeBackend::new(100);
+    let rep = replay(&sc, &mut b, &lists, Some(&vu), &AtomicBool::new(false)).unwrap();
+    assert!(rep.seeding_matches);
+    assert_eq!(rep.step_count(), 20);
+    assert_eq!(rep.agree() + rep.differ() + rep.ties(), rep.decisions());
+    assert!(rep.decisions() > 20 * 300);
+    let with_du: Vec<usize> = rep
+        .steps
+        .iter()
+        .filter(|s| s.max_du.is_some())
+        .map(|s| s.step)
+        .collect();
+    assert_eq!(with_du, vec![0, 1, 20]);
+    eprintln!("{}", rep.summary_line());
+}
