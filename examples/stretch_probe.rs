@@ -32,5 +32,5 @@ fn main() {
             b.add_predictor(dt);
         }
     }
-    println!("{:?}", b.newton.timings);
+    println!("{:?} {:?} nnz={} ndof={}", b.newton.timings, b.newton.kind, b.newton.asm.nnz(), b.newton.asm.dofs.ndof);
 }

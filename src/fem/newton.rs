@@ -3,15 +3,24 @@
 //! Dirichlet rows of R holding x − g. A guess that already meets the rule costs no iteration.
 //!
 //! R = ∂E/∂q + (solvent terms) − f, f the nodal point loads. The linear systems are solved with
-//! faer: the symbolic factorization is computed once per mesh and reused. Dirichlet conditions
-//! are eliminated symmetrically, so the elastic plane-stress tangent (the Hessian of a convex
-//! energy near stable states) is factored by sparse Cholesky; every other variant (saddle
-//! points from p, the η–c coupling) by sparse LU. A Cholesky failure falls back to LU.
+//! faer: the symbolic factorization is computed once per mesh and reused. The factorization is
+//! chosen by the system's structure:
+//! - elastic plane stress: the tangent is the Hessian of E, symmetric positive definite near
+//!   stable states once the Dirichlet dofs are eliminated symmetrically: sparse Cholesky (LLᵀ);
+//! - everything else is symmetric after scaling the η rows by −τ (the c–η coupling becomes
+//!   −M in both blocks) and indefinite: p and η are "negative" unknowns. Sparse LDLᵀ with the
+//!   expected pivot signs (+ for u, c; − for p, η) and dynamic regularization of pivots that are
+//!   zero or of the wrong sign (the p block of plane strain), followed by iterative refinement
+//!   against the unregularized matrix until the solve is exact to roundoff;
+//! - sparse LU when either of those fails (not positive definite, refinement not converging).
 
 use super::assembly::{Assembler, EvalInput, Located};
 use super::material::PointError;
 use crate::backend::{SolveError, StepReport};
 use faer::linalg::solvers::Solve;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LdltRef, SymbolicCholesky};
 use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::Side;
@@ -29,6 +38,7 @@ pub struct NewtonParams {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Factorization {
     Cholesky,
+    Ldlt,
     Lu,
 }
 
@@ -48,6 +58,11 @@ pub struct Newton {
     pub kind: Factorization,
     sym_llt: Option<SymbolicLlt<usize>>,
     sym_lu: Option<SymbolicLu<usize>>,
+    sym_ldlt: Option<SymbolicCholesky<usize>>,
+    ldlt_values: Vec<f64>,
+    /// Expected pivot signs (+1 for u and c, −1 for p and η) and the row scaling (−τ for η).
+    signs: Vec<i8>,
+    row_scale: Vec<f64>,
     vals: Vec<f64>,
     res: Vec<f64>,
     pub timings: Timings,
@@ -76,19 +91,30 @@ impl Newton {
         let kind = if asm.mat.solvent.is_none() && !asm.mat.plane_strain {
             Factorization::Cholesky
         } else {
-            Factorization::Lu
+            Factorization::Ldlt
         };
         let nnz = asm.nnz();
         let ndof = asm.dofs.ndof;
-        Newton {
+        let mut signs = vec![1i8; ndof];
+        let nv = asm.dofs.n_vertices;
+        for off in [asm.dofs.p, asm.dofs.eta].into_iter().flatten() {
+            signs[off..off + nv].fill(-1);
+        }
+        let mut newton = Newton {
             asm,
             kind,
             sym_llt: None,
             sym_lu: None,
+            sym_ldlt: None,
+            ldlt_values: Vec::new(),
+            signs: Vec::new(),
+            row_scale: vec![1.0; ndof],
             vals: vec![0.0; nnz],
             res: vec![0.0; ndof],
             timings: Timings::default(),
-        }
+        };
+        newton.signs = signs;
+        newton
     }
 
     fn pattern(&self) -> SymbolicSparseColMatRef<'_, usize> {
@@ -194,16 +220,27 @@ impl Newton {
                 }
             }
         }
+        if !solved && self.kind == Factorization::Ldlt {
+            match self.ldlt_solve(&rhs) {
+                Ok(x) => {
+                    rhs = x;
+                    solved = true;
+                }
+                Err(e) => {
+                    if std::env::var_os("ABM_DEBUG").is_some() {
+                        eprintln!("LDLT failed: {e}");
+                    }
+                    self.kind = Factorization::Lu
+                }
+            }
+        }
         if !solved {
             let t = Instant::now();
             if self.sym_lu.is_none() {
                 let s = SymbolicLu::try_new(self.pattern()).map_err(|e| lin(format!("{e:?}")))?;
                 self.sym_lu = Some(s);
             }
-            let sym = self
-                .sym_lu
-                .clone()
-                .ok_or_else(|| lin("no symbolic factorization".into()))?;
+            let sym = self.sym_lu.clone().ok_or_else(|| lin("no symbolic factorization".into()))?;
             let mat = SparseColMatRef::new(self.pattern(), &self.vals);
             let lu = Lu::try_new_with_symbolic(sym, mat).map_err(|e| lin(format!("LU: {e:?}")))?;
             self.timings.factorization += t.elapsed();
@@ -219,6 +256,91 @@ impl Newton {
         Ok(rhs)
     }
 
+    /// Symmetric indefinite solve of J δ = b (J in `self.vals`, Dirichlet-eliminated): scale the
+    /// η rows by −τ to symmetrize, LDLᵀ with sign-guided regularization, iterative refinement.
+    fn ldlt_solve(&mut self, b: &[f64]) -> Result<Vec<f64>, SolveError> {
+        let n = self.asm.dofs.ndof;
+        let lin = |e: String| SolveError::Linear(e);
+        let t = Instant::now();
+        // Row scaling (−τ on η rows) and the scaled values.
+        let mut a = self.vals.clone();
+        for c in 0..n {
+            for k in self.asm.col_ptr[c]..self.asm.col_ptr[c + 1] {
+                a[k] *= self.row_scale[self.asm.row_idx[k]];
+            }
+        }
+        if self.sym_ldlt.is_none() {
+            let s = factorize_symbolic_cholesky(self.pattern(), Side::Lower, Default::default(), Default::default())
+                .map_err(|e| lin(format!("{e:?}")))?;
+            self.ldlt_values = vec![0.0; s.len_val()];
+            self.sym_ldlt = Some(s);
+        }
+        let sym = self.sym_ldlt.as_ref().ok_or_else(|| lin("no symbolic factorization".into()))?;
+        let par = faer::get_global_parallelism();
+        let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let reg = LdltRegularization {
+            dynamic_regularization_signs: Some(&self.signs),
+            dynamic_regularization_delta: 1e-10 * scale,
+            dynamic_regularization_epsilon: 1e-14 * scale,
+        };
+        let mat = SparseColMatRef::new(
+            SymbolicSparseColMatRef::new_checked(n, n, &self.asm.col_ptr, None, &self.asm.row_idx),
+            &a,
+        );
+        let mut mem = MemBuffer::try_new(sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()))
+            .map_err(|e| lin(format!("{e:?}")))?;
+        sym
+            .factorize_numeric_ldlt(
+                &mut self.ldlt_values,
+                mat,
+                Side::Lower,
+                reg,
+                par,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .map_err(|e| lin(format!("LDLT: {e:?}")))?;
+        if self.ldlt_values.iter().any(|v| !v.is_finite()) {
+            return Err(lin("LDLT: non-finite factor".into()));
+        }
+        self.timings.factorization += t.elapsed();
+        let t2 = Instant::now();
+        let mut smem = MemBuffer::try_new(sym.solve_in_place_scratch::<f64>(1, par)).map_err(|e| lin(format!("{e:?}")))?;
+        let ldlt = LdltRef::new(sym, &self.ldlt_values);
+        // Scaled right-hand side, then refinement: x += A⁻¹_reg (b − A x).
+        let bs: Vec<f64> = b.iter().zip(&self.row_scale).map(|(v, s)| v * s).collect();
+        let bnorm = norm(&bs);
+        let mut x = vec![0.0; n];
+        let mut r = bs.clone();
+        let mut last = f64::INFINITY;
+        for _ in 0..20 {
+            let mut d = r.clone();
+            ldlt.solve_in_place_with_conj(
+                faer::Conj::No,
+                faer::ColMut::from_slice_mut(&mut d).as_mat_mut(),
+                par,
+                MemStack::new(&mut smem),
+            );
+            for (xi, di) in x.iter_mut().zip(&d) {
+                *xi += di;
+            }
+            r.copy_from_slice(&bs);
+            for c in 0..n {
+                for k in self.asm.col_ptr[c]..self.asm.col_ptr[c + 1] {
+                    r[self.asm.row_idx[k]] -= a[k] * x[c];
+                }
+            }
+            // Converged to roundoff, or stagnating at a level far below Newton's needs.
+            let rn = norm(&r);
+            if !(rn > 1e-12 * bnorm) || (rn > 0.5 * last && rn <= 1e-9 * bnorm) {
+                self.timings.solve += t2.elapsed();
+                return Ok(x);
+            }
+            last = rn;
+        }
+        Err(lin("LDLT refinement did not converge".into()))
+    }
+
     /// One implicit Euler step: `x` is the initial guess on entry (and `x_old` the previous
     /// state), the solution on success; on failure `x` is left at the guess.
     pub fn solve(
@@ -230,6 +352,10 @@ impl Newton {
         top: f64,
         p: &NewtonParams,
     ) -> Result<StepReport, SolveError> {
+        if let Some(off) = self.asm.dofs.eta {
+            let nv = self.asm.dofs.n_vertices;
+            self.row_scale[off..off + nv].fill(-dt);
+        }
         let guess = x.clone();
         let result = self.iterate(x, x_old, dt, loads, top, p);
         if result.is_err() {

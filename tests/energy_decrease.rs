@@ -1,0 +1,65 @@
+//! Thermodynamic consistency (MODEL.md §4): with fixed loads and boundary data, an implicit
+//! Euler step never increases E − ⟨f, u⟩ (without loads: E itself), for every variant. The
+//! expected behaviour is the dissipation inequality of the model, not a stored number.
+
+use abm_fenicsx::backend::{native::Native, Backend, VertexLoad};
+use abm_fenicsx::config::{Dynamics, Kinematics, Law, Scene, SolventCfg};
+
+fn wiggle(k: usize) -> f64 {
+    ((k as f64 * 78.233).sin() * 43758.5453).fract()
+}
+
+fn run(law: Law, kin: Kinematics, dynamics: Option<Dynamics>, loaded: bool) {
+    let mut s = Scene::default();
+    s.mesh.n = 6;
+    s.material.law = law;
+    s.material.kinematics = kin;
+    s.solvent = dynamics.map(|d| SolventCfg { dynamics: d, mobility: 1.0, ..SolventCfg::default() });
+    s.solver.atol = 1e-12;
+    s.solver.rtol = 1e-12;
+    let mut b = Native::new(&s);
+    if loaded {
+        b.set_loads(&[
+            VertexLoad { i: 2, j: 3, f: [0.0, 0.02] },
+            VertexLoad { i: 2, j: 4, f: [0.0, -0.02] },
+            VertexLoad { i: 4, j: 2, f: [0.03, 0.0] },
+        ]);
+    }
+    // Start away from equilibrium: interior u and c perturbed, boundary data u = 0 met.
+    let mut x = b.save();
+    let asm = b.asm();
+    for k in 0..x.len() {
+        let interior_u = k < asm.dofs.n_u && !asm.is_dirichlet[k];
+        if interior_u {
+            x[k] += 0.01 * wiggle(k);
+        } else if asm.dofs.c.is_some_and(|o| k >= o) {
+            x[k] += 0.004 * wiggle(k);
+        }
+    }
+    let loads = b.loads().to_vec();
+    b.restore(&x).unwrap();
+    let work = |b: &Native| b.state().iter().zip(&loads).map(|(u, f)| u * f).sum::<f64>();
+    let mut last = b.energy() - work(&b);
+    for step in 0..6 {
+        b.step(0.0, 0.05).unwrap();
+        let pi = b.energy() - work(&b);
+        assert!(
+            pi <= last + 1e-13 * last.abs().max(1.0),
+            "{law:?} {kin:?} {dynamics:?} loaded={loaded}: step {step} raised E - <f,u> from {last} to {pi}"
+        );
+        last = pi;
+    }
+}
+
+#[test]
+fn implicit_euler_steps_never_increase_the_energy() {
+    for law in [Law::NeoHooke, Law::Gent] {
+        for kin in [Kinematics::PlaneStress, Kinematics::PlaneStrain] {
+            for dynamics in [None, Some(Dynamics::AllenCahn), Some(Dynamics::CahnHilliard)] {
+                for loaded in [false, true] {
+                    run(law, kin, dynamics, loaded);
+                }
+            }
+        }
+    }
+}
