@@ -1,1 +1,206 @@
-//! Output files (INTERFACE.md, Output directory).
+//! Output files (INTERFACE.md, "Output directory"). Plain data in, no dependency on the FEM.
+//!
+//! Layout made by [`OutputDir`]:
+//! ```text
+//! <dir>/scene.toml           the scene as run, every default filled in
+//! <dir>/timeseries.csv       one row per step (timeseries)
+//! <dir>/trajectory.jsonl     {"step": k, "cells": [[i, j, o], ...]} per line (trajectory)
+//! <dir>/fields.pvd           ParaView collection of fields/step_NNNNNN.vtu (vtu)
+//! <dir>/cells.pvd            ParaView collection of fields/cells_NNNNNN.vtu (vtu)
+//! <dir>/fields/              VTU snapshots
+//! <dir>/plots/*.png          stress_strain.png, orientation.png, final.png (plots)
+//! ```
+//! Every writer flushes (or renames into place) after each record, so the files stay valid if a
+//! run stops early.
+
+pub mod plots;
+pub mod timeseries;
+pub mod trajectory;
+pub mod vtu;
+
+pub use plots::{plot_final, plot_orientation, plot_stress_strain, Series};
+pub use timeseries::{read_timeseries, TimeseriesRow, TimeseriesWriter, TIMESERIES_HEADER};
+pub use trajectory::{read_trajectory, LatticeCell, TrajectoryWriter};
+pub use vtu::{FieldsWriter, Snapshot};
+
+use std::path::{Path, PathBuf};
+
+/// Why writing or reading an output file failed. `Display` is one line.
+#[derive(Debug, thiserror::Error)]
+pub enum IoError {
+    /// An operating-system error on `path`.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A malformed line in a file being read back (`line` is 1-based).
+    #[error("{}:{line}: {reason}", path.display())]
+    Parse {
+        path: PathBuf,
+        line: usize,
+        reason: String,
+    },
+    /// Inconsistent data handed to a writer (e.g. a field of the wrong length).
+    #[error("invalid output data: {0}")]
+    Data(String),
+    /// A plot could not be drawn or encoded.
+    #[error("plot {}: {reason}", path.display())]
+    Plot { path: PathBuf, reason: String },
+    /// The scene could not be written as TOML.
+    #[error(transparent)]
+    Config(#[from] crate::config::ConfigError),
+}
+
+impl IoError {
+    pub(crate) fn io(path: &Path, source: std::io::Error) -> IoError {
+        IoError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
+
+/// Shortest text that parses back to exactly `x` (`NaN`, `inf`, `-inf` for non-finite values):
+/// plain decimal for moderate magnitudes, scientific notation otherwise.
+pub fn fmt_f64(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() || (1e-5..1e16).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// Write `contents` to `path` through a temporary file and a rename, so readers never see a
+/// half-written file.
+pub(crate) fn write_atomically(path: &Path, contents: &[u8]) -> Result<(), IoError> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    std::fs::write(&tmp, contents).map_err(|e| IoError::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| IoError::io(path, e))
+}
+
+/// The output directory of one run and the paths inside it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OutputDir {
+    root: PathBuf,
+}
+
+impl OutputDir {
+    /// Create `root`, `root/fields` and `root/plots` (existing directories are fine).
+    pub fn create(root: impl AsRef<Path>) -> Result<OutputDir, IoError> {
+        let out = OutputDir {
+            root: root.as_ref().to_path_buf(),
+        };
+        for dir in [out.root.clone(), out.fields_dir(), out.plots_dir()] {
+            std::fs::create_dir_all(&dir).map_err(|e| IoError::io(&dir, e))?;
+        }
+        Ok(out)
+    }
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+    /// `root/name`.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.root.join(name)
+    }
+    pub fn fields_dir(&self) -> PathBuf {
+        self.root.join("fields")
+    }
+    pub fn plots_dir(&self) -> PathBuf {
+        self.root.join("plots")
+    }
+    /// `root/plots/name`.
+    pub fn plot_path(&self, name: &str) -> PathBuf {
+        self.plots_dir().join(name)
+    }
+    pub fn scene_path(&self) -> PathBuf {
+        self.path("scene.toml")
+    }
+    pub fn timeseries_path(&self) -> PathBuf {
+        self.path("timeseries.csv")
+    }
+    pub fn trajectory_path(&self) -> PathBuf {
+        self.path("trajectory.jsonl")
+    }
+    /// Write `scene.toml`: the scene as run, every default filled in.
+    pub fn write_scene(&self, scene: &crate::config::Scene) -> Result<(), IoError> {
+        let text = scene.to_toml()?;
+        let header = "# the scene as run by abm-fenicsx, every default filled in\n";
+        write_atomically(&self.scene_path(), format!("{header}{text}").as_bytes())
+    }
+    /// `timeseries.csv`, header written.
+    pub fn timeseries_writer(&self) -> Result<TimeseriesWriter, IoError> {
+        TimeseriesWriter::create(self.timeseries_path())
+    }
+    /// `trajectory.jsonl`.
+    pub fn trajectory_writer(&self) -> Result<TrajectoryWriter, IoError> {
+        TrajectoryWriter::create(self.trajectory_path())
+    }
+    /// VTU snapshots under `fields/`, collections `fields.pvd` and `cells.pvd`.
+    pub fn fields_writer(&self) -> Result<FieldsWriter, IoError> {
+        FieldsWriter::new(&self.root)
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod test_util {
+    use std::path::PathBuf;
+
+    /// A fresh empty directory under the system temp dir.
+    pub fn temp_dir(tag: &str) -> PathBuf {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        static COUNTER: AtomicUsize = AtomicUsize::new(0);
+        let k = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("abm_io_{tag}_{}_{k}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        dir
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fmt_f64_round_trips() {
+        for x in [
+            0.0,
+            -0.0,
+            1.0,
+            0.1 + 0.2,
+            1e-3,
+            1e-300,
+            -2.5e22,
+            1.0 / 3.0,
+            123456.789,
+            5e-6,
+        ] {
+            let s = fmt_f64(x);
+            assert_eq!(s.parse::<f64>().unwrap(), x, "{s}");
+        }
+        assert_eq!(fmt_f64(1e-3), "0.001");
+        assert_eq!(fmt_f64(1e-10), "1e-10");
+        assert_eq!(fmt_f64(f64::NAN), "NaN");
+        assert_eq!(fmt_f64(f64::INFINITY), "inf");
+    }
+
+    #[test]
+    fn output_dir_layout() {
+        let root = test_util::temp_dir("layout").join("run");
+        let out = OutputDir::create(&root).unwrap();
+        assert!(out.fields_dir().is_dir() && out.plots_dir().is_dir());
+        let scene = crate::config::Scene::default();
+        out.write_scene(&scene).unwrap();
+        let text = std::fs::read_to_string(out.scene_path()).unwrap();
+        let back = crate::config::Scene::from_toml_str(&text, "x").unwrap();
+        assert_eq!(back, scene);
+        // idempotent
+        OutputDir::create(&root).unwrap();
+        let _ = std::fs::remove_dir_all(root.parent().unwrap());
+    }
+}
