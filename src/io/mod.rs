@@ -66,7 +66,9 @@ impl IoError {
 /// plain decimal for moderate magnitudes, scientific notation otherwise.
 pub fn fmt_f64(x: f64) -> String {
     let a = x.abs();
-    if x == 0.0 || !x.is_finite() || (1e-5..1e16).contains(&a) {
+    if x == 0.0 {
+        "0".to_string() // also for -0.0
+    } else if !x.is_finite() || (1e-5..1e16).contains(&a) {
         format!("{x}")
     } else {
         format!("{x:e}")
@@ -184,6 +186,7 @@ mod tests {
             assert_eq!(s.parse::<f64>().unwrap(), x, "{s}");
         }
         assert_eq!(fmt_f64(1e-3), "0.001");
+        assert_eq!(fmt_f64(-0.0), "0");
         assert_eq!(fmt_f64(1e-10), "1e-10");
         assert_eq!(fmt_f64(f64::NAN), "NaN");
         assert_eq!(fmt_f64(f64::INFINITY), "inf");
@@ -202,5 +205,96 @@ mod tests {
         // idempotent
         OutputDir::create(&root).unwrap();
         let _ = std::fs::remove_dir_all(root.parent().unwrap());
+    }
+}
+
+#[cfg(test)]
+mod full_scale {
+    use super::*;
+
+    /// A whole output directory at n = 100 with 500 cells (`cargo test -- --ignored`); the
+    /// directory is left in the temp dir for a look.
+    #[test]
+    #[ignore]
+    fn full_scale_output_directory() {
+        let n = 100;
+        let root = test_util::temp_dir("full");
+        let out = OutputDir::create(&root).unwrap();
+        out.write_scene(&crate::config::Scene::default()).unwrap();
+        let tris = vtu::square_triangles(n);
+        let m = n + 1;
+        let h = 1.0 / n as f64;
+        let u: Vec<[f64; 2]> = (0..m * m)
+            .map(|k| {
+                let (x, y) = ((k % m) as f64 * h, (k / m) as f64 * h);
+                [
+                    0.02 * (6.0 * y).sin() * (x - 0.5),
+                    0.01 * (5.0 * x).cos() * y,
+                ]
+            })
+            .collect();
+        let trc: Vec<f64> = (0..m * m)
+            .map(|k| ((k * 7919) % 1000) as f64 * 1e-6)
+            .collect();
+        let mut cells = Vec::new();
+        let mut segs = Vec::new();
+        for c in 0..500usize {
+            let (i, j, o) = (
+                1 + (c * 37) % (n - 1),
+                1 + (c * 91) % (n - 1),
+                (c % 4 + 1) as u8,
+            );
+            let d = match o {
+                1 => [0.0, h],
+                2 => [h, 0.0],
+                3 => [h, h],
+                _ => [h, -h],
+            };
+            let x = [i as f64 * h, j as f64 * h];
+            cells.push((i, j, o));
+            segs.push(([x[0] - d[0], x[1] - d[1]], [x[0] + d[0], x[1] + d[1]]));
+        }
+        let mut ts = out.timeseries_writer().unwrap();
+        let mut tr = out.trajectory_writer().unwrap();
+        let mut fw = out.fields_writer().unwrap();
+        let mut rows = Vec::new();
+        let t0 = std::time::Instant::now();
+        for step in 0..=100 {
+            let row = TimeseriesRow {
+                step,
+                t: step as f64 * 1e-3,
+                vertical: 125 + step,
+                horizontal: 125,
+                diagonal: 250 - step,
+                n_dipole: 480.0 - step as f64 * 0.3,
+                wall_seconds: t0.elapsed().as_secs_f64(),
+                ..TimeseriesRow::default()
+            };
+            ts.write_row(&row).unwrap();
+            rows.push(row);
+            tr.write_step(step, &cells).unwrap();
+            if step % 50 == 0 {
+                let snap = Snapshot {
+                    step,
+                    t: row.t,
+                    n,
+                    triangles: &tris,
+                    u: &u,
+                    c: None,
+                    eta: None,
+                    p: None,
+                    trc: Some(&trc),
+                    segments: &segs,
+                };
+                fw.write(&snap).unwrap();
+                if step == 100 {
+                    let t1 = std::time::Instant::now();
+                    plot_final(out.plot_path("final.png"), &snap, "step 100").unwrap();
+                    eprintln!("final.png in {:?}", t1.elapsed());
+                }
+            }
+        }
+        plot_orientation(out.plot_path("orientation.png"), &rows).unwrap();
+        eprintln!("output in {} ({:?})", root.display(), t0.elapsed());
     }
 }

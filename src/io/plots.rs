@@ -195,6 +195,7 @@ fn panel(
     title: &str,
     ylabel: &str,
     curves: &[(&str, RGBColor, Vec<(f64, f64)>)],
+    integer_counts: bool,
     text: bool,
 ) -> Result<(), IoError> {
     let e = plot_err(path);
@@ -212,6 +213,9 @@ fn panel(
     let mut mesh = chart.configure_mesh();
     if text {
         mesh.x_desc("t").y_desc(ylabel).label_style((FONT, 15));
+        if integer_counts {
+            mesh.y_label_formatter(&|v| format!("{v:.0}"));
+        }
     } else {
         mesh.x_labels(0).y_labels(0);
     }
@@ -262,6 +266,7 @@ fn draw_orientation(path: &Path, rows: &[TimeseriesRow], text: bool) -> Result<(
             ("horizontal", PALETTE[1], series(|r| r.horizontal as f64)),
             ("diagonal", PALETTE[2], series(|r| r.diagonal as f64)),
         ],
+        true,
         text,
     )?;
     panel(
@@ -270,6 +275,7 @@ fn draw_orientation(path: &Path, rows: &[TimeseriesRow], text: bool) -> Result<(
         "effective dipole count",
         "N_dipole",
         &[("N_dipole", PALETTE[3], series(|r| r.n_dipole))],
+        false,
         text,
     )?;
     root.present().map_err(&e)?;
@@ -390,7 +396,15 @@ fn draw_final(path: &Path, snap: &Snapshot, title: &str, text: bool) -> Result<(
                 .x_labels(0)
                 .y_labels(6)
                 .label_style((FONT, 14));
-            m.y_label_formatter(&|v| format!("{v:.3e}"));
+            let span = hi - lo;
+            let fmt = move |v: &f64| {
+                if span >= 1e-2 && v.abs() < 1e4 {
+                    format!("{v:.3}")
+                } else {
+                    format!("{v:.2e}")
+                }
+            };
+            m.y_label_formatter(&fmt);
             m.draw().map_err(&e)?;
         }
     }
