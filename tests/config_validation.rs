@@ -223,7 +223,7 @@ fn round_trip_awkward_floats() {
     s.run.dt = 0.1 + 0.2;
     s.solver.atol = 1e-300;
     s.solver.rtol = 0.0;
-    s.stretch.strain_max = -0.123456789012345678;
+    s.stretch.strain_max = -0.123_456_789_012_345_68;
     s.cells.traction = 1.0 / 3.0;
     s.solvent = Some(SolventCfg {
         mobility: 1e22,

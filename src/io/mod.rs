@@ -20,8 +20,8 @@ pub mod vtu;
 
 pub use plots::{plot_final, plot_orientation, plot_stress_strain, Series};
 pub use timeseries::{read_timeseries, TimeseriesRow, TimeseriesWriter, TIMESERIES_HEADER};
-pub use trajectory::{read_trajectory, LatticeCell, TrajectoryWriter};
-pub use vtu::{FieldsWriter, Snapshot};
+pub use trajectory::{read_trajectory, LatticeCell, TrajectoryRecord, TrajectoryWriter};
+pub use vtu::{lattice_segments, square_triangles, FieldsWriter, Snapshot};
 
 use std::path::{Path, PathBuf};
 

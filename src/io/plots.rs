@@ -59,6 +59,16 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
 }
 
+impl Series {
+    /// (strain, stress) of timeseries rows: a stress–strain curve.
+    pub fn stress_strain(label: impl Into<String>, rows: &[TimeseriesRow]) -> Series {
+        Series {
+            label: label.into(),
+            points: rows.iter().map(|r| (r.strain, r.stress)).collect(),
+        }
+    }
+}
+
 fn plot_err<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> IoError + '_ {
     move |e| IoError::Plot {
         path: path.to_path_buf(),
@@ -189,12 +199,15 @@ pub fn plot_orientation(path: impl AsRef<Path>, rows: &[TimeseriesRow]) -> Resul
     draw_orientation(path, rows, font_available())
 }
 
+/// (legend label, colour, points) of one curve in a panel.
+type PanelCurve<'a> = (&'a str, RGBColor, Vec<(f64, f64)>);
+
 fn panel(
     area: &DrawingArea<BitMapBackend, Shift>,
     path: &Path,
     title: &str,
     ylabel: &str,
-    curves: &[(&str, RGBColor, Vec<(f64, f64)>)],
+    curves: &[PanelCurve],
     integer_counts: bool,
     text: bool,
 ) -> Result<(), IoError> {
@@ -443,6 +456,7 @@ mod tests {
             .collect()
     }
 
+    #[allow(clippy::type_complexity)]
     fn sheet(
         n: usize,
     ) -> (

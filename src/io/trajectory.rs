@@ -11,6 +11,9 @@ use std::path::{Path, PathBuf};
 /// A cell on the lattice: (i, j, orientation code 1–4).
 pub type LatticeCell = (usize, usize, u8);
 
+/// One recorded step: (step, cells in list order).
+pub type TrajectoryRecord = (usize, Vec<LatticeCell>);
+
 /// The JSON line for one step (without the newline), spaced like Python's `json.dumps`.
 pub fn trajectory_line(step: usize, cells: &[LatticeCell]) -> String {
     let mut s = String::with_capacity(24 + 16 * cells.len());
@@ -81,9 +84,7 @@ impl TrajectoryWriter {
 }
 
 /// Read a whole trajectory: (step, cells) per non-empty line, in file order.
-pub fn read_trajectory(
-    path: impl AsRef<Path>,
-) -> Result<Vec<(usize, Vec<(usize, usize, u8)>)>, IoError> {
+pub fn read_trajectory(path: impl AsRef<Path>) -> Result<Vec<TrajectoryRecord>, IoError> {
     let path = path.as_ref();
     let file = File::open(path).map_err(|e| IoError::io(path, e))?;
     let mut out = Vec::new();

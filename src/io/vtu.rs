@@ -129,6 +129,27 @@ pub fn square_triangles(n: usize) -> Vec<[usize; 3]> {
     t
 }
 
+/// The segments (x̂ − d, x̂ + d) of lattice cells (i, j, o) on an n-square mesh, h = 1/n
+/// (MODEL.md §5): 1 d = (0, h), 2 d = (h, 0), 3 d = (h, h), 4 d = (h, −h).
+/// Codes outside 1–4 are drawn as points (d = 0).
+pub fn lattice_segments(n: usize, cells: &[super::LatticeCell]) -> Vec<([f64; 2], [f64; 2])> {
+    let h = 1.0 / n.max(1) as f64;
+    cells
+        .iter()
+        .map(|&(i, j, o)| {
+            let x = [i as f64 * h, j as f64 * h];
+            let d = match o {
+                1 => [0.0, h],
+                2 => [h, 0.0],
+                3 => [h, h],
+                4 => [h, -h],
+                _ => [0.0, 0.0],
+            };
+            ([x[0] - d[0], x[1] - d[1]], [x[0] + d[0], x[1] + d[1]])
+        })
+        .collect()
+}
+
 /// Orientation code of a segment from its direction (1 vertical, 2 horizontal, 3 diagonal,
 /// 4 anti-diagonal).
 pub fn segment_orientation(a: [f64; 2], b: [f64; 2]) -> u8 {
@@ -180,6 +201,7 @@ fn ints<T: ToString>(v: impl IntoIterator<Item = T>) -> Vec<String> {
     v.into_iter().map(|x| x.to_string()).collect()
 }
 
+#[allow(clippy::too_many_arguments)]
 fn vtu_document(
     t: f64,
     step: usize,
@@ -508,6 +530,20 @@ mod tests {
         assert!(cpvd.contains("fields/cells_000009.vtu"));
         assert!(dir.join("fields/cells_000000.vtu").is_file());
         let _ = std::fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn lattice_segments_follow_the_orientation_codes() {
+        let cells = [(5, 5, 1), (5, 5, 2), (5, 5, 3), (5, 5, 4)];
+        let s = lattice_segments(10, &cells);
+        let close = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() + (a[1] - b[1]).abs() < 1e-15;
+        assert!(close(s[0].0, [0.5, 0.4]) && close(s[0].1, [0.5, 0.6]));
+        assert!(close(s[1].0, [0.4, 0.5]) && close(s[1].1, [0.6, 0.5]));
+        assert!(close(s[2].0, [0.4, 0.4]) && close(s[2].1, [0.6, 0.6]));
+        assert!(close(s[3].0, [0.4, 0.6]) && close(s[3].1, [0.6, 0.4]));
+        for (k, (a, b)) in s.iter().enumerate() {
+            assert_eq!(segment_orientation(*a, *b) as usize, k + 1);
+        }
     }
 
     #[test]
