@@ -385,8 +385,9 @@ class Hydrogel:
         if self.variant.hydrogel:
             bad = (phi <= 0) | (phi >= 1) | (jbar <= 0) | ~np.isfinite(phi)
             if np.any(bad):
-                dist = np.where(bad, np.maximum(np.abs(phi - 0.5), np.inf * (jbar <= 0)), -1)
-                c, p = np.unravel_index(np.argmax(np.nan_to_num(dist, nan=np.inf)), dist.shape)
+                score = np.where(bad, np.nan_to_num(np.abs(phi - 0.5), nan=np.inf), -1.0)
+                score[jbar <= 0] = np.inf
+                c, p = np.unravel_index(np.argmax(score), score.shape)
                 raise PhiOutOfRange(float(phi[c, p]), *self._location(c, p))
         if self.variant.law == "gent":
             bad = ~(trc < self.jm)
