@@ -200,8 +200,8 @@ def test_reference_gent_plane_stress_elastic_full():
         h.step(len(ref) * 0.01, 0.01)
 
 
-@pytest.mark.slow
 def test_reference_gent_plane_stress_allen_cahn_first_10_steps():
+    """/work/shared/reference/stretch_gent_plane_stress_ac_c1, n = 100, rows 1–10 (~30 s)."""
     ref = read_csv("stretch_gent_plane_stress_ac_c1")
     h = Hydrogel(100, "gent", "plane-stress", 1.0, 2.0, dict(SOLVENT, dynamics="allen-cahn"),
                  atol=1e-6, rtol=1e-9, max_iterations=10)
