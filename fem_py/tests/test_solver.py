@@ -207,3 +207,16 @@ def test_reference_gent_plane_stress_allen_cahn_first_10_steps():
                  atol=1e-6, rtol=1e-9, max_iterations=10)
     rows = run_stretch(h, 10, dt=0.01, strain_max=1.0, ramp_time=1.0)
     _compare(rows, ref, 1e-5)
+
+
+@pytest.mark.slow
+def test_reference_gent_plane_stress_allen_cahn_full():
+    """All 92 rows; the next step fails here (PhiOutOfRange in a Newton iterate) as the
+    published code's Newton failed there."""
+    ref = read_csv("stretch_gent_plane_stress_ac_c1")
+    h = Hydrogel(100, "gent", "plane-stress", 1.0, 2.0, dict(SOLVENT, dynamics="allen-cahn"),
+                 atol=1e-6, rtol=1e-9, max_iterations=10)
+    rows = run_stretch(h, len(ref), dt=0.01, strain_max=1.0, ramp_time=1.0)
+    _compare(rows, ref, 1e-5)
+    with pytest.raises(SolveError):
+        h.step(len(ref) * 0.01, 0.01)
