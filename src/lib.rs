@@ -10,5 +10,6 @@ pub mod abm;
 pub mod backend;
 pub mod config;
 pub mod coupling;
+pub mod crosscheck;
 pub mod fem;
 pub mod io;

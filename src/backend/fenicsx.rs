@@ -1,1 +1,1 @@
-//! dolfinx backend through PyO3.
+//! dolfinx backend through PyO3 (to be filled in).

@@ -8,4 +8,5 @@ pub mod element;
 pub mod material;
 pub mod mesh;
 pub mod newton;
+pub mod observables;
 pub mod quadrature;
