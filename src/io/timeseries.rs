@@ -34,7 +34,7 @@ pub struct TimeseriesRow {
     pub stress: f64,
     /// Newton iterations spent in this step (all solves).
     pub newton_iterations: usize,
-    /// Wall-clock seconds since the start of the run.
+    /// Wall-clock seconds spent on this step.
     pub wall_seconds: f64,
 }
 

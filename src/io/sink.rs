@@ -1,0 +1,131 @@
+//! The run's output directory as a [`StepSink`] (INTERFACE.md, "Output directory"): every row
+//! goes to `timeseries.csv` (with N_dipole, MODEL.md §8) and, every `trajectory_every` steps, to
+//! `trajectory.jsonl`; VTU snapshots every `fields_every` steps and at the first and last rows;
+//! the plots when the run ends, also when it ends in an error (then on the last good state).
+
+use super::plots::{plot_final, plot_orientation, plot_stress_strain, Series};
+use super::vtu::{lattice_segments, FieldsWriter, Snapshot};
+use super::{IoError, OutputDir, TimeseriesRow, TimeseriesWriter, TrajectoryWriter};
+use crate::backend::Backend;
+use crate::config::Scene;
+use crate::coupling::{CouplingError, StepRecord, StepSink};
+use crate::fem::mesh::Mesh;
+use crate::fem::observables::DipoleCounter;
+
+pub struct OutputSink {
+    pub dir: OutputDir,
+    scene: Scene,
+    triangles: Vec<[usize; 3]>,
+    timeseries: TimeseriesWriter,
+    trajectory: Option<TrajectoryWriter>,
+    fields: FieldsWriter,
+    dipoles: Option<DipoleCounter>,
+    pub rows: Vec<TimeseriesRow>,
+    /// The last row's state and cells (for the last snapshot and the final picture).
+    last_state: Option<(usize, f64, Vec<f64>, Vec<(usize, usize, u8)>)>,
+    last_snapshot: Option<usize>,
+}
+
+fn out(e: IoError) -> CouplingError {
+    CouplingError::Output(e.to_string())
+}
+
+impl OutputSink {
+    /// Creates the directory layout and writes `scene.toml` (the scene as run).
+    pub fn create(scene: &Scene) -> Result<OutputSink, IoError> {
+        let dir = OutputDir::create(&scene.output_dir)?;
+        dir.write_scene(scene)?;
+        let has_cells = scene.cells.count > 0;
+        Ok(OutputSink {
+            timeseries: dir.timeseries_writer()?,
+            trajectory: if has_cells { Some(dir.trajectory_writer()?) } else { None },
+            fields: dir.fields_writer()?,
+            dipoles: if has_cells { DipoleCounter::new(scene.mesh.n, scene.cells.traction) } else { None },
+            triangles: Mesh::unit_square(scene.mesh.n).triangles,
+            scene: scene.clone(),
+            dir,
+            rows: Vec::new(),
+            last_state: None,
+            last_snapshot: None,
+        })
+    }
+
+    fn snapshot(&mut self, step: usize, t: f64, cells: &[(usize, usize, u8)], backend: &dyn Backend, final_plot: bool) -> Result<(), IoError> {
+        let f = backend.vertex_fields();
+        let segments = lattice_segments(self.scene.mesh.n, cells);
+        let snap = Snapshot {
+            step,
+            t,
+            n: self.scene.mesh.n,
+            triangles: &self.triangles,
+            u: &f.u,
+            c: f.c.as_deref(),
+            eta: f.eta.as_deref(),
+            p: f.p.as_deref(),
+            trc: Some(&f.trc),
+            segments: &segments,
+        };
+        if self.last_snapshot != Some(step) {
+            self.fields.write(&snap)?;
+            self.last_snapshot = Some(step);
+        }
+        if final_plot && !cells.is_empty() {
+            let title = format!("{}: step {step}, t = {t}", self.scene.name);
+            plot_final(self.dir.plot_path("final.png"), &snap, &title)?;
+        }
+        Ok(())
+    }
+
+    /// Last snapshot and plots. `backend` is restored to the last recorded state if it moved on.
+    pub fn finish(&mut self, backend: &mut dyn Backend) -> Result<(), IoError> {
+        if let Some((step, t, state, cells)) = self.last_state.take() {
+            backend.restore(&state).map_err(|e| IoError::Data(e.to_string()))?;
+            self.snapshot(step, t, &cells, backend, true)?;
+        }
+        if self.scene.cells.count == 0 {
+            let curve = Series::stress_strain(self.scene.name.clone(), &self.rows);
+            plot_stress_strain(self.dir.plot_path("stress_strain.png"), &[curve])?;
+        } else {
+            plot_orientation(self.dir.plot_path("orientation.png"), &self.rows)?;
+        }
+        Ok(())
+    }
+}
+
+impl StepSink for OutputSink {
+    fn record(&mut self, rec: &StepRecord, backend: &dyn Backend) -> Result<(), CouplingError> {
+        let n = self.scene.mesh.n;
+        let n_dipole = match &self.dipoles {
+            Some(d) => d.count(&crate::abm::point_loads(&rec.cells, n, self.scene.cells.traction)),
+            None => 0.0,
+        };
+        let row = TimeseriesRow {
+            step: rec.step,
+            t: rec.t,
+            strain: rec.strain,
+            vertical: rec.counts.vertical,
+            horizontal: rec.counts.horizontal,
+            diagonal: rec.counts.diagonal,
+            n_dipole,
+            moved: rec.moved,
+            reverted: rec.reverted,
+            energy: rec.energy,
+            stress: rec.stress,
+            newton_iterations: rec.newton_iterations,
+            wall_seconds: rec.wall_seconds,
+        };
+        self.timeseries.write_row(&row).map_err(out)?;
+        self.rows.push(row);
+        let cells: Vec<(usize, usize, u8)> = rec.cells.iter().map(|c| c.to_triple()).collect();
+        if let Some(tw) = self.trajectory.as_mut() {
+            if rec.step % self.scene.output.trajectory_every == 0 || rec.step == self.scene.run.steps {
+                tw.write_step(rec.step, &cells).map_err(out)?;
+            }
+        }
+        if rec.step == 0 || rec.step % self.scene.output.fields_every == 0 {
+            self.snapshot(rec.step, rec.t, &cells, backend, false).map_err(out)?;
+        }
+        self.last_state = Some((rec.step, rec.t, backend.save(), cells));
+        Ok(())
+    }
+}
