@@ -51,6 +51,17 @@ pub struct Timings {
     pub iterations: usize,
 }
 
+/// Median seconds per phase of one Newton iteration ([`Newton::phase_medians`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhaseMedians {
+    pub residual: f64,
+    pub assembly: f64,
+    pub factorization: f64,
+    pub solve: f64,
+    pub iteration: f64,
+    pub kind: Factorization,
+}
+
 /// The Newton solver of one mesh and material: the assembler, the fixed pattern, the symbolic
 /// factorization and work arrays.
 pub struct Newton {
@@ -339,6 +350,57 @@ impl Newton {
             last = rn;
         }
         Err(lin("LDLT refinement did not converge".into()))
+    }
+
+    /// Median wall time of each phase of one Newton iteration at state `x` over `reps`
+    /// repetitions (for `cargo bench`): residual assembly, residual + Jacobian assembly, numeric
+    /// factorization, triangular solves, and the whole iteration (assembly + factorization +
+    /// solve + the residual of the update).
+    pub fn phase_medians(
+        &mut self,
+        x: &[f64],
+        x_old: &[f64],
+        dt: f64,
+        loads: &[f64],
+        top: f64,
+        reps: usize,
+    ) -> Result<PhaseMedians, SolveError> {
+        if let Some(off) = self.asm.dofs.eta {
+            let nv = self.asm.dofs.n_vertices;
+            self.row_scale[off..off + nv].fill(-dt);
+        }
+        let median = |mut v: Vec<f64>| {
+            v.sort_by(|a, b| a.total_cmp(b));
+            v[v.len() / 2]
+        };
+        let (mut res, mut jac, mut fac, mut sol, mut whole) = (vec![], vec![], vec![], vec![], vec![]);
+        for _ in 0..reps.max(1) {
+            let inp = EvalInput { x, x_old, dt };
+            let t = Instant::now();
+            self.residual(&inp, loads, top, false)?;
+            res.push(t.elapsed().as_secs_f64());
+            let t = Instant::now();
+            self.residual(&inp, loads, top, true)?;
+            jac.push(t.elapsed().as_secs_f64());
+            let before = self.timings;
+            let t = Instant::now();
+            let delta = self.linear_solve()?;
+            let lin = t.elapsed().as_secs_f64();
+            fac.push((self.timings.factorization - before.factorization).as_secs_f64());
+            sol.push((self.timings.solve - before.solve).as_secs_f64());
+            let x1: Vec<f64> = x.iter().zip(&delta).map(|(a, b)| a + b).collect();
+            let t = Instant::now();
+            self.residual(&EvalInput { x: &x1, x_old, dt }, loads, top, false)?;
+            whole.push(jac.last().copied().unwrap_or(0.0) + lin + t.elapsed().as_secs_f64());
+        }
+        Ok(PhaseMedians {
+            residual: median(res),
+            assembly: median(jac),
+            factorization: median(fac),
+            solve: median(sol),
+            iteration: median(whole),
+            kind: self.kind,
+        })
     }
 
     /// One implicit Euler step: `x` is the initial guess on entry (and `x_old` the previous

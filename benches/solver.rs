@@ -1,0 +1,82 @@
+//! `cargo bench --bench solver [-- --quick]`: median wall time of the phases of one Newton
+//! iteration at n = 100 (residual, residual + Jacobian assembly, numeric factorization,
+//! triangular solves, whole iteration) for an elastic plane-stress, an elastic plane-strain and
+//! a hydrogel Allen–Cahn scene, side by side in one run, and the whole 100-step Gent stretching
+//! curve of `../shared/reference/stretch_gent_plane_stress_elastic`. Figures: docs/performance.md.
+
+use abm_fenicsx::backend::{native::Native, Backend, VertexLoad};
+use abm_fenicsx::config::{Dynamics, Kinematics, Law, Scene, SolventCfg};
+use abm_fenicsx::coupling::{run, VecSink};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+fn scene(kin: Kinematics, solvent: Option<Dynamics>) -> Scene {
+    let mut s = Scene::default();
+    s.mesh.n = 100;
+    s.material.law = Law::Gent;
+    s.material.kinematics = kin;
+    s.solvent = solvent.map(|d| SolventCfg { dynamics: d, ..SolventCfg::default() });
+    s.solver.atol = 1e-6;
+    s.solver.rtol = 1e-9;
+    s
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let reps = if quick { 3 } else { 7 };
+    println!("n = 100, {reps} repetitions, median seconds");
+    println!("{:<28} {:>6} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}", "scene", "solver", "residual", "assembly", "factor", "solve", "iteration", "dofs");
+    let mut rows = Vec::new();
+    for (label, kin, dyn_) in [
+        ("elastic Gent plane stress", Kinematics::PlaneStress, None),
+        ("elastic Gent plane strain", Kinematics::PlaneStrain, None),
+        ("hydrogel Gent AC (stress)", Kinematics::PlaneStress, Some(Dynamics::AllenCahn)),
+    ] {
+        let s = scene(kin, dyn_);
+        let mut b = Native::new(&s);
+        // A stretched, loaded state: a few dipoles and the predictor of a 0.05 strain step.
+        b.set_loads(&[
+            VertexLoad { i: 49, j: 50, f: [1e-3, 0.0] },
+            VertexLoad { i: 51, j: 50, f: [-1e-3, 0.0] },
+        ]);
+        b.add_predictor(0.05);
+        let x = b.save();
+        let loads = b.loads().to_vec();
+        let ndof = x.len();
+        let m = b.newton.phase_medians(&x, &x, 1e-3, &loads, 0.05, reps).expect("phases");
+        println!(
+            "{label:<28} {:>6} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9}",
+            format!("{:?}", m.kind),
+            m.residual,
+            m.assembly,
+            m.factorization,
+            m.solve,
+            m.iteration,
+            ndof
+        );
+        rows.push((label, m.iteration));
+    }
+    let base = rows[0].1;
+    for (label, t) in &rows {
+        println!("ratio iteration {label} / elastic plane stress: {:.2}", t / base);
+    }
+    if !quick {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/reference/stretch_gent_plane_stress_elastic/scene.toml");
+        match Scene::load(path) {
+            Ok(s) => {
+                let mut b = Native::new(&s);
+                let mut sink = VecSink::default();
+                let t = Instant::now();
+                let r = run(&s, &mut b, &mut sink, &AtomicBool::new(false));
+                let its: usize = sink.rows.iter().map(|r| r.newton_iterations).sum();
+                println!(
+                    "whole Gent stretching curve (100 load steps, n = 100): {:.1} s, {} rows, {its} Newton iterations, ended: {}",
+                    t.elapsed().as_secs_f64(),
+                    sink.rows.len() - 1,
+                    match r { Ok(_) => "all steps".to_string(), Err(e) => e.to_string() }
+                );
+            }
+            Err(e) => println!("stretching curve skipped: {e}"),
+        }
+    }
+}
