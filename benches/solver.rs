@@ -15,7 +15,10 @@ fn scene(kin: Kinematics, solvent: Option<Dynamics>) -> Scene {
     s.mesh.n = 100;
     s.material.law = Law::Gent;
     s.material.kinematics = kin;
-    s.solvent = solvent.map(|d| SolventCfg { dynamics: d, ..SolventCfg::default() });
+    s.solvent = solvent.map(|d| SolventCfg {
+        dynamics: d,
+        ..SolventCfg::default()
+    });
     s.solver.atol = 1e-6;
     s.solver.rtol = 1e-9;
     s
@@ -25,25 +28,43 @@ fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let reps = if quick { 3 } else { 7 };
     println!("n = 100, {reps} repetitions, median seconds");
-    println!("{:<28} {:>6} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}", "scene", "solver", "residual", "assembly", "factor", "solve", "iteration", "dofs");
+    println!(
+        "{:<28} {:>6} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "scene", "solver", "residual", "assembly", "factor", "solve", "iteration", "dofs"
+    );
     let mut rows = Vec::new();
     for (label, kin, dyn_) in [
         ("elastic Gent plane stress", Kinematics::PlaneStress, None),
         ("elastic Gent plane strain", Kinematics::PlaneStrain, None),
-        ("hydrogel Gent AC (stress)", Kinematics::PlaneStress, Some(Dynamics::AllenCahn)),
+        (
+            "hydrogel Gent AC (stress)",
+            Kinematics::PlaneStress,
+            Some(Dynamics::AllenCahn),
+        ),
     ] {
         let s = scene(kin, dyn_);
         let mut b = Native::new(&s);
         // A stretched, loaded state: a few dipoles and the predictor of a 0.05 strain step.
         b.set_loads(&[
-            VertexLoad { i: 49, j: 50, f: [1e-3, 0.0] },
-            VertexLoad { i: 51, j: 50, f: [-1e-3, 0.0] },
+            VertexLoad {
+                i: 49,
+                j: 50,
+                f: [1e-3, 0.0],
+            },
+            VertexLoad {
+                i: 51,
+                j: 50,
+                f: [-1e-3, 0.0],
+            },
         ]);
         b.add_predictor(0.05);
         let x = b.save();
         let loads = b.loads().to_vec();
         let ndof = x.len();
-        let m = b.newton.phase_medians(&x, &x, 1e-3, &loads, 0.05, reps).expect("phases");
+        let m = b
+            .newton
+            .phase_medians(&x, &x, 1e-3, &loads, 0.05, reps)
+            .expect("phases");
         println!(
             "{label:<28} {:>6} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9}",
             format!("{:?}", m.kind),
@@ -58,10 +79,16 @@ fn main() {
     }
     let base = rows[0].1;
     for (label, t) in &rows {
-        println!("ratio iteration {label} / elastic plane stress: {:.2}", t / base);
+        println!(
+            "ratio iteration {label} / elastic plane stress: {:.2}",
+            t / base
+        );
     }
     if !quick {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/reference/stretch_gent_plane_stress_elastic/scene.toml");
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../shared/reference/stretch_gent_plane_stress_elastic/scene.toml"
+        );
         match Scene::load(path) {
             Ok(s) => {
                 let mut b = Native::new(&s);

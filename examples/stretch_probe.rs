@@ -32,5 +32,11 @@ fn main() {
             b.add_predictor(dt);
         }
     }
-    println!("{:?} {:?} nnz={} ndof={}", b.newton.timings, b.newton.kind, b.newton.asm.nnz(), b.newton.asm.dofs.ndof);
+    println!(
+        "{:?} {:?} nnz={} ndof={}",
+        b.newton.timings,
+        b.newton.kind,
+        b.newton.asm.nnz(),
+        b.newton.asm.dofs.ndof
+    );
 }

@@ -13,7 +13,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 #[derive(Parser)]
-#[command(name = "abm-fenicsx", version, about = "Cells migrating on a nonlinear hydrogel sheet: agent-based model + finite elements")]
+#[command(
+    name = "abm-fenicsx",
+    version,
+    about = "Cells migrating on a nonlinear hydrogel sheet: agent-based model + finite elements"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -59,7 +63,12 @@ enum Command {
     },
 }
 
-fn load(path: &PathBuf, output: Option<PathBuf>, backend: Option<BackendArg>, steps: Option<usize>) -> Result<Scene> {
+fn load(
+    path: &PathBuf,
+    output: Option<PathBuf>,
+    backend: Option<BackendArg>,
+    steps: Option<usize>,
+) -> Result<Scene> {
     let mut scene = Scene::load(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     if let Some(o) = output {
         scene.output_dir = o;
@@ -73,7 +82,9 @@ fn load(path: &PathBuf, output: Option<PathBuf>, backend: Option<BackendArg>, st
     if let Some(s) = steps {
         scene.run.steps = s;
     }
-    scene.validate().map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    scene
+        .validate()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     Ok(scene)
 }
 
@@ -82,10 +93,13 @@ fn make_backend(scene: &Scene) -> Result<Box<dyn Backend>> {
         BackendKind::Native => Ok(Box::new(Native::new(scene))),
         #[cfg(feature = "fenicsx")]
         BackendKind::Fenicsx => Ok(Box::new(
-            abm_fenicsx::backend::fenicsx::Fenicsx::new(scene).map_err(|e| anyhow::anyhow!("{e}"))?,
+            abm_fenicsx::backend::fenicsx::Fenicsx::new(scene)
+                .map_err(|e| anyhow::anyhow!("{e}"))?,
         )),
         #[cfg(not(feature = "fenicsx"))]
-        BackendKind::Fenicsx => bail!("this build has no fenicsx backend (rebuild with the default feature `fenicsx`)"),
+        BackendKind::Fenicsx => {
+            bail!("this build has no fenicsx backend (rebuild with the default feature `fenicsx`)")
+        }
     }
 }
 
@@ -115,9 +129,15 @@ impl StepSink for Progress<'_> {
             self.bar.inc(1);
         }
         if self.proposed > 0 {
-            self.bar.set_message(format!("kept {:.1}% of moves", 100.0 * self.moved as f64 / self.proposed as f64));
+            self.bar.set_message(format!(
+                "kept {:.1}% of moves",
+                100.0 * self.moved as f64 / self.proposed as f64
+            ));
         } else {
-            self.bar.set_message(format!("strain {:.4}, stress {:.5}", rec.strain, rec.stress));
+            self.bar.set_message(format!(
+                "strain {:.4}, stress {:.5}",
+                rec.strain, rec.stress
+            ));
         }
         Ok(())
     }
@@ -138,7 +158,12 @@ fn run(scene: Scene, quiet: bool) -> Result<()> {
     };
     let stop = stop_flag();
     let result = {
-        let mut progress = Progress { inner: &mut sink, bar: bar.clone(), proposed: 0, moved: 0 };
+        let mut progress = Progress {
+            inner: &mut sink,
+            bar: bar.clone(),
+            proposed: 0,
+            moved: 0,
+        };
         coupling::run(&scene, backend.as_mut(), &mut progress, &stop)
     };
     bar.finish_and_clear();
@@ -156,7 +181,11 @@ fn run(scene: Scene, quiet: bool) -> Result<()> {
                 "{}: {} steps{} in {:.1} s ({} Newton iterations{kept}); output in {dir}",
                 scene.name,
                 s.steps,
-                if s.stopped { " (stopped by Ctrl-C)" } else { "" },
+                if s.stopped {
+                    " (stopped by Ctrl-C)"
+                } else {
+                    ""
+                },
                 s.wall_seconds,
                 s.newton_iterations
             );
@@ -172,24 +201,37 @@ fn run(scene: Scene, quiet: bool) -> Result<()> {
 }
 
 fn replay(scene: Scene, trajectory: PathBuf) -> Result<()> {
-    let records = abm_fenicsx::io::read_trajectory(&trajectory).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let records =
+        abm_fenicsx::io::read_trajectory(&trajectory).map_err(|e| anyhow::anyhow!("{e}"))?;
     let recorded: Vec<Vec<(usize, usize, u8)>> = records.into_iter().map(|(_, c)| c).collect();
     let vertex_u = trajectory.with_file_name("vertex_u.csv");
     let reference_u = if vertex_u.exists() {
-        Some(abm_fenicsx::io::read_vertex_u(&vertex_u, scene.mesh.n).map_err(|e| anyhow::anyhow!("{e}"))?)
+        Some(
+            abm_fenicsx::io::read_vertex_u(&vertex_u, scene.mesh.n)
+                .map_err(|e| anyhow::anyhow!("{e}"))?,
+        )
     } else {
         None
     };
     let mut backend = make_backend(&scene)?;
     let stop = stop_flag();
-    let report = coupling::replay(&scene, backend.as_mut(), &recorded, reference_u.as_ref(), &stop)
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let report = coupling::replay(
+        &scene,
+        backend.as_mut(),
+        &recorded,
+        reference_u.as_ref(),
+        &stop,
+    )
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
     std::fs::create_dir_all(&scene.output_dir)
         .with_context(|| format!("creating {}", scene.output_dir.display()))?;
     let mut csv = String::from("step,decisions,agree,differ,ties,max_du\n");
     for s in &report.steps {
         let du = s.max_du.map(|v| format!("{v:e}")).unwrap_or_default();
-        csv.push_str(&format!("{},{},{},{},{},{du}\n", s.step, s.decisions, s.agree, s.differ, s.ties));
+        csv.push_str(&format!(
+            "{},{},{},{},{},{du}\n",
+            s.step, s.decisions, s.agree, s.differ, s.ties
+        ));
     }
     let path = scene.output_dir.join("replay.csv");
     std::fs::write(&path, csv).with_context(|| format!("writing {}", path.display()))?;
@@ -200,18 +242,44 @@ fn replay(scene: Scene, trajectory: PathBuf) -> Result<()> {
     Ok(())
 }
 
-fn main() -> Result<()> {
+/// Errors end in one line on stderr (no backtrace) and a non-zero exit code.
+fn main() -> std::process::ExitCode {
+    match real_main() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", format!("{e:#}").replace('\n', " "));
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn real_main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scene, output, backend, steps, quiet } => run(load(&scene, output, backend, steps)?, quiet),
-        Command::Replay { scene, trajectory, backend, output } => {
+        Command::Run {
+            scene,
+            output,
+            backend,
+            steps,
+            quiet,
+        } => run(load(&scene, output, backend, steps)?, quiet),
+        Command::Replay {
+            scene,
+            trajectory,
+            backend,
+            output,
+        } => {
             let mut s = load(&scene, output.clone(), backend, None)?;
             if output.is_none() {
                 s.output_dir = s.output_dir.join("replay");
             }
             replay(s, trajectory)
         }
-        Command::Crosscheck { scene, steps, output } => {
+        Command::Crosscheck {
+            scene,
+            steps,
+            output,
+        } => {
             let s = load(&scene, None, None, steps)?;
             let report = abm_fenicsx::crosscheck::crosscheck(&s, s.run.steps, output.as_deref())
                 .map_err(|e| anyhow::anyhow!("{e}"))?;

@@ -14,15 +14,31 @@ fn run(law: Law, kin: Kinematics, dynamics: Option<Dynamics>, loaded: bool) {
     s.mesh.n = 6;
     s.material.law = law;
     s.material.kinematics = kin;
-    s.solvent = dynamics.map(|d| SolventCfg { dynamics: d, mobility: 1.0, ..SolventCfg::default() });
+    s.solvent = dynamics.map(|d| SolventCfg {
+        dynamics: d,
+        mobility: 1.0,
+        ..SolventCfg::default()
+    });
     s.solver.atol = 1e-12;
     s.solver.rtol = 1e-12;
     let mut b = Native::new(&s);
     if loaded {
         b.set_loads(&[
-            VertexLoad { i: 2, j: 3, f: [0.0, 0.02] },
-            VertexLoad { i: 2, j: 4, f: [0.0, -0.02] },
-            VertexLoad { i: 4, j: 2, f: [0.03, 0.0] },
+            VertexLoad {
+                i: 2,
+                j: 3,
+                f: [0.0, 0.02],
+            },
+            VertexLoad {
+                i: 2,
+                j: 4,
+                f: [0.0, -0.02],
+            },
+            VertexLoad {
+                i: 4,
+                j: 2,
+                f: [0.03, 0.0],
+            },
         ]);
     }
     // Start away from equilibrium: interior u and c perturbed, boundary data u = 0 met.
@@ -38,7 +54,13 @@ fn run(law: Law, kin: Kinematics, dynamics: Option<Dynamics>, loaded: bool) {
     }
     let loads = b.loads().to_vec();
     b.restore(&x).unwrap();
-    let work = |b: &Native| b.state().iter().zip(&loads).map(|(u, f)| u * f).sum::<f64>();
+    let work = |b: &Native| {
+        b.state()
+            .iter()
+            .zip(&loads)
+            .map(|(u, f)| u * f)
+            .sum::<f64>()
+    };
     let mut last = b.energy() - work(&b);
     for step in 0..6 {
         b.step(0.0, 0.05).unwrap();
@@ -55,7 +77,11 @@ fn run(law: Law, kin: Kinematics, dynamics: Option<Dynamics>, loaded: bool) {
 fn implicit_euler_steps_never_increase_the_energy() {
     for law in [Law::NeoHooke, Law::Gent] {
         for kin in [Kinematics::PlaneStress, Kinematics::PlaneStrain] {
-            for dynamics in [None, Some(Dynamics::AllenCahn), Some(Dynamics::CahnHilliard)] {
+            for dynamics in [
+                None,
+                Some(Dynamics::AllenCahn),
+                Some(Dynamics::CahnHilliard),
+            ] {
                 for loaded in [false, true] {
                     run(law, kin, dynamics, loaded);
                 }

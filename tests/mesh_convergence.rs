@@ -46,5 +46,8 @@ fn engineering_stress_converges_under_refinement() {
     );
     assert!(d2 < d1, "no convergence: {s:?}");
     assert!(order > 1.0, "observed order {order} below 1: {s:?}");
-    assert!(richardson / s[2].abs() < 1e-2, "n = 100 error estimate {richardson} too large");
+    assert!(
+        richardson / s[2].abs() < 1e-2,
+        "n = 100 error estimate {richardson} too large"
+    );
 }

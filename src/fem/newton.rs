@@ -17,9 +17,9 @@
 use super::assembly::{Assembler, EvalInput, Located};
 use super::material::PointError;
 use crate::backend::{SolveError, StepReport};
-use faer::linalg::solvers::Solve;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LdltRef, SymbolicCholesky};
 use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
@@ -251,7 +251,10 @@ impl Newton {
                 let s = SymbolicLu::try_new(self.pattern()).map_err(|e| lin(format!("{e:?}")))?;
                 self.sym_lu = Some(s);
             }
-            let sym = self.sym_lu.clone().ok_or_else(|| lin("no symbolic factorization".into()))?;
+            let sym = self
+                .sym_lu
+                .clone()
+                .ok_or_else(|| lin("no symbolic factorization".into()))?;
             let mat = SparseColMatRef::new(self.pattern(), &self.vals);
             let lu = Lu::try_new_with_symbolic(sym, mat).map_err(|e| lin(format!("LU: {e:?}")))?;
             self.timings.factorization += t.elapsed();
@@ -281,12 +284,20 @@ impl Newton {
             }
         }
         if self.sym_ldlt.is_none() {
-            let s = factorize_symbolic_cholesky(self.pattern(), Side::Lower, Default::default(), Default::default())
-                .map_err(|e| lin(format!("{e:?}")))?;
+            let s = factorize_symbolic_cholesky(
+                self.pattern(),
+                Side::Lower,
+                Default::default(),
+                Default::default(),
+            )
+            .map_err(|e| lin(format!("{e:?}")))?;
             self.ldlt_values = vec![0.0; s.len_val()];
             self.sym_ldlt = Some(s);
         }
-        let sym = self.sym_ldlt.as_ref().ok_or_else(|| lin("no symbolic factorization".into()))?;
+        let sym = self
+            .sym_ldlt
+            .as_ref()
+            .ok_or_else(|| lin("no symbolic factorization".into()))?;
         let par = faer::get_global_parallelism();
         let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let reg = LdltRegularization {
@@ -298,25 +309,26 @@ impl Newton {
             SymbolicSparseColMatRef::new_checked(n, n, &self.asm.col_ptr, None, &self.asm.row_idx),
             &a,
         );
-        let mut mem = MemBuffer::try_new(sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()))
-            .map_err(|e| lin(format!("{e:?}")))?;
-        sym
-            .factorize_numeric_ldlt(
-                &mut self.ldlt_values,
-                mat,
-                Side::Lower,
-                reg,
-                par,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .map_err(|e| lin(format!("LDLT: {e:?}")))?;
+        let mut mem =
+            MemBuffer::try_new(sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()))
+                .map_err(|e| lin(format!("{e:?}")))?;
+        sym.factorize_numeric_ldlt(
+            &mut self.ldlt_values,
+            mat,
+            Side::Lower,
+            reg,
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        )
+        .map_err(|e| lin(format!("LDLT: {e:?}")))?;
         if self.ldlt_values.iter().any(|v| !v.is_finite()) {
             return Err(lin("LDLT: non-finite factor".into()));
         }
         self.timings.factorization += t.elapsed();
         let t2 = Instant::now();
-        let mut smem = MemBuffer::try_new(sym.solve_in_place_scratch::<f64>(1, par)).map_err(|e| lin(format!("{e:?}")))?;
+        let mut smem = MemBuffer::try_new(sym.solve_in_place_scratch::<f64>(1, par))
+            .map_err(|e| lin(format!("{e:?}")))?;
         let ldlt = LdltRef::new(sym, &self.ldlt_values);
         // Scaled right-hand side, then refinement: x += A⁻¹_reg (b − A x).
         let bs: Vec<f64> = b.iter().zip(&self.row_scale).map(|(v, s)| v * s).collect();
@@ -373,7 +385,8 @@ impl Newton {
             v.sort_by(|a, b| a.total_cmp(b));
             v[v.len() / 2]
         };
-        let (mut res, mut jac, mut fac, mut sol, mut whole) = (vec![], vec![], vec![], vec![], vec![]);
+        let (mut res, mut jac, mut fac, mut sol, mut whole) =
+            (vec![], vec![], vec![], vec![], vec![]);
         for _ in 0..reps.max(1) {
             let inp = EvalInput { x, x_old, dt };
             let t = Instant::now();

@@ -36,11 +36,23 @@ impl DipoleCounter {
         }
         let m = SparseColMat::<usize, f64>::try_new_from_triplets(nv, nv, &trip).ok()?;
         let mass = m.sp_cholesky(Side::Lower).ok()?;
-        let mut c = DipoleCounter { mesh, mass, n1: 1.0 };
+        let mut c = DipoleCounter {
+            mesh,
+            mass,
+            n1: 1.0,
+        };
         let (i, j) = (n / 2, n / 2);
         let lone = [
-            VertexLoad { i: i - 1, j, f: [traction, 0.0] },
-            VertexLoad { i: i + 1, j, f: [-traction, 0.0] },
+            VertexLoad {
+                i: i - 1,
+                j,
+                f: [traction, 0.0],
+            },
+            VertexLoad {
+                i: i + 1,
+                j,
+                f: [-traction, 0.0],
+            },
         ];
         c.n1 = c.integral(&lone);
         Some(c)

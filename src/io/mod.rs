@@ -21,7 +21,9 @@ pub mod vtu;
 
 pub use plots::{plot_final, plot_orientation, plot_stress_strain, Series};
 pub use timeseries::{read_timeseries, TimeseriesRow, TimeseriesWriter, TIMESERIES_HEADER};
-pub use trajectory::{read_trajectory, read_vertex_u, LatticeCell, TrajectoryRecord, TrajectoryWriter};
+pub use trajectory::{
+    read_trajectory, read_vertex_u, LatticeCell, TrajectoryRecord, TrajectoryWriter,
+};
 pub use vtu::{lattice_segments, square_triangles, FieldsWriter, Snapshot};
 
 use std::path::{Path, PathBuf};

@@ -38,9 +38,17 @@ impl OutputSink {
         let has_cells = scene.cells.count > 0;
         Ok(OutputSink {
             timeseries: dir.timeseries_writer()?,
-            trajectory: if has_cells { Some(dir.trajectory_writer()?) } else { None },
+            trajectory: if has_cells {
+                Some(dir.trajectory_writer()?)
+            } else {
+                None
+            },
             fields: dir.fields_writer()?,
-            dipoles: if has_cells { DipoleCounter::new(scene.mesh.n, scene.cells.traction) } else { None },
+            dipoles: if has_cells {
+                DipoleCounter::new(scene.mesh.n, scene.cells.traction)
+            } else {
+                None
+            },
             triangles: Mesh::unit_square(scene.mesh.n).triangles,
             scene: scene.clone(),
             dir,
@@ -50,7 +58,14 @@ impl OutputSink {
         })
     }
 
-    fn snapshot(&mut self, step: usize, t: f64, cells: &[(usize, usize, u8)], backend: &dyn Backend, final_plot: bool) -> Result<(), IoError> {
+    fn snapshot(
+        &mut self,
+        step: usize,
+        t: f64,
+        cells: &[(usize, usize, u8)],
+        backend: &dyn Backend,
+        final_plot: bool,
+    ) -> Result<(), IoError> {
         let f = backend.vertex_fields();
         let segments = lattice_segments(self.scene.mesh.n, cells);
         let snap = Snapshot {
@@ -79,7 +94,9 @@ impl OutputSink {
     /// Last snapshot and plots. `backend` is restored to the last recorded state if it moved on.
     pub fn finish(&mut self, backend: &mut dyn Backend) -> Result<(), IoError> {
         if let Some((step, t, state, cells)) = self.last_state.take() {
-            backend.restore(&state).map_err(|e| IoError::Data(e.to_string()))?;
+            backend
+                .restore(&state)
+                .map_err(|e| IoError::Data(e.to_string()))?;
             self.snapshot(step, t, &cells, backend, true)?;
         }
         if self.scene.cells.count == 0 {
@@ -96,7 +113,11 @@ impl StepSink for OutputSink {
     fn record(&mut self, rec: &StepRecord, backend: &dyn Backend) -> Result<(), CouplingError> {
         let n = self.scene.mesh.n;
         let n_dipole = match &self.dipoles {
-            Some(d) => d.count(&crate::abm::point_loads(&rec.cells, n, self.scene.cells.traction)),
+            Some(d) => d.count(&crate::abm::point_loads(
+                &rec.cells,
+                n,
+                self.scene.cells.traction,
+            )),
             None => 0.0,
         };
         let row = TimeseriesRow {
@@ -118,12 +139,15 @@ impl StepSink for OutputSink {
         self.rows.push(row);
         let cells: Vec<(usize, usize, u8)> = rec.cells.iter().map(|c| c.to_triple()).collect();
         if let Some(tw) = self.trajectory.as_mut() {
-            if rec.step % self.scene.output.trajectory_every == 0 || rec.step == self.scene.run.steps {
+            if rec.step % self.scene.output.trajectory_every == 0
+                || rec.step == self.scene.run.steps
+            {
                 tw.write_step(rec.step, &cells).map_err(out)?;
             }
         }
         if rec.step == 0 || rec.step % self.scene.output.fields_every == 0 {
-            self.snapshot(rec.step, rec.t, &cells, backend, false).map_err(out)?;
+            self.snapshot(rec.step, rec.t, &cells, backend, false)
+                .map_err(out)?;
         }
         self.last_state = Some((rec.step, rec.t, backend.save(), cells));
         Ok(())

@@ -1,0 +1,125 @@
+//! The command line on bad input and numerical failure (issue: "Bad input and failure"):
+//! - a Gent sheet stretched past its network limit stops with one line naming the step, the
+//!   strain and the cause, exits non-zero, and leaves timeseries.csv (every finished step) and
+//!   the last good fields on disk;
+//! - a scene with a bad value stops before any work with one line naming the key.
+//! Expected values come from the model: with J_m = 2 a plane-stress Gent strip cannot reach a
+//! strain of 1 (tr(C̄ − I) ≥ J_m near the clamped corners well before), and from INTERFACE.md.
+
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_abm-fenicsx"))
+}
+
+fn tmp(tag: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("abm-fenicsx-cli-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn gent_limit_ends_the_run_with_a_clear_message_and_outputs_intact() {
+    let d = tmp("gent");
+    let scene = d.join("gent.toml");
+    std::fs::write(
+        &scene,
+        r#"
+[run]
+steps = 12
+dt = 0.1
+substeps = 1
+[mesh]
+n = 8
+[material]
+law = "gent"
+jm = 2.0
+[stretch]
+strain_max = 1.2
+ramp_time = 1.0
+[cells]
+count = 0
+[solver]
+atol = 1e-9
+rtol = 1e-12
+max_iterations = 25
+[output]
+fields_every = 100
+"#,
+    )
+    .unwrap();
+    let out = d.join("out");
+    let o = bin()
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success(), "the run should fail");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "one line expected, got: {stderr}");
+    assert!(
+        lines[0].contains("step ") && lines[0].contains("strain"),
+        "{stderr}"
+    );
+    assert!(
+        lines[0].contains("Gent")
+            || lines[0].contains("Newton did not converge")
+            || lines[0].contains("det F"),
+        "cause missing: {stderr}"
+    );
+    let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let rows: Vec<&str> = ts.lines().skip(1).collect();
+    assert!(rows.len() >= 3, "finished steps must be on disk: {ts}");
+    // The step named in the message is the first one missing from the time series.
+    let failed: usize = lines[0]
+        .split("step ")
+        .nth(1)
+        .unwrap()
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(rows.len(), failed, "rows 0..{failed} expected");
+    // The last good state is a snapshot.
+    let last = failed - 1;
+    assert!(out.join(format!("fields/step_{last:06}.vtu")).exists());
+    assert!(out.join("plots/stress_strain.png").exists());
+}
+
+#[test]
+fn bad_scene_values_name_the_key_before_any_work() {
+    let d = tmp("bad");
+    for (text, key) in [
+        ("[run]\ndt = -1.0\n", "run.dt"),
+        ("[mesh]\nn = 1\n", "mesh.n"),
+        ("[solver]\nmaxiter = 3\n", "maxiter"),
+        ("[solvent]\nalpha = 10.0\n", "solvent.alpha * solvent.c_bar"),
+        ("[material]\nlaw = \"mooney\"\n", "material.law"),
+    ] {
+        let scene = d.join("bad.toml");
+        std::fs::write(&scene, text).unwrap();
+        let out = d.join("never");
+        let o = bin()
+            .args([
+                "run",
+                scene.to_str().unwrap(),
+                "--output",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert!(!o.status.success());
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(stderr.contains(key), "{key} not named in: {stderr}");
+        assert!(!out.exists(), "no work may start on a bad scene");
+    }
+}
