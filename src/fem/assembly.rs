@@ -47,6 +47,13 @@ pub struct Assembler {
     pub is_dirichlet: Vec<bool>,
 }
 
+/// Threads for assembly (fixed, so that sums are the same on every machine).
+pub const ASSEMBLY_THREADS: usize = 2;
+
+fn res_len(a: &Assembler) -> usize {
+    a.dofs.ndof
+}
+
 type Local = [f64; MAX_LOCAL];
 type LocalMat = [[f64; MAX_LOCAL]; MAX_LOCAL];
 
@@ -128,8 +135,62 @@ impl Assembler {
 
     /// Residual (without point loads and Dirichlet rows) into `res`, and, when `vals` is given,
     /// the Jacobian values in the CSC pattern. Both are overwritten.
+    ///
+    /// The elements are split into [`ASSEMBLY_THREADS`] contiguous ranges assembled in parallel
+    /// and summed in a fixed order, so results do not depend on the machine.
     pub fn assemble(
         &self,
+        inp: &EvalInput,
+        res: &mut [f64],
+        mut vals: Option<&mut [f64]>,
+    ) -> Result<(), Located> {
+        let ne = self.mesh.triangles.len();
+        let chunk = ne.div_ceil(ASSEMBLY_THREADS);
+        let want_k = vals.is_some();
+        let results: Vec<Result<Option<(Vec<f64>, Vec<f64>)>, Located>> =
+            std::thread::scope(|scope| {
+                let handles: Vec<_> = (1..ASSEMBLY_THREADS)
+                    .map(|t| {
+                        let range = (t * chunk).min(ne)..((t + 1) * chunk).min(ne);
+                        scope.spawn(move || {
+                            let mut r = vec![0.0; res_len(self)];
+                            let mut v = if want_k {
+                                vec![0.0; self.nnz()]
+                            } else {
+                                Vec::new()
+                            };
+                            self.assemble_range(range, inp, &mut r, want_k.then_some(&mut v[..]))?;
+                            Ok(Some((r, v)))
+                        })
+                    })
+                    .collect();
+                let first = self
+                    .assemble_range(0..chunk.min(ne), inp, res, vals.as_deref_mut())
+                    .map(|_| None);
+                let mut all = vec![first];
+                for h in handles {
+                    all.push(h.join().unwrap_or(Ok(None)));
+                }
+                all
+            });
+        for r in results {
+            if let Some((rr, vv)) = r? {
+                for (a, b) in res.iter_mut().zip(&rr) {
+                    *a += b;
+                }
+                if let Some(v) = vals.as_deref_mut() {
+                    for (a, b) in v.iter_mut().zip(&vv) {
+                        *a += b;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn assemble_range(
+        &self,
+        range: std::ops::Range<usize>,
         inp: &EvalInput,
         res: &mut [f64],
         mut vals: Option<&mut [f64]>,
@@ -142,7 +203,7 @@ impl Assembler {
         let mut rl: Local = [0.0; MAX_LOCAL];
         let mut kl: LocalMat = [[0.0; MAX_LOCAL]; MAX_LOCAL];
         let want_k = vals.is_some();
-        for e in 0..self.mesh.triangles.len() {
+        for e in range {
             let (d, _) = self.dofs.element_dofs(&self.mesh, e);
             match (self.mat.solvent.is_some(), self.mat.plane_strain) {
                 (false, false) => self.element::<4>(e, &d, inp, want_k, &mut rl, &mut kl)?,

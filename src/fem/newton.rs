@@ -459,14 +459,18 @@ impl Newton {
         }
         let mut r = r0;
         for it in 1..=p.max_iterations {
-            // The tangent at the current iterate (R is recomputed alongside; same values).
-            self.residual(&EvalInput { x, x_old, dt }, loads, top, true)?;
+            // The tangent at the current iterate: at the first iteration assembled now, later
+            // alongside the residual of the previous update (one assembly pass per iteration).
+            if it == 1 {
+                self.residual(&EvalInput { x, x_old, dt }, loads, top, true)?;
+            }
             let delta = self.linear_solve()?;
             for (xi, di) in x.iter_mut().zip(&delta) {
                 *xi += di;
             }
             self.timings.iterations += 1;
-            r = self.residual(&EvalInput { x, x_old, dt }, loads, top, false)?;
+            let more = it < p.max_iterations;
+            r = self.residual(&EvalInput { x, x_old, dt }, loads, top, more)?;
             if done(r) {
                 return Ok(StepReport {
                     newton_iterations: it,
