@@ -1,8 +1,44 @@
 //! `abm-fenicsx crosscheck`: both backends from the same state through the same steps
-//! (INTERFACE.md). Filled in with the fenicsx backend.
+//! (INTERFACE.md).
+//!
+//! The scene (with `run.steps = steps`) is run with [`coupling::run`] once on the native backend
+//! and once on the fenicsx one, each from its reset state; a sink records after every row (row 0
+//! included: the seeded initial solve with cells, the reset state without) the vertex values of
+//! u and c, E, σ_eng, the ordered cell list, wall time and Newton iterations. The ABM draws the
+//! same proposals from the same seed, so the two acceptance histories agree iff the resulting
+//! cell lists are equal. Per row it compares
+//! - `max_du`: the largest vertex |Δu| (Euclidean), and `rel_du = max_du / max|u|`;
+//! - `max_dc`: the largest vertex |Δc| (hydrogel scenes);
+//! - `rel_energy`, `rel_stress`: |a − b| / max(|a|, |b|) (0 when both are 0);
+//! - `decisions_agree`: identical ordered cell lists.
+//!
+//! A row is within tolerance when |Δu| ≤ [`U_REL_TOL`]·max|u| + [`U_ABS_TOL`],
+//! |Δc| ≤ [`C_REL_TOL`]·max|c| + [`C_ABS_TOL`], |ΔE| ≤ [`ENERGY_REL_TOL`]·max|E| +
+//! [`ENERGY_ABS_FLOOR`], the same for σ with [`STRESS_REL_TOL`] / [`STRESS_ABS_FLOOR`], and the
+//! cell lists are identical; NaN anywhere fails. `passed` = every row within tolerance.
+//! One line per row and a summary line are printed to stdout; `crosscheck.csv` is written into
+//! `out` when given.
 
+use crate::abm::Cell;
+use crate::backend::Backend;
 use crate::config::Scene;
+use crate::coupling::{self, CouplingError, StepRecord, StepSink};
+use std::io::Write;
 use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+/// |Δu| ≤ U_REL_TOL · max|u| + U_ABS_TOL.
+pub const U_REL_TOL: f64 = 1e-9;
+pub const U_ABS_TOL: f64 = 1e-14;
+/// |Δc| ≤ C_REL_TOL · max|c| + C_ABS_TOL.
+pub const C_REL_TOL: f64 = 1e-9;
+pub const C_ABS_TOL: f64 = 1e-14;
+/// |ΔE| ≤ ENERGY_REL_TOL · max(|E_native|, |E_fenicsx|) + ENERGY_ABS_FLOOR.
+pub const ENERGY_REL_TOL: f64 = 1e-10;
+pub const ENERGY_ABS_FLOOR: f64 = 1e-14;
+/// |Δσ| ≤ STRESS_REL_TOL · max(|σ_native|, |σ_fenicsx|) + STRESS_ABS_FLOOR.
+pub const STRESS_REL_TOL: f64 = 1e-10;
+pub const STRESS_ABS_FLOOR: f64 = 1e-14;
 
 /// Per-step agreement of the two backends.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -13,12 +49,78 @@ pub struct CrosscheckStep {
     pub rel_energy: f64,
     pub rel_stress: f64,
     pub decisions_agree: bool,
+    /// `max_du / max|u|` (max over both backends; 0 when u ≡ 0 on both).
+    pub rel_du: f64,
+    /// max|u| over both backends.
+    pub max_u: f64,
+    /// `[native, fenicsx]` values.
+    pub energy: [f64; 2],
+    pub stress: [f64; 2],
+    /// Wall seconds of the row (`StepRecord::wall_seconds`), `[native, fenicsx]`.
+    pub seconds: [f64; 2],
+    pub newton_iterations: [usize; 2],
+    /// This row is within every tolerance.
+    pub within_tolerance: bool,
 }
 
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct CrosscheckReport {
     pub steps: Vec<CrosscheckStep>,
     pub passed: bool,
+    /// Seconds to build each backend, `[native, fenicsx]` (fenicsx: import + form compilation).
+    pub setup_seconds: [f64; 2],
+    /// Whole `coupling::run` wall time of each backend, `[native, fenicsx]`.
+    pub run_seconds: [f64; 2],
+}
+
+impl CrosscheckReport {
+    fn fold(&self, f: impl Fn(&CrosscheckStep) -> f64) -> f64 {
+        self.steps.iter().map(f).fold(0.0, |a, b| {
+            if a.is_nan() || b.is_nan() {
+                f64::NAN
+            } else {
+                a.max(b)
+            }
+        })
+    }
+    pub fn max_du(&self) -> f64 {
+        self.fold(|s| s.max_du)
+    }
+    pub fn max_rel_du(&self) -> f64 {
+        self.fold(|s| s.rel_du)
+    }
+    pub fn max_dc(&self) -> Option<f64> {
+        self.steps
+            .iter()
+            .any(|s| s.max_dc.is_some())
+            .then(|| self.fold(|s| s.max_dc.unwrap_or(0.0)))
+    }
+    pub fn max_rel_energy(&self) -> f64 {
+        self.fold(|s| s.rel_energy)
+    }
+    pub fn max_rel_stress(&self) -> f64 {
+        self.fold(|s| s.rel_stress)
+    }
+    pub fn decisions_agree(&self) -> bool {
+        self.steps.iter().all(|s| s.decisions_agree)
+    }
+    /// One line: `crosscheck PASSED|FAILED rows=.. max_du=.. rel_du=.. max_dc=.. rel_E=..
+    /// rel_sigma=.. cells=agree|differ native=..s fenicsx=..s`.
+    pub fn summary_line(&self) -> String {
+        format!(
+            "crosscheck {} rows={} max_du={:.3e} rel_du={:.3e} max_dc={} rel_E={:.3e} rel_sigma={:.3e} cells={} native={:.3}s fenicsx={:.3}s",
+            if self.passed { "PASSED" } else { "FAILED" },
+            self.steps.len(),
+            self.max_du(),
+            self.max_rel_du(),
+            self.max_dc().map_or("-".to_string(), |d| format!("{d:.3e}")),
+            self.max_rel_energy(),
+            self.max_rel_stress(),
+            if self.decisions_agree() { "agree" } else { "differ" },
+            self.run_seconds[0],
+            self.run_seconds[1],
+        )
+    }
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -27,13 +129,253 @@ pub enum CrosscheckError {
     Failed(String),
 }
 
+/// What the sink keeps of one row.
+#[derive(Debug, Clone)]
+struct Row {
+    step: usize,
+    u: Vec<[f64; 2]>,
+    c: Option<Vec<f64>>,
+    energy: f64,
+    stress: f64,
+    cells: Vec<Cell>,
+    seconds: f64,
+    its: usize,
+}
+
+#[derive(Default)]
+struct RowSink {
+    rows: Vec<Row>,
+}
+
+impl StepSink for RowSink {
+    fn record(&mut self, rec: &StepRecord, backend: &dyn Backend) -> Result<(), CouplingError> {
+        let f = backend.vertex_fields();
+        self.rows.push(Row {
+            step: rec.step,
+            u: f.u,
+            c: f.c,
+            energy: rec.energy,
+            stress: rec.stress,
+            cells: rec.cells.clone(),
+            seconds: rec.wall_seconds,
+            its: rec.newton_iterations,
+        });
+        Ok(())
+    }
+}
+
+fn nan_max(it: impl Iterator<Item = f64>) -> f64 {
+    it.fold(0.0, |a: f64, b| {
+        if a.is_nan() || b.is_nan() {
+            f64::NAN
+        } else {
+            a.max(b)
+        }
+    })
+}
+
+/// |a − b| / max(|a|, |b|), 0 when both are 0, NaN when either is.
+fn rel(a: f64, b: f64) -> f64 {
+    let d = (a - b).abs();
+    let s = a.abs().max(b.abs());
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else if d == 0.0 {
+        0.0
+    } else {
+        d / s
+    }
+}
+
+fn within(d: f64, scale: f64, rel_tol: f64, abs_tol: f64) -> bool {
+    d <= rel_tol * scale + abs_tol // false for NaN
+}
+
+fn compare(a: &Row, b: &Row) -> CrosscheckStep {
+    let max_du = if a.u.len() == b.u.len() {
+        nan_max(
+            a.u.iter()
+                .zip(&b.u)
+                .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1])),
+        )
+    } else {
+        f64::NAN
+    };
+    let max_u = nan_max(a.u.iter().chain(&b.u).map(|p| p[0].hypot(p[1])));
+    let rel_du = if max_du == 0.0 { 0.0 } else { max_du / max_u };
+    let (max_dc, c_ok) = match (&a.c, &b.c) {
+        (None, None) => (None, true),
+        (Some(x), Some(y)) if x.len() == y.len() => {
+            let d = nan_max(x.iter().zip(y).map(|(p, q)| (p - q).abs()));
+            let s = nan_max(x.iter().chain(y).map(|p| p.abs()));
+            (Some(d), within(d, s, C_REL_TOL, C_ABS_TOL))
+        }
+        _ => (Some(f64::NAN), false),
+    };
+    let e_ok = within(
+        (a.energy - b.energy).abs(),
+        a.energy.abs().max(b.energy.abs()),
+        ENERGY_REL_TOL,
+        ENERGY_ABS_FLOOR,
+    );
+    let s_ok = within(
+        (a.stress - b.stress).abs(),
+        a.stress.abs().max(b.stress.abs()),
+        STRESS_REL_TOL,
+        STRESS_ABS_FLOOR,
+    );
+    let decisions_agree = a.cells == b.cells;
+    let u_ok = within(max_du, max_u, U_REL_TOL, U_ABS_TOL);
+    CrosscheckStep {
+        step: a.step,
+        max_du,
+        max_dc,
+        rel_energy: rel(a.energy, b.energy),
+        rel_stress: rel(a.stress, b.stress),
+        decisions_agree,
+        rel_du,
+        max_u,
+        energy: [a.energy, b.energy],
+        stress: [a.stress, b.stress],
+        seconds: [a.seconds, b.seconds],
+        newton_iterations: [a.its, b.its],
+        within_tolerance: u_ok && c_ok && e_ok && s_ok && decisions_agree,
+    }
+}
+
+fn run_one(
+    scene: &Scene,
+    backend: &mut dyn Backend,
+) -> Result<(Vec<Row>, f64), CrosscheckError> {
+    let stop = AtomicBool::new(false);
+    let mut sink = RowSink::default();
+    let t = std::time::Instant::now();
+    coupling::run(scene, backend, &mut sink, &stop)
+        .map_err(|e| CrosscheckError::Failed(format!("{} backend: {e}", backend.name())))?;
+    Ok((sink.rows, t.elapsed().as_secs_f64()))
+}
+
+fn step_line(s: &CrosscheckStep) -> String {
+    format!(
+        "step {:>4}: |du| {:.3e} (rel {:.3e})  |dc| {}  dE/E {:.3e}  dsigma/sigma {:.3e}  cells {}  native {:.3}s ({} it)  fenicsx {:.3}s ({} it){}",
+        s.step,
+        s.max_du,
+        s.rel_du,
+        s.max_dc.map_or("-".to_string(), |d| format!("{d:.3e}")),
+        s.rel_energy,
+        s.rel_stress,
+        if s.decisions_agree { "agree" } else { "DIFFER" },
+        s.seconds[0],
+        s.newton_iterations[0],
+        s.seconds[1],
+        s.newton_iterations[1],
+        if s.within_tolerance { "" } else { "  OUT OF TOLERANCE" },
+    )
+}
+
+fn write_csv(path: &Path, report: &CrosscheckReport) -> std::io::Result<()> {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(
+        f,
+        "step,max_du,rel_du,max_dc,rel_energy,rel_stress,decisions_agree,energy_native,energy_fenicsx,stress_native,stress_fenicsx,seconds_native,seconds_fenicsx,newton_native,newton_fenicsx,within_tolerance"
+    )?;
+    for s in &report.steps {
+        writeln!(
+            f,
+            "{},{:e},{:e},{},{:e},{:e},{},{:e},{:e},{:e},{:e},{:.6},{:.6},{},{},{}",
+            s.step,
+            s.max_du,
+            s.rel_du,
+            s.max_dc.map_or(String::new(), |d| format!("{d:e}")),
+            s.rel_energy,
+            s.rel_stress,
+            s.decisions_agree,
+            s.energy[0],
+            s.energy[1],
+            s.stress[0],
+            s.stress[1],
+            s.seconds[0],
+            s.seconds[1],
+            s.newton_iterations[0],
+            s.newton_iterations[1],
+            s.within_tolerance,
+        )?;
+    }
+    f.flush()
+}
+
 /// Runs the scene for `steps` steps on both backends and compares them.
 pub fn crosscheck(
-    _scene: &Scene,
-    _steps: usize,
-    _out: Option<&Path>,
+    scene: &Scene,
+    steps: usize,
+    out: Option<&Path>,
 ) -> Result<CrosscheckReport, CrosscheckError> {
-    Err(CrosscheckError::Failed(
-        "crosscheck needs the fenicsx backend, which this build does not have yet".into(),
-    ))
+    #[cfg(not(feature = "fenicsx"))]
+    {
+        let _ = (scene, steps, out);
+        Err(CrosscheckError::Failed(
+            "crosscheck needs the fenicsx backend: rebuild with `--features fenicsx`".into(),
+        ))
+    }
+    #[cfg(feature = "fenicsx")]
+    {
+        use crate::backend::fenicsx::Fenicsx;
+        use crate::backend::native::Native;
+        let mut scene = scene.clone();
+        scene.run.steps = steps;
+
+        let t = std::time::Instant::now();
+        let mut native = Native::new(&scene);
+        let native_setup = t.elapsed().as_secs_f64();
+        let mut fx = Fenicsx::new(&scene)
+            .map_err(|e| CrosscheckError::Failed(format!("fenicsx backend: {e}")))?;
+        let fx_setup = fx.setup_seconds;
+
+        let (rows_n, secs_n) = run_one(&scene, &mut native)?;
+        let (rows_f, secs_f) = run_one(&scene, &mut fx)?;
+        if rows_n.len() != rows_f.len() {
+            return Err(CrosscheckError::Failed(format!(
+                "the native run gave {} rows, the fenicsx run {}",
+                rows_n.len(),
+                rows_f.len()
+            )));
+        }
+        let mut report = CrosscheckReport {
+            setup_seconds: [native_setup, fx_setup],
+            run_seconds: [secs_n, secs_f],
+            ..CrosscheckReport::default()
+        };
+        for (a, b) in rows_n.iter().zip(&rows_f) {
+            let s = compare(a, b);
+            println!("{}", step_line(&s));
+            report.steps.push(s);
+        }
+        report.passed = report.steps.iter().all(|s| s.within_tolerance);
+        println!("{}", report.summary_line());
+        if let Some(dir) = out {
+            std::fs::create_dir_all(dir)
+                .and_then(|_| write_csv(&dir.join("crosscheck.csv"), &report))
+                .map_err(|e| {
+                    CrosscheckError::Failed(format!(
+                        "writing {}: {e}",
+                        dir.join("crosscheck.csv").display()
+                    ))
+                })?;
+        }
+        Ok(report)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn relative_differences() {
+        assert_eq!(rel(0.0, 0.0), 0.0);
+        assert!((rel(1.0, 1.0 + 1e-12) - 1e-12).abs() < 1e-15);
+        assert!(rel(f64::NAN, 1.0).is_nan());
+        assert!(within(1e-15, 0.0, 1e-10, 1e-14));
+        assert!(!within(f64::NAN, 1.0, 1e-10, 1e-14));
+    }
 }
