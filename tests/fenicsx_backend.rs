@@ -104,11 +104,161 @@ fn variants_agree_n16(failures: &mut Vec<String>) {
     }
 }
 
+fn elastic_plane_stress_n100(failures: &mut Vec<String>) {
+    let mut s = scene(100, Law::NeoHooke, Kinematics::PlaneStress, None, 6, 2);
+    s.stretch.strain_max = 0.05;
+    s.stretch.ramp_time = s.run.dt;
+    match crosscheck(&s, 2, None) {
+        Ok(r) => {
+            timings("n100 NH plane stress elastic, 6 cells", &r);
+            if let Err(e) = check("n100 NeoHooke PlaneStress elastic", &r, 1e-9, 1e-10) {
+                failures.push(e);
+            }
+        }
+        Err(e) => failures.push(format!("n100: {e}")),
+    }
+}
+
+fn cell_trajectories_agree_n40(failures: &mut Vec<String>) {
+    for (law, dy) in [(Law::NeoHooke, None), (Law::Gent, Some(Dynamics::AllenCahn))] {
+        let s = scene(40, law, Kinematics::PlaneStress, dy, 60, 10);
+        let label = format!("n40 60 cells 10 steps {law:?} {dy:?}");
+        match crosscheck(&s, 10, None) {
+            Ok(r) => {
+                timings(&label, &r);
+                let moved: Vec<usize> = r.steps.iter().map(|s| s.newton_iterations[0]).collect();
+                println!("{label}: native Newton iterations per row {moved:?}");
+                if !r.decisions_agree() {
+                    failures.push(format!("{label}: cell lists differ: {}", r.summary_line()));
+                }
+                if let Err(e) = check(&label, &r, 1e-9, 1e-10) {
+                    failures.push(e);
+                }
+            }
+            Err(e) => failures.push(format!("{label}: {e}")),
+        }
+    }
+}
+
+fn timings(label: &str, r: &CrosscheckReport) {
+    println!(
+        "timings {label}: setup native {:.3}s fenicsx {:.3}s",
+        r.setup_seconds[0], r.setup_seconds[1]
+    );
+    for s in &r.steps {
+        println!(
+            "timings {label}: row {:>3} native {:.3}s fenicsx {:.3}s",
+            s.step, s.seconds[0], s.seconds[1]
+        );
+    }
+}
+
+const PUBLISHED: &str = "/work/shared/reference/stretch_gent_plane_stress_elastic";
+
+fn published_gent_stretch_rows(failures: &mut Vec<String>) {
+    let mut s = match Scene::load(format!("{PUBLISHED}/scene.toml")) {
+        Ok(s) => s,
+        Err(e) => return failures.push(format!("published scene: {e}")),
+    };
+    s.run.steps = 10;
+    let text = match std::fs::read_to_string(format!("{PUBLISHED}/stress_strain.csv")) {
+        Ok(t) => t,
+        Err(e) => return failures.push(format!("published csv: {e}")),
+    };
+    // step,t,strain,energy,stress
+    let reference: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .take(10)
+        .map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap_or(f64::NAN)).collect())
+        .collect();
+    let mut fx = match Fenicsx::new(&s) {
+        Ok(b) => b,
+        Err(e) => return failures.push(format!("published: {e}")),
+    };
+    let mut sink = VecSink::default();
+    let t = Instant::now();
+    if let Err(e) = coupling::run(&s, &mut fx, &mut sink, &AtomicBool::new(false)) {
+        return failures.push(format!("published: {e}"));
+    }
+    println!("published rows: fenicsx 10 load steps at n = 100 in {:.2}s", t.elapsed().as_secs_f64());
+    let mut worst: f64 = 0.0;
+    for r in &reference {
+        let step = r[0] as usize;
+        let Some(row) = sink.rows.iter().find(|x| x.step == step) else {
+            failures.push(format!("published: no row {step}"));
+            continue;
+        };
+        for (ours, theirs, what) in [(row.strain, r[2], "strain"), (row.energy, r[3], "energy"), (row.stress, r[4], "stress")] {
+            let d = (ours - theirs).abs();
+            let rel = if theirs == 0.0 { d } else { d / theirs.abs() };
+            worst = worst.max(rel);
+            if !(d <= 1e-5 * theirs.abs() + 1e-12) {
+                failures.push(format!("published step {step} {what}: ours {ours:e}, published {theirs:e} (rel {rel:.2e})"));
+            }
+        }
+    }
+    println!("published rows 1-10: max relative error of E and sigma {worst:.3e}");
+}
+
+fn python_errors_are_typed(failures: &mut Vec<String>) {
+    // Gent (J_m = 2), plane stress: a jump of the top to ε = 1.5 crosses tr(C − I) = J_m.
+    let s = scene(8, Law::Gent, Kinematics::PlaneStress, None, 0, 1);
+    let mut fx = match Fenicsx::new(&s) {
+        Ok(b) => b,
+        Err(e) => return failures.push(format!("typed errors: {e}")),
+    };
+    let before = fx.save();
+    match fx.step(1.5, 1e-3) {
+        Err(e @ (SolveError::GentLimit { .. } | SolveError::NotConverged { .. })) => {
+            println!("typed error: {e:?}");
+            if let SolveError::GentLimit { trc, jm, x, y } = e {
+                if !(trc >= jm && jm == 2.0 && (0.0..=1.0).contains(&x) && (0.0..=1.0).contains(&y)) {
+                    failures.push(format!("GentLimit fields: {e:?}"));
+                }
+            }
+        }
+        other => failures.push(format!("Gent past its limit gave {other:?}")),
+    }
+    if fx.save() != before {
+        failures.push("a failed step changed the state".into());
+    }
+    // Any other Python exception: SolveError::Backend with type, message and traceback.
+    match fx.restore(&[1.0, 2.0]) {
+        Err(SolveError::Backend(m)) => {
+            println!("untyped error: {}", m.lines().next().unwrap_or(""));
+            if !(m.starts_with("ValueError: ") && m.contains("Traceback")) {
+                failures.push(format!("untyped error text: {m}"));
+            }
+        }
+        other => failures.push(format!("restore of a wrong length gave {other:?}")),
+    }
+    // The backend still works after the errors.
+    fx.reset();
+    match fx.step(0.01, 1e-3) {
+        Ok(r) => println!("after errors: step ok in {} iterations", r.newton_iterations),
+        Err(e) => failures.push(format!("step after errors: {e}")),
+    }
+}
+
 #[test]
 fn fenicsx_backend() {
     let mut failures = Vec::new();
-    let t = Instant::now();
-    variants_agree_n16(&mut failures);
-    println!("variants: {:.1}s", t.elapsed().as_secs_f64());
+    let parts: [(&str, fn(&mut Vec<String>)); 5] = [
+        ("python_errors_are_typed", python_errors_are_typed),
+        ("variants_agree_n16", variants_agree_n16),
+        ("elastic_plane_stress_n100", elastic_plane_stress_n100),
+        ("cell_trajectories_agree_n40", cell_trajectories_agree_n40),
+        ("published_gent_stretch_rows", published_gent_stretch_rows),
+    ];
+    let only = std::env::var("FENICSX_TEST_ONLY").ok();
+    for (name, f) in parts {
+        if only.as_deref().is_some_and(|o| !name.contains(o)) {
+            continue;
+        }
+        let t = Instant::now();
+        f(&mut failures);
+        println!("== {name}: {:.1}s", t.elapsed().as_secs_f64());
+    }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
