@@ -19,6 +19,9 @@
 //! One line per row and a summary line are printed to stdout; `crosscheck.csv` is written into
 //! `out` when given.
 
+// Without the fenicsx backend only the stub of `crosscheck` is compiled.
+#![cfg_attr(not(feature = "fenicsx"), allow(dead_code, unused_imports))]
+
 use crate::abm::Cell;
 use crate::backend::Backend;
 use crate::config::Scene;
@@ -243,10 +246,7 @@ fn compare(a: &Row, b: &Row) -> CrosscheckStep {
     }
 }
 
-fn run_one(
-    scene: &Scene,
-    backend: &mut dyn Backend,
-) -> Result<(Vec<Row>, f64), CrosscheckError> {
+fn run_one(scene: &Scene, backend: &mut dyn Backend) -> Result<(Vec<Row>, f64), CrosscheckError> {
     let stop = AtomicBool::new(false);
     let mut sink = RowSink::default();
     let t = std::time::Instant::now();

@@ -38,8 +38,10 @@ fn scene(
     count: usize,
     steps: usize,
 ) -> Scene {
-    let mut s = Scene::default();
-    s.name = "fenicsx_test".into();
+    let mut s = Scene {
+        name: "fenicsx_test".into(),
+        ..Scene::default()
+    };
     s.mesh.n = n;
     s.material.law = law;
     s.material.kinematics = kin;
@@ -120,7 +122,10 @@ fn elastic_plane_stress_n100(failures: &mut Vec<String>) {
 }
 
 fn cell_trajectories_agree_n40(failures: &mut Vec<String>) {
-    for (law, dy) in [(Law::NeoHooke, None), (Law::Gent, Some(Dynamics::AllenCahn))] {
+    for (law, dy) in [
+        (Law::NeoHooke, None),
+        (Law::Gent, Some(Dynamics::AllenCahn)),
+    ] {
         let s = scene(40, law, Kinematics::PlaneStress, dy, 60, 10);
         let label = format!("n40 60 cells 10 steps {law:?} {dy:?}");
         match crosscheck(&s, 10, None) {
@@ -170,7 +175,11 @@ fn published_gent_stretch_rows(failures: &mut Vec<String>) {
         .lines()
         .skip(1)
         .take(10)
-        .map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap_or(f64::NAN)).collect())
+        .map(|l| {
+            l.split(',')
+                .map(|x| x.parse::<f64>().unwrap_or(f64::NAN))
+                .collect()
+        })
         .collect();
     let mut fx = match Fenicsx::new(&s) {
         Ok(b) => b,
@@ -181,7 +190,10 @@ fn published_gent_stretch_rows(failures: &mut Vec<String>) {
     if let Err(e) = coupling::run(&s, &mut fx, &mut sink, &AtomicBool::new(false)) {
         return failures.push(format!("published: {e}"));
     }
-    println!("published rows: fenicsx 10 load steps at n = 100 in {:.2}s", t.elapsed().as_secs_f64());
+    println!(
+        "published rows: fenicsx 10 load steps at n = 100 in {:.2}s",
+        t.elapsed().as_secs_f64()
+    );
     let mut worst: f64 = 0.0;
     for r in &reference {
         let step = r[0] as usize;
@@ -189,11 +201,16 @@ fn published_gent_stretch_rows(failures: &mut Vec<String>) {
             failures.push(format!("published: no row {step}"));
             continue;
         };
-        for (ours, theirs, what) in [(row.strain, r[2], "strain"), (row.energy, r[3], "energy"), (row.stress, r[4], "stress")] {
+        for (ours, theirs, what) in [
+            (row.strain, r[2], "strain"),
+            (row.energy, r[3], "energy"),
+            (row.stress, r[4], "stress"),
+        ] {
             let d = (ours - theirs).abs();
             let rel = if theirs == 0.0 { d } else { d / theirs.abs() };
             worst = worst.max(rel);
-            if !(d <= 1e-5 * theirs.abs() + 1e-12) {
+            let ok = d <= 1e-5 * theirs.abs() + 1e-12; // false for NaN
+            if !ok {
                 failures.push(format!("published step {step} {what}: ours {ours:e}, published {theirs:e} (rel {rel:.2e})"));
             }
         }
@@ -213,7 +230,9 @@ fn python_errors_are_typed(failures: &mut Vec<String>) {
         Err(e @ (SolveError::GentLimit { .. } | SolveError::NotConverged { .. })) => {
             println!("typed error: {e:?}");
             if let SolveError::GentLimit { trc, jm, x, y } = e {
-                if !(trc >= jm && jm == 2.0 && (0.0..=1.0).contains(&x) && (0.0..=1.0).contains(&y)) {
+                let ok =
+                    trc >= jm && jm == 2.0 && (0.0..=1.0).contains(&x) && (0.0..=1.0).contains(&y);
+                if !ok {
                     failures.push(format!("GentLimit fields: {e:?}"));
                 }
             }
@@ -236,7 +255,10 @@ fn python_errors_are_typed(failures: &mut Vec<String>) {
     // The backend still works after the errors.
     fx.reset();
     match fx.step(0.01, 1e-3) {
-        Ok(r) => println!("after errors: step ok in {} iterations", r.newton_iterations),
+        Ok(r) => println!(
+            "after errors: step ok in {} iterations",
+            r.newton_iterations
+        ),
         Err(e) => failures.push(format!("step after errors: {e}")),
     }
 }
@@ -244,7 +266,8 @@ fn python_errors_are_typed(failures: &mut Vec<String>) {
 #[test]
 fn fenicsx_backend() {
     let mut failures = Vec::new();
-    let parts: [(&str, fn(&mut Vec<String>)); 5] = [
+    type Part = fn(&mut Vec<String>);
+    let parts: [(&str, Part); 5] = [
         ("python_errors_are_typed", python_errors_are_typed),
         ("variants_agree_n16", variants_agree_n16),
         ("elastic_plane_stress_n100", elastic_plane_stress_n100),

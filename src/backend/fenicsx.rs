@@ -142,9 +142,9 @@ impl Fenicsx {
             if let Some(d) = &dir {
                 let sys = py.import("sys").map_err(backend)?;
                 let path = sys.getattr("path").map_err(backend)?;
-                let path = path.cast_into::<PyList>().map_err(|e| {
-                    SolveError::Backend(format!("sys.path is not a list: {e}"))
-                })?;
+                let path = path
+                    .cast_into::<PyList>()
+                    .map_err(|e| SolveError::Backend(format!("sys.path is not a list: {e}")))?;
                 let s = d.to_string_lossy().to_string();
                 let present = path
                     .iter()
@@ -296,7 +296,11 @@ impl Fenicsx {
                 what: static_what(&what),
             }
         } else if is("LinearSolverError") {
-            let msg = err.value(py).str().map(|s| s.to_string()).unwrap_or_default();
+            let msg = err
+                .value(py)
+                .str()
+                .map(|s| s.to_string())
+                .unwrap_or_default();
             SolveError::Linear(msg)
         } else {
             SolveError::Backend(describe(py, &err))
