@@ -7,7 +7,9 @@
 //!   agrees to 1e-9 relative, E and σ_eng to 1e-10 relative, identical cell lists. The expected
 //!   values are the native backend's (`src/fem`, itself tested against finite differences and
 //!   the published data elsewhere): the two are independent implementations of MODEL.md §1–4, §8.
-//! - `elastic_plane_stress_n100`: the same at the published mesh size, one step.
+//! - `elastic_plane_stress_n100`: the same for elastic neo-Hooke plane stress at the published
+//!   mesh size n = 100 (2 steps: step 1 always runs at ε(t_0) = 0, so the first stretched step
+//!   is step 2; 1 cell-loaded step alone would not be stretched).
 //! - `cell_trajectories_agree_n40`: identical ordered cell lists over 10 steps, n = 40, 60 cells,
 //!   elastic plane stress and Gent Allen–Cahn.
 //! - `published_gent_stretch_rows`: the first 10 rows of
@@ -16,6 +18,9 @@
 //!   `Fenicsx` + `coupling::run` (E and σ_eng within 1e-5 relative).
 //! - `python_errors_are_typed`: a Gent sheet stretched past its limit in one step arrives as
 //!   `SolveError::GentLimit` or `NotConverged` (not a string), with the state unchanged.
+//!
+//! - opt-in, `FENICSX_TEST_ONLY=timing`: both backends' per-step wall time on a hydrogel scene
+//!   at n = 100. `FENICSX_TEST_ONLY=<part name fragment>` runs only the matching parts.
 //!
 //! Everything that embeds Python lives in this one binary (one interpreter per process, MPI
 //! initialised once). The checks run inside one `#[test]` so they are serial whatever
@@ -95,8 +100,20 @@ fn variants_agree_n16(failures: &mut Vec<String>) {
         s.stretch.strain_max = 0.05;
         s.stretch.ramp_time = s.run.dt; // step 2 runs at ε = 0.05
         let label = format!("n16 {law:?} {kin:?} {dy:?}");
-        match crosscheck(&s, 2, None) {
+        // The first variant also writes crosscheck.csv.
+        let out = std::env::temp_dir().join(format!("fenicsx_crosscheck_{}", std::process::id()));
+        let first = failures.is_empty() && law == NeoHooke && kin == PlaneStress && dy.is_none();
+        match crosscheck(&s, 2, first.then_some(out.as_path())) {
             Ok(r) => {
+                if first {
+                    let csv =
+                        std::fs::read_to_string(out.join("crosscheck.csv")).unwrap_or_default();
+                    let lines: Vec<&str> = csv.lines().collect();
+                    if lines.len() != 4 || !lines[0].starts_with("step,max_du,rel_du,max_dc,") {
+                        failures.push(format!("crosscheck.csv: {csv:?}"));
+                    }
+                    let _ = std::fs::remove_dir_all(&out);
+                }
                 if let Err(e) = check(&label, &r, 1e-9, 1e-10) {
                     failures.push(e);
                 }
@@ -263,6 +280,28 @@ fn python_errors_are_typed(failures: &mut Vec<String>) {
     }
 }
 
+/// Opt-in (`FENICSX_TEST_ONLY=timing`): per-step wall time of both backends on a hydrogel scene
+/// at the published mesh size (for the record, no assertion beyond the crosscheck).
+fn timing_hydrogel_n100(failures: &mut Vec<String>) {
+    let s = scene(
+        100,
+        Law::NeoHooke,
+        Kinematics::PlaneStress,
+        Some(Dynamics::AllenCahn),
+        50,
+        2,
+    );
+    match crosscheck(&s, 2, None) {
+        Ok(r) => {
+            timings("n100 NH plane stress Allen-Cahn, 50 cells", &r);
+            if let Err(e) = check("n100 NH AC", &r, 1e-9, 1e-10) {
+                failures.push(e);
+            }
+        }
+        Err(e) => failures.push(format!("n100 NH AC: {e}")),
+    }
+}
+
 #[test]
 fn fenicsx_backend() {
     let mut failures = Vec::new();
@@ -282,6 +321,9 @@ fn fenicsx_backend() {
         let t = Instant::now();
         f(&mut failures);
         println!("== {name}: {:.1}s", t.elapsed().as_secs_f64());
+    }
+    if only.as_deref() == Some("timing") {
+        timing_hydrogel_n100(&mut failures);
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
