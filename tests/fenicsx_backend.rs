@@ -1,0 +1,329 @@
+//! The fenicsx backend (dolfinx 0.5.2 through PyO3) against the native one and the published code.
+//!
+//! Checks:
+//! - `variants_agree_n16`: `crosscheck` on all eight variants {neo-Hooke, Gent} × {plane stress,
+//!   plane strain} × {elastic, hydrogel (Allen–Cahn or Cahn–Hilliard)} at n = 16, 6 cells,
+//!   2 steps with a stretch ramp of one step (the second step is loaded and stretched): vertex u
+//!   agrees to 1e-9 relative, E and σ_eng to 1e-10 relative, identical cell lists. The expected
+//!   values are the native backend's (`src/fem`, itself tested against finite differences and
+//!   the published data elsewhere): the two are independent implementations of MODEL.md §1–4, §8.
+//! - `elastic_plane_stress_n100`: the same for elastic neo-Hooke plane stress at the published
+//!   mesh size n = 100 (2 steps: step 1 always runs at ε(t_0) = 0, so the first stretched step
+//!   is step 2; 1 cell-loaded step alone would not be stretched).
+//! - `cell_trajectories_agree_n40`: identical ordered cell lists over 10 steps, n = 40, 60 cells,
+//!   elastic plane stress and Gent Allen–Cahn.
+//! - `published_gent_stretch_rows`: the first 10 rows of
+//!   `/work/shared/reference/stretch_gent_plane_stress_elastic/stress_strain.csv` (written by the
+//!   authors' legacy FEniCS code, see `/work/shared/reference/README.md`) reproduced through
+//!   `Fenicsx` + `coupling::run` (E and σ_eng within 1e-5 relative).
+//! - `python_errors_are_typed`: a Gent sheet stretched past its limit in one step arrives as
+//!   `SolveError::GentLimit` or `NotConverged` (not a string), with the state unchanged.
+//!
+//! - opt-in, `FENICSX_TEST_ONLY=timing`: both backends' per-step wall time on a hydrogel scene
+//!   at n = 100. `FENICSX_TEST_ONLY=<part name fragment>` runs only the matching parts.
+//!
+//! Everything that embeds Python lives in this one binary (one interpreter per process, MPI
+//! initialised once). The checks run inside one `#[test]` so they are serial whatever
+//! `--test-threads` says; each part prints its measured differences (`--nocapture`).
+#![cfg(feature = "fenicsx")]
+
+use abm_fenicsx::backend::fenicsx::Fenicsx;
+use abm_fenicsx::backend::{Backend, SolveError};
+use abm_fenicsx::config::{Dynamics, Kinematics, Law, Scene, SolventCfg};
+use abm_fenicsx::coupling::{self, VecSink};
+use abm_fenicsx::crosscheck::{crosscheck, CrosscheckReport};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+fn scene(
+    n: usize,
+    law: Law,
+    kin: Kinematics,
+    solvent: Option<Dynamics>,
+    count: usize,
+    steps: usize,
+) -> Scene {
+    let mut s = Scene {
+        name: "fenicsx_test".into(),
+        ..Scene::default()
+    };
+    s.mesh.n = n;
+    s.material.law = law;
+    s.material.kinematics = kin;
+    s.solvent = solvent.map(|d| SolventCfg {
+        dynamics: d,
+        ..SolventCfg::default()
+    });
+    s.cells.count = count;
+    s.run.steps = steps;
+    s.run.seed = 30;
+    s.solver.atol = 1e-12;
+    s.solver.rtol = 1e-12;
+    s.solver.max_iterations = 25;
+    if s.solvent.is_some() {
+        // The residual of a hydrogel step (mobility 1e5) bottoms out at roundoff ~1e-10.
+        s.solver.atol = 1e-9;
+    }
+    s
+}
+
+fn check(label: &str, r: &CrosscheckReport, u_tol: f64, e_tol: f64) -> Result<(), String> {
+    println!("{label}: {}", r.summary_line());
+    let ok = r.max_rel_du() <= u_tol
+        && r.max_rel_energy() <= e_tol
+        && r.max_rel_stress() <= e_tol
+        && r.decisions_agree()
+        && r.passed;
+    if ok {
+        Ok(())
+    } else {
+        Err(format!("{label}: {}", r.summary_line()))
+    }
+}
+
+fn variants_agree_n16(failures: &mut Vec<String>) {
+    use Dynamics::*;
+    use Kinematics::*;
+    use Law::*;
+    let variants = [
+        (NeoHooke, PlaneStress, None),
+        (NeoHooke, PlaneStrain, None),
+        (Gent, PlaneStress, None),
+        (Gent, PlaneStrain, None),
+        (NeoHooke, PlaneStress, Some(AllenCahn)),
+        (NeoHooke, PlaneStrain, Some(CahnHilliard)),
+        (Gent, PlaneStress, Some(CahnHilliard)),
+        (Gent, PlaneStrain, Some(AllenCahn)),
+    ];
+    for (law, kin, dy) in variants {
+        let mut s = scene(16, law, kin, dy, 6, 2);
+        s.stretch.strain_max = 0.05;
+        s.stretch.ramp_time = s.run.dt; // step 2 runs at ε = 0.05
+        let label = format!("n16 {law:?} {kin:?} {dy:?}");
+        // The first variant also writes crosscheck.csv.
+        let out = std::env::temp_dir().join(format!("fenicsx_crosscheck_{}", std::process::id()));
+        let first = failures.is_empty() && law == NeoHooke && kin == PlaneStress && dy.is_none();
+        match crosscheck(&s, 2, first.then_some(out.as_path())) {
+            Ok(r) => {
+                if first {
+                    let csv =
+                        std::fs::read_to_string(out.join("crosscheck.csv")).unwrap_or_default();
+                    let lines: Vec<&str> = csv.lines().collect();
+                    if lines.len() != 4 || !lines[0].starts_with("step,max_du,rel_du,max_dc,") {
+                        failures.push(format!("crosscheck.csv: {csv:?}"));
+                    }
+                    let _ = std::fs::remove_dir_all(&out);
+                }
+                if let Err(e) = check(&label, &r, 1e-9, 1e-10) {
+                    failures.push(e);
+                }
+            }
+            Err(e) => failures.push(format!("{label}: {e}")),
+        }
+    }
+}
+
+fn elastic_plane_stress_n100(failures: &mut Vec<String>) {
+    let mut s = scene(100, Law::NeoHooke, Kinematics::PlaneStress, None, 6, 2);
+    s.stretch.strain_max = 0.05;
+    s.stretch.ramp_time = s.run.dt;
+    match crosscheck(&s, 2, None) {
+        Ok(r) => {
+            timings("n100 NH plane stress elastic, 6 cells", &r);
+            if let Err(e) = check("n100 NeoHooke PlaneStress elastic", &r, 1e-9, 1e-10) {
+                failures.push(e);
+            }
+        }
+        Err(e) => failures.push(format!("n100: {e}")),
+    }
+}
+
+fn cell_trajectories_agree_n40(failures: &mut Vec<String>) {
+    for (law, dy) in [
+        (Law::NeoHooke, None),
+        (Law::Gent, Some(Dynamics::AllenCahn)),
+    ] {
+        let s = scene(40, law, Kinematics::PlaneStress, dy, 60, 10);
+        let label = format!("n40 60 cells 10 steps {law:?} {dy:?}");
+        match crosscheck(&s, 10, None) {
+            Ok(r) => {
+                timings(&label, &r);
+                let moved: Vec<usize> = r.steps.iter().map(|s| s.newton_iterations[0]).collect();
+                println!("{label}: native Newton iterations per row {moved:?}");
+                if !r.decisions_agree() {
+                    failures.push(format!("{label}: cell lists differ: {}", r.summary_line()));
+                }
+                if let Err(e) = check(&label, &r, 1e-9, 1e-10) {
+                    failures.push(e);
+                }
+            }
+            Err(e) => failures.push(format!("{label}: {e}")),
+        }
+    }
+}
+
+fn timings(label: &str, r: &CrosscheckReport) {
+    println!(
+        "timings {label}: setup native {:.3}s fenicsx {:.3}s",
+        r.setup_seconds[0], r.setup_seconds[1]
+    );
+    for s in &r.steps {
+        println!(
+            "timings {label}: row {:>3} native {:.3}s fenicsx {:.3}s",
+            s.step, s.seconds[0], s.seconds[1]
+        );
+    }
+}
+
+const PUBLISHED: &str = "/work/shared/reference/stretch_gent_plane_stress_elastic";
+
+fn published_gent_stretch_rows(failures: &mut Vec<String>) {
+    let mut s = match Scene::load(format!("{PUBLISHED}/scene.toml")) {
+        Ok(s) => s,
+        Err(e) => return failures.push(format!("published scene: {e}")),
+    };
+    s.run.steps = 10;
+    let text = match std::fs::read_to_string(format!("{PUBLISHED}/stress_strain.csv")) {
+        Ok(t) => t,
+        Err(e) => return failures.push(format!("published csv: {e}")),
+    };
+    // step,t,strain,energy,stress
+    let reference: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .take(10)
+        .map(|l| {
+            l.split(',')
+                .map(|x| x.parse::<f64>().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    let mut fx = match Fenicsx::new(&s) {
+        Ok(b) => b,
+        Err(e) => return failures.push(format!("published: {e}")),
+    };
+    let mut sink = VecSink::default();
+    let t = Instant::now();
+    if let Err(e) = coupling::run(&s, &mut fx, &mut sink, &AtomicBool::new(false)) {
+        return failures.push(format!("published: {e}"));
+    }
+    println!(
+        "published rows: fenicsx 10 load steps at n = 100 in {:.2}s",
+        t.elapsed().as_secs_f64()
+    );
+    let mut worst: f64 = 0.0;
+    for r in &reference {
+        let step = r[0] as usize;
+        let Some(row) = sink.rows.iter().find(|x| x.step == step) else {
+            failures.push(format!("published: no row {step}"));
+            continue;
+        };
+        for (ours, theirs, what) in [
+            (row.strain, r[2], "strain"),
+            (row.energy, r[3], "energy"),
+            (row.stress, r[4], "stress"),
+        ] {
+            let d = (ours - theirs).abs();
+            let rel = if theirs == 0.0 { d } else { d / theirs.abs() };
+            worst = worst.max(rel);
+            let ok = d <= 1e-5 * theirs.abs() + 1e-12; // false for NaN
+            if !ok {
+                failures.push(format!("published step {step} {what}: ours {ours:e}, published {theirs:e} (rel {rel:.2e})"));
+            }
+        }
+    }
+    println!("published rows 1-10: max relative error of E and sigma {worst:.3e}");
+}
+
+fn python_errors_are_typed(failures: &mut Vec<String>) {
+    // Gent (J_m = 2), plane stress: a jump of the top to ε = 1.5 crosses tr(C − I) = J_m.
+    let s = scene(8, Law::Gent, Kinematics::PlaneStress, None, 0, 1);
+    let mut fx = match Fenicsx::new(&s) {
+        Ok(b) => b,
+        Err(e) => return failures.push(format!("typed errors: {e}")),
+    };
+    let before = fx.save();
+    match fx.step(1.5, 1e-3) {
+        Err(e @ (SolveError::GentLimit { .. } | SolveError::NotConverged { .. })) => {
+            println!("typed error: {e:?}");
+            if let SolveError::GentLimit { trc, jm, x, y } = e {
+                let ok =
+                    trc >= jm && jm == 2.0 && (0.0..=1.0).contains(&x) && (0.0..=1.0).contains(&y);
+                if !ok {
+                    failures.push(format!("GentLimit fields: {e:?}"));
+                }
+            }
+        }
+        other => failures.push(format!("Gent past its limit gave {other:?}")),
+    }
+    if fx.save() != before {
+        failures.push("a failed step changed the state".into());
+    }
+    // Any other Python exception: SolveError::Backend with type, message and traceback.
+    match fx.restore(&[1.0, 2.0]) {
+        Err(SolveError::Backend(m)) => {
+            println!("untyped error: {}", m.lines().next().unwrap_or(""));
+            if !(m.starts_with("ValueError: ") && m.contains("Traceback")) {
+                failures.push(format!("untyped error text: {m}"));
+            }
+        }
+        other => failures.push(format!("restore of a wrong length gave {other:?}")),
+    }
+    // The backend still works after the errors.
+    fx.reset();
+    match fx.step(0.01, 1e-3) {
+        Ok(r) => println!(
+            "after errors: step ok in {} iterations",
+            r.newton_iterations
+        ),
+        Err(e) => failures.push(format!("step after errors: {e}")),
+    }
+}
+
+/// Opt-in (`FENICSX_TEST_ONLY=timing`): per-step wall time of both backends on a hydrogel scene
+/// at the published mesh size (for the record, no assertion beyond the crosscheck).
+fn timing_hydrogel_n100(failures: &mut Vec<String>) {
+    let s = scene(
+        100,
+        Law::NeoHooke,
+        Kinematics::PlaneStress,
+        Some(Dynamics::AllenCahn),
+        50,
+        2,
+    );
+    match crosscheck(&s, 2, None) {
+        Ok(r) => {
+            timings("n100 NH plane stress Allen-Cahn, 50 cells", &r);
+            if let Err(e) = check("n100 NH AC", &r, 1e-9, 1e-10) {
+                failures.push(e);
+            }
+        }
+        Err(e) => failures.push(format!("n100 NH AC: {e}")),
+    }
+}
+
+#[test]
+fn fenicsx_backend() {
+    let mut failures = Vec::new();
+    type Part = fn(&mut Vec<String>);
+    let parts: [(&str, Part); 5] = [
+        ("python_errors_are_typed", python_errors_are_typed),
+        ("variants_agree_n16", variants_agree_n16),
+        ("elastic_plane_stress_n100", elastic_plane_stress_n100),
+        ("cell_trajectories_agree_n40", cell_trajectories_agree_n40),
+        ("published_gent_stretch_rows", published_gent_stretch_rows),
+    ];
+    let only = std::env::var("FENICSX_TEST_ONLY").ok();
+    for (name, f) in parts {
+        if only.as_deref().is_some_and(|o| !name.contains(o)) {
+            continue;
+        }
+        let t = Instant::now();
+        f(&mut failures);
+        println!("== {name}: {:.1}s", t.elapsed().as_secs_f64());
+    }
+    if only.as_deref() == Some("timing") {
+        timing_hydrogel_n100(&mut failures);
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
