@@ -84,6 +84,31 @@ fn main() {
             t / base
         );
     }
+    // ABM steps (issue 3): n = 100, 500 cells, the paper scenes, a few steps each.
+    let abm_steps = if quick { 2 } else { 5 };
+    for file in ["elastic_nh_plane_stress.toml", "hydrogel_gent_ac.toml"] {
+        let path = format!("{}/configs/paper/{file}", env!("CARGO_MANIFEST_DIR"));
+        let Ok(mut s) = Scene::load(&path) else {
+            println!("ABM bench: {path} missing");
+            continue;
+        };
+        s.run.steps = abm_steps;
+        let mut b = Native::new(&s);
+        let mut sink = VecSink::default();
+        if let Err(e) = run(&s, &mut b, &mut sink, &AtomicBool::new(false)) {
+            println!("ABM bench {file}: {e}");
+            continue;
+        }
+        let mut t: Vec<f64> = sink.rows[1..].iter().map(|r| r.wall_seconds).collect();
+        t.sort_by(|a, b| a.total_cmp(b));
+        let its: usize = sink.rows[1..].iter().map(|r| r.newton_iterations).sum();
+        println!(
+            "ABM step {file}: median {:.3} s over {} steps ({:.1} Newton iterations per step)",
+            t[t.len() / 2],
+            t.len(),
+            its as f64 / t.len() as f64
+        );
+    }
     if !quick {
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
