@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 pub mod fake;
+pub mod scene_file;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
