@@ -79,15 +79,45 @@ const EXPECTED: &[Expected] = &[
     stretch("stretch_nh_plane_strain_elastic", NH, PE, None),
     stretch("stretch_gent_plane_stress_elastic", G, PS, None),
     stretch("stretch_gent_plane_strain_elastic", G, PE, None),
-    stretch("stretch_gent_plane_stress_ac_c0p01", G, PS, Some((AC, 0.01))),
+    stretch(
+        "stretch_gent_plane_stress_ac_c0p01",
+        G,
+        PS,
+        Some((AC, 0.01)),
+    ),
     stretch("stretch_gent_plane_stress_ac_c1", G, PS, Some((AC, 1.0))),
-    stretch("stretch_gent_plane_stress_ac_c100", G, PS, Some((AC, 100.0))),
-    stretch("stretch_gent_plane_stress_ch_c0p01", G, PS, Some((CH, 0.01))),
+    stretch(
+        "stretch_gent_plane_stress_ac_c100",
+        G,
+        PS,
+        Some((AC, 100.0)),
+    ),
+    stretch(
+        "stretch_gent_plane_stress_ch_c0p01",
+        G,
+        PS,
+        Some((CH, 0.01)),
+    ),
     stretch("stretch_gent_plane_stress_ch_c1", G, PS, Some((CH, 1.0))),
-    stretch("stretch_gent_plane_stress_ch_c100", G, PS, Some((CH, 100.0))),
-    stretch("stretch_gent_plane_strain_ch_c0p01", G, PE, Some((CH, 0.01))),
+    stretch(
+        "stretch_gent_plane_stress_ch_c100",
+        G,
+        PS,
+        Some((CH, 100.0)),
+    ),
+    stretch(
+        "stretch_gent_plane_strain_ch_c0p01",
+        G,
+        PE,
+        Some((CH, 0.01)),
+    ),
     stretch("stretch_gent_plane_strain_ch_c1", G, PE, Some((CH, 1.0))),
-    stretch("stretch_gent_plane_strain_ch_c100", G, PE, Some((CH, 100.0))),
+    stretch(
+        "stretch_gent_plane_strain_ch_c100",
+        G,
+        PE,
+        Some((CH, 100.0)),
+    ),
     stretch("stretch_nh_plane_stress_ac_c0p01", NH, PS, Some((AC, 0.01))),
     stretch("stretch_nh_plane_stress_ac_c1", NH, PS, Some((AC, 1.0))),
     stretch("stretch_nh_plane_stress_ac_c100", NH, PS, Some((AC, 100.0))),
@@ -152,7 +182,11 @@ fn files_carry_the_published_values() {
             format!("{:?}", s.output_dir),
         );
         // §10 table.
-        check("material.law", s.material.law == e.law, format!("{:?}", s.material.law));
+        check(
+            "material.law",
+            s.material.law == e.law,
+            format!("{:?}", s.material.law),
+        );
         check(
             "material.kinematics",
             s.material.kinematics == e.kinematics,
@@ -161,12 +195,20 @@ fn files_carry_the_published_values() {
         match (&s.solvent, e.solvent) {
             (None, None) => {}
             (Some(sv), Some((dynamics, c0))) => {
-                check("solvent.dynamics", sv.dynamics == dynamics, format!("{:?}", sv.dynamics));
+                check(
+                    "solvent.dynamics",
+                    sv.dynamics == dynamics,
+                    format!("{:?}", sv.dynamics),
+                );
                 check("solvent.c0", sv.c0 == c0, sv.c0.to_string());
                 check("solvent.alpha", sv.alpha == 4.0, sv.alpha.to_string());
                 check("solvent.c_bar", sv.c_bar == 0.2, sv.c_bar.to_string());
                 check("solvent.gamma", sv.gamma == 5e-4, sv.gamma.to_string());
-                check("solvent.mobility", sv.mobility == 1e5, sv.mobility.to_string());
+                check(
+                    "solvent.mobility",
+                    sv.mobility == 1e5,
+                    sv.mobility.to_string(),
+                );
                 check("solvent.n_mono", sv.n_mono == 1.0, sv.n_mono.to_string());
             }
             (got, _) => check("[solvent]", false, format!("{got:?}")),
@@ -186,16 +228,52 @@ fn files_carry_the_published_values() {
             s.run.backend == abm_fenicsx::config::BackendKind::Native,
             format!("{:?}", s.run.backend),
         );
-        check("stretch.ramp_time", s.stretch.ramp_time == 1.0, s.stretch.ramp_time.to_string());
-        check("material.mu", s.material.mu == 1.0, s.material.mu.to_string());
-        check("material.jm", s.material.jm == 2.0, s.material.jm.to_string());
-        check("cells.traction", s.cells.traction == 1e-3, s.cells.traction.to_string());
-        check("output.fields_every", s.output.fields_every == 100, s.output.fields_every.to_string());
-        check("solver.atol", s.solver.atol == 1e-6, s.solver.atol.to_string());
+        check(
+            "stretch.ramp_time",
+            s.stretch.ramp_time == 1.0,
+            s.stretch.ramp_time.to_string(),
+        );
+        check(
+            "material.mu",
+            s.material.mu == 1.0,
+            s.material.mu.to_string(),
+        );
+        check(
+            "material.jm",
+            s.material.jm == 2.0,
+            s.material.jm.to_string(),
+        );
+        check(
+            "cells.traction",
+            s.cells.traction == 1e-3,
+            s.cells.traction.to_string(),
+        );
+        check(
+            "output.fields_every",
+            s.output.fields_every == 100,
+            s.output.fields_every.to_string(),
+        );
+        check(
+            "solver.atol",
+            s.solver.atol == 1e-6,
+            s.solver.atol.to_string(),
+        );
         if e.cells {
-            check("cells.count", s.cells.count == 500, s.cells.count.to_string());
-            check("run.substeps", s.run.substeps == 2, s.run.substeps.to_string());
-            check("solver.rtol", s.solver.rtol == 1e-6, s.solver.rtol.to_string());
+            check(
+                "cells.count",
+                s.cells.count == 500,
+                s.cells.count.to_string(),
+            );
+            check(
+                "run.substeps",
+                s.run.substeps == 2,
+                s.run.substeps.to_string(),
+            );
+            check(
+                "solver.rtol",
+                s.solver.rtol == 1e-6,
+                s.solver.rtol.to_string(),
+            );
             check(
                 "solver.max_iterations",
                 s.solver.max_iterations == 50,
@@ -203,8 +281,16 @@ fn files_carry_the_published_values() {
             );
         } else {
             check("cells.count", s.cells.count == 0, s.cells.count.to_string());
-            check("run.substeps", s.run.substeps == 1, s.run.substeps.to_string());
-            check("solver.rtol", s.solver.rtol == 1e-9, s.solver.rtol.to_string());
+            check(
+                "run.substeps",
+                s.run.substeps == 1,
+                s.run.substeps.to_string(),
+            );
+            check(
+                "solver.rtol",
+                s.solver.rtol == 1e-9,
+                s.solver.rtol.to_string(),
+            );
             check(
                 "solver.max_iterations",
                 s.solver.max_iterations == 10,
@@ -219,10 +305,15 @@ fn files_carry_the_published_values() {
 fn the_reference_scenes_match_their_paper_configs_except_for_the_shortening() {
     // /work/shared/reference/stretch_*/scene.toml describe the same runs with 100 load steps of
     // 0.01 (README there); everything else must equal the paper config of the same name.
-    for name in ["stretch_gent_plane_stress_elastic", "stretch_gent_plane_stress_ac_c1"] {
+    for name in [
+        "stretch_gent_plane_stress_elastic",
+        "stretch_gent_plane_stress_ac_c1",
+    ] {
         let (_, paper) = load(name);
         let mut r = common::scene_file::load_scene(
-            &Path::new("/work/shared/reference").join(name).join("scene.toml"),
+            &Path::new("/work/shared/reference")
+                .join(name)
+                .join("scene.toml"),
         );
         assert_eq!((r.run.steps, r.run.dt), (100, 0.01));
         r.run.steps = paper.run.steps;

@@ -10,9 +10,11 @@
 //!     from `Backend::vertex_u()`) are within 1e-10 of vertex_u.csv. Only the first steps are
 //!     compared free-running: MODEL.md §6's clamped-edge quirk makes the published trajectory
 //!     diverge at step 4.
+//!
 //! (b) `coupling::replay` over all 20 recorded steps: our seeding reproduces step 0, no
 //!     acceptance decision differs from the recorded one (ties, |def_new − def_old| ≤ 1e-12, are
 //!     allowed), and max |Δu| ≤ 1e-10 at the steps vertex_u.csv holds (0, 1, 20).
+//!
 //! The published Newton stops at |R| < 1e-6 or |R|/|R0| < 1e-6; agreement to 1e-10 is expected
 //! because the native Newton computes the same iterates with the same stopping rule.
 
@@ -69,7 +71,7 @@ fn u_diff(ours: &[[f64; 2]], reference: &[[f64; 2]]) -> UDiff {
         let (i, j) = (k % (N + 1), k / (N + 1));
         let e = (a[0] - b[0]).hypot(a[1] - b[1]);
         d.max_ref = d.max_ref.max(b[0].hypot(b[1]));
-        if !(e <= d.max) {
+        if e.is_nan() || e > d.max {
             d.max = e;
             d.at = (i, j);
         }
@@ -139,7 +141,7 @@ fn free_run_matches_the_first_published_steps() {
             "free run step {step}: max |du| = {:.3e} at vertex {:?} (clamped edges {:.3e}, elsewhere {:.3e}; max |u_ref| = {:.3e})",
             d.max, d.at, d.clamped, d.free, d.max_ref
         );
-        if !(d.max <= TOL_U) {
+        if d.max.is_nan() || d.max > TOL_U {
             failures.push(format!("step {step}: max |du| = {:.3e} > {TOL_U:e}", d.max));
         }
     }
@@ -176,7 +178,10 @@ fn replay_of_the_published_run_agrees() {
             s.max_du.map_or("-".into(), |x| format!("{x:.3e}"))
         );
     }
-    assert!(rep.seeding_matches, "our seeding differs from the recorded step 0");
+    assert!(
+        rep.seeding_matches,
+        "our seeding differs from the recorded step 0"
+    );
     assert_eq!(rep.step_count(), 20);
     assert_eq!(rep.agree() + rep.differ() + rep.ties(), rep.decisions());
     assert_eq!(rep.differ(), 0, "{}", rep.summary_line());

@@ -9,6 +9,7 @@
 //! - t and strain equal to 1e-12;
 //! - energy and stress: |ours − ref| ≤ 1e-5 · max(|ref|, 1e-3) (relative 1e-5, and an absolute
 //!   floor of 1e-8 for the zero-strain rows whose value is 0 or tiny) at every step both reach.
+//!
 //! The published runs end early (elastic: last row step 89, AC: step 92) where the published
 //! Newton failed to converge in 10 iterations. Our run may go on (Ok) or fail with a typed
 //! `CouplingError::Solve` at a step after the last reference row; both are accepted, and which
@@ -61,7 +62,10 @@ fn check_folder(dir: &Path) {
     let name = dir.file_name().unwrap().to_string_lossy().into_owned();
     // TODO: Scene::load once src/config.rs has it.
     let scene = common::scene_file::load_scene(&dir.join("scene.toml"));
-    assert_eq!(scene.cells.count, 0, "{name}: a stretching scene has no cells");
+    assert_eq!(
+        scene.cells.count, 0,
+        "{name}: a stretching scene has no cells"
+    );
     let reference = read_stress_strain(&dir.join("stress_strain.csv"));
     let last_ref = reference.last().expect("rows").step;
 
@@ -84,21 +88,31 @@ fn check_folder(dir: &Path) {
                 summary.steps, summary.newton_iterations
             );
         }
-        Err(CouplingError::Solve { step, strain, source }) => {
+        Err(CouplingError::Solve {
+            step,
+            strain,
+            source,
+        }) => {
             assert!(
                 *step > last_ref,
                 "{name}: our solve failed at step {step} (strain {strain}) but the reference reaches step {last_ref}: {source}"
             );
-            assert_eq!(rows.len(), *step, "{name}: every row before the failing step delivered");
+            assert_eq!(
+                rows.len(),
+                *step,
+                "{name}: every row before the failing step delivered"
+            );
             eprintln!("{name}: CouplingError::Solve at step {step} (strain {strain}): {source} (the published run stopped after step {last_ref})");
         }
         Err(e) => panic!("{name}: unexpected error {e}"),
     }
     let solve_s: f64 = rows.iter().map(|r| r.wall_seconds).sum();
+    let its: usize = rows.iter().map(|r| r.newton_iterations).sum();
     eprintln!(
-        "{name}: {} rows, wall {wall:.1} s (solves {solve_s:.1} s, {:.2} s per load step)",
+        "{name}: {} rows, wall {wall:.1} s (solves {solve_s:.1} s, {:.2} s per load step; {its} Newton iterations in the delivered rows, {:.2} s each)",
         rows.len(),
-        solve_s / (rows.len().max(2) - 1) as f64
+        solve_s / (rows.len().max(2) - 1) as f64,
+        solve_s / its.max(1) as f64
     );
 
     let tol = |r: f64| 1e-5 * r.abs().max(1e-3);
@@ -116,7 +130,10 @@ fn check_folder(dir: &Path) {
             failures.push(format!("step {}: t {} vs {}", r.step, o.t, r.t));
         }
         if (o.strain - r.strain).abs() > 1e-12 {
-            failures.push(format!("step {}: strain {} vs {}", r.step, o.strain, r.strain));
+            failures.push(format!(
+                "step {}: strain {} vs {}",
+                r.step, o.strain, r.strain
+            ));
         }
         let de = (o.energy - r.energy).abs();
         let ds = (o.stress - r.stress).abs();
@@ -128,13 +145,13 @@ fn check_folder(dir: &Path) {
         if rs > max_rel_s {
             (max_rel_s, worst_s) = (rs, r.step);
         }
-        if !(de <= tol(r.energy)) {
+        if de.is_nan() || de > tol(r.energy) {
             failures.push(format!(
                 "step {}: energy {:.15e} vs {:.15e} (rel {re:.2e})",
                 r.step, o.energy, r.energy
             ));
         }
-        if !(ds <= tol(r.stress)) {
+        if ds.is_nan() || ds > tol(r.stress) {
             failures.push(format!(
                 "step {}: stress {:.15e} vs {:.15e} (rel {rs:.2e})",
                 r.step, o.stress, r.stress
@@ -175,7 +192,10 @@ fn every_reference_folder_has_a_test() {
         .collect();
     assert_eq!(
         names,
-        ["stretch_gent_plane_stress_ac_c1", "stretch_gent_plane_stress_elastic"],
+        [
+            "stretch_gent_plane_stress_ac_c1",
+            "stretch_gent_plane_stress_elastic"
+        ],
         "a new stretch_* reference folder needs its own #[test] below"
     );
 }

@@ -67,8 +67,8 @@ pub fn scene_from_toml_str(text: &str, stem: &str) -> Result<Scene, String> {
 
 /// Read and parse a scene file.
 pub fn load_scene(path: &Path) -> Scene {
-    let text = std::fs::read_to_string(path)
-        .unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
+    let text =
+        std::fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
