@@ -77,3 +77,28 @@ impl DofMap {
         self.c.map(|_| 15 + 3 * self.p.is_some() as usize)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// MODEL.md §2: elastic plane stress carries u only, plane strain adds p, hydrogels η and c;
+    /// elastic scenes have no solvent unknowns at all.
+    #[test]
+    fn unknowns_per_variant() {
+        let m = Mesh::unit_square(5);
+        let (nu, nv) = (2 * 11 * 11, 36);
+        let cases = [
+            (false, false, nu, 12),
+            (true, false, nu + nv, 15),
+            (false, true, nu + 2 * nv, 18),
+            (true, true, nu + 3 * nv, 21),
+        ];
+        for (ps, hyd, ndof, nloc) in cases {
+            let d = DofMap::new(&m, ps, hyd);
+            assert_eq!((d.ndof, d.nloc), (ndof, nloc));
+            assert_eq!(d.eta.is_some() || d.c.is_some(), hyd);
+            assert_eq!(d.p.is_some(), ps);
+        }
+    }
+}
