@@ -16,6 +16,14 @@
 //!   `/work/shared/reference/stretch_gent_plane_stress_elastic/stress_strain.csv` (written by the
 //!   authors' legacy FEniCS code, see `/work/shared/reference/README.md`) reproduced through
 //!   `Fenicsx` + `coupling::run` (E and σ_eng within 1e-5 relative).
+//! - `replay_native_recording_with_fenicsx`: a 200-step native run (n = 40, 60 cells, elastic
+//!   neo-Hooke plane stress, substeps 2, atol = rtol = 1e-6, at most 50 Newton iterations, as in
+//!   the paper cell runs) is recorded (ordered cell lists of every row) and replayed through
+//!   `coupling::replay` on `Fenicsx`: no acceptance decision may differ (ties allowed). The full
+//!   200 steps take ~90 s on a 2-core machine (45 s native recording, 46 s fenicsx replay).
+//! - `published_ac_stretch_rows`: like `published_gent_stretch_rows`, the first 10 rows of
+//!   `/work/shared/reference/stretch_gent_plane_stress_ac_c1/stress_strain.csv` (Gent hydrogel,
+//!   Allen–Cahn, plane stress) through `Fenicsx` (E and σ_eng within 1e-5 relative).
 //! - `python_errors_are_typed`: a Gent sheet stretched past its limit in one step arrives as
 //!   `SolveError::GentLimit` or `NotConverged` (not a string), with the state unchanged.
 //!
@@ -28,6 +36,7 @@
 #![cfg(feature = "fenicsx")]
 
 use abm_fenicsx::backend::fenicsx::Fenicsx;
+use abm_fenicsx::backend::native::Native;
 use abm_fenicsx::backend::{Backend, SolveError};
 use abm_fenicsx::config::{Dynamics, Kinematics, Law, Scene, SolventCfg};
 use abm_fenicsx::coupling::{self, VecSink};
@@ -176,16 +185,27 @@ fn timings(label: &str, r: &CrosscheckReport) {
 }
 
 const PUBLISHED: &str = "/work/shared/reference/stretch_gent_plane_stress_elastic";
+const PUBLISHED_AC: &str = "/work/shared/reference/stretch_gent_plane_stress_ac_c1";
 
 fn published_gent_stretch_rows(failures: &mut Vec<String>) {
-    let mut s = match Scene::load(format!("{PUBLISHED}/scene.toml")) {
+    published_rows("published", PUBLISHED, failures);
+}
+
+fn published_ac_stretch_rows(failures: &mut Vec<String>) {
+    published_rows("published AC", PUBLISHED_AC, failures);
+}
+
+/// The first 10 rows of `{dir}/stress_strain.csv` through `Fenicsx` + `coupling::run` on
+/// `{dir}/scene.toml` (E and σ_eng within 1e-5 relative).
+fn published_rows(label: &str, dir: &str, failures: &mut Vec<String>) {
+    let mut s = match Scene::load(format!("{dir}/scene.toml")) {
         Ok(s) => s,
-        Err(e) => return failures.push(format!("published scene: {e}")),
+        Err(e) => return failures.push(format!("{label} scene: {e}")),
     };
     s.run.steps = 10;
-    let text = match std::fs::read_to_string(format!("{PUBLISHED}/stress_strain.csv")) {
+    let text = match std::fs::read_to_string(format!("{dir}/stress_strain.csv")) {
         Ok(t) => t,
-        Err(e) => return failures.push(format!("published csv: {e}")),
+        Err(e) => return failures.push(format!("{label} csv: {e}")),
     };
     // step,t,strain,energy,stress
     let reference: Vec<Vec<f64>> = text
@@ -200,22 +220,23 @@ fn published_gent_stretch_rows(failures: &mut Vec<String>) {
         .collect();
     let mut fx = match Fenicsx::new(&s) {
         Ok(b) => b,
-        Err(e) => return failures.push(format!("published: {e}")),
+        Err(e) => return failures.push(format!("{label}: {e}")),
     };
     let mut sink = VecSink::default();
     let t = Instant::now();
     if let Err(e) = coupling::run(&s, &mut fx, &mut sink, &AtomicBool::new(false)) {
-        return failures.push(format!("published: {e}"));
+        return failures.push(format!("{label}: {e}"));
     }
     println!(
-        "published rows: fenicsx 10 load steps at n = 100 in {:.2}s",
+        "{label} rows: fenicsx 10 load steps at n = {} in {:.2}s",
+        s.mesh.n,
         t.elapsed().as_secs_f64()
     );
     let mut worst: f64 = 0.0;
     for r in &reference {
         let step = r[0] as usize;
         let Some(row) = sink.rows.iter().find(|x| x.step == step) else {
-            failures.push(format!("published: no row {step}"));
+            failures.push(format!("{label}: no row {step}"));
             continue;
         };
         for (ours, theirs, what) in [
@@ -228,11 +249,64 @@ fn published_gent_stretch_rows(failures: &mut Vec<String>) {
             worst = worst.max(rel);
             let ok = d <= 1e-5 * theirs.abs() + 1e-12; // false for NaN
             if !ok {
-                failures.push(format!("published step {step} {what}: ours {ours:e}, published {theirs:e} (rel {rel:.2e})"));
+                failures.push(format!("{label} step {step} {what}: ours {ours:e}, published {theirs:e} (rel {rel:.2e})"));
             }
         }
     }
-    println!("published rows 1-10: max relative error of E and sigma {worst:.3e}");
+    println!("{label} rows 1-10: max relative error of E and sigma {worst:.3e}");
+}
+
+/// Record a native run (ordered cell lists of every row) and replay it on the fenicsx backend.
+fn replay_native_recording_with_fenicsx(failures: &mut Vec<String>) {
+    const STEPS: usize = 200;
+    let label = format!("replay n40 60 cells {STEPS} steps");
+    let mut s = scene(40, Law::NeoHooke, Kinematics::PlaneStress, None, 60, STEPS);
+    s.run.substeps = 2;
+    s.solver.atol = 1e-6;
+    s.solver.rtol = 1e-6;
+    s.solver.max_iterations = 50;
+    let t = Instant::now();
+    let mut native = Native::new(&s);
+    let mut sink = VecSink::default();
+    if let Err(e) = coupling::run(&s, &mut native, &mut sink, &AtomicBool::new(false)) {
+        return failures.push(format!("{label}: native run: {e}"));
+    }
+    let recorded: Vec<Vec<(usize, usize, u8)>> = sink
+        .rows
+        .iter()
+        .map(|r| r.cells.iter().map(|c| c.to_triple()).collect())
+        .collect();
+    let moved: usize = sink.rows.iter().map(|r| r.moved).sum();
+    let reverted: usize = sink.rows.iter().map(|r| r.reverted).sum();
+    println!(
+        "{label}: native recording of {} rows ({moved} moves kept, {reverted} reverted) in {:.1}s",
+        recorded.len(),
+        t.elapsed().as_secs_f64()
+    );
+    let t = Instant::now();
+    let mut fx = match Fenicsx::new(&s) {
+        Ok(b) => b,
+        Err(e) => return failures.push(format!("{label}: {e}")),
+    };
+    match coupling::replay(&s, &mut fx, &recorded, None, &AtomicBool::new(false)) {
+        Ok(report) => {
+            println!(
+                "{label}: fenicsx replay {} in {:.1}s",
+                report.summary_line(),
+                t.elapsed().as_secs_f64()
+            );
+            if report.step_count() != STEPS {
+                failures.push(format!("{label}: replayed {} steps", report.step_count()));
+            }
+            if !report.seeding_matches {
+                failures.push(format!("{label}: seeding does not match the recording"));
+            }
+            if report.differ() != 0 {
+                failures.push(format!("{label}: {}", report.summary_line()));
+            }
+        }
+        Err(e) => failures.push(format!("{label}: replay: {e}")),
+    }
 }
 
 fn python_errors_are_typed(failures: &mut Vec<String>) {
@@ -306,12 +380,17 @@ fn timing_hydrogel_n100(failures: &mut Vec<String>) {
 fn fenicsx_backend() {
     let mut failures = Vec::new();
     type Part = fn(&mut Vec<String>);
-    let parts: [(&str, Part); 5] = [
+    let parts: [(&str, Part); 7] = [
         ("python_errors_are_typed", python_errors_are_typed),
         ("variants_agree_n16", variants_agree_n16),
         ("elastic_plane_stress_n100", elastic_plane_stress_n100),
         ("cell_trajectories_agree_n40", cell_trajectories_agree_n40),
         ("published_gent_stretch_rows", published_gent_stretch_rows),
+        ("published_ac_stretch_rows", published_ac_stretch_rows),
+        (
+            "replay_native_recording_with_fenicsx",
+            replay_native_recording_with_fenicsx,
+        ),
     ];
     let only = std::env::var("FENICSX_TEST_ONLY").ok();
     for (name, f) in parts {
