@@ -259,7 +259,35 @@ class Hydrogel:
         self._ksp = ksp
         self.linear_solver = pkg or "petsc"
 
+        self.reset_timings()
         self.reset()
+
+    # ------------------------------------------------------------------------------------------
+    # timing counters (wall time inside step(); diagnostics only, results are unaffected)
+    # ------------------------------------------------------------------------------------------
+    _TIMING_KEYS = ("residual", "jacobian", "solve", "checks", "step")
+
+    def reset_timings(self) -> None:
+        """Set the cumulative wall-time counters of :meth:`timings` to zero."""
+        self._timing = dict.fromkeys(self._TIMING_KEYS, 0.0)
+        self._timing_steps = 0
+
+    def timings(self) -> Dict[str, float]:
+        """Cumulative wall time (seconds, ``time.perf_counter``) spent inside :meth:`step` since
+        construction or the last :meth:`reset_timings`, failed steps included:
+
+        - ``residual``: assembly of the residual vector (form, loads, lifting, Dirichlet rows),
+        - ``jacobian``: assembly of the Jacobian matrix,
+        - ``solve``: the PETSc KSP solve (LU factorization + triangular solves),
+        - ``checks``: validity checks of the state at the quadrature points,
+        - ``other``: the rest of step() (norms, state updates, backup, ...),
+        - ``step``: all of step() (= the sum of the five above),
+        - ``steps``: number of step() calls."""
+        t = dict(self._timing)
+        t["other"] = max(0.0, t["step"] - t["residual"] - t["jacobian"] - t["solve"]
+                         - t["checks"])
+        t["steps"] = float(self._timing_steps)
+        return t
 
     # ------------------------------------------------------------------------------------------
     # state
@@ -412,6 +440,14 @@ class Hydrogel:
         when ‖R‖ < atol or ‖R‖/‖R₀‖ < rtol (a guess that meets the rule costs no iteration), at
         most max_iterations.  Returns (newton_iterations, r0, r_final).  Raises a SolveError
         subclass on failure, with the state unchanged."""
+        t0 = time.perf_counter()
+        try:
+            return self._step(top, dt)
+        finally:
+            self._timing["step"] += time.perf_counter() - t0
+            self._timing_steps += 1
+
+    def _step(self, top: float, dt: float) -> Tuple[int, float, float]:
         backup = self.q.x.array.copy()
         self.q_old.x.array[:] = backup
         self.top.value = float(top)
@@ -426,7 +462,9 @@ class Hydrogel:
             raise
 
     def _residual_norm(self) -> float:
+        t0 = time.perf_counter()
         b = self._assemble_residual(True)
+        self._timing["residual"] += time.perf_counter() - t0
         r = b.norm(PETSc.NormType.NORM_2)
         if not np.isfinite(r):
             # diagnose: the energy is undefined somewhere
@@ -437,16 +475,28 @@ class Hydrogel:
     def _converged(self, r: float, r0: float) -> bool:
         return r < self.atol or (r0 > 0 and r / r0 < self.rtol) or r == 0.0
 
+    def _timed_check_state(self, converged: bool) -> None:
+        t0 = time.perf_counter()
+        try:
+            self._check_state(converged)
+        finally:
+            self._timing["checks"] += time.perf_counter() - t0
+
     def _newton(self) -> Tuple[int, float, float]:
-        self._check_state(converged=False)
+        clock = time.perf_counter
+        self._timed_check_state(converged=False)
         r0 = r = self._residual_norm()
         it = 0
         while not self._converged(r, r0):
             if it >= self.max_iterations:
                 raise NewtonDivergence(it, r, r0)
+            t0 = clock()
             A = self._assemble_jacobian(True)
+            t1 = clock()
+            self._timing["jacobian"] += t1 - t0
             self._ksp.setOperators(A)
             self._ksp.solve(self._b, self._dx)
+            self._timing["solve"] += clock() - t1
             reason = self._ksp.getConvergedReason()
             if reason < 0:
                 raise LinearSolverError(f"LU solve failed (KSP reason {reason})")
@@ -455,9 +505,9 @@ class Hydrogel:
             self.q.vector.axpy(-1.0, self._dx)
             self.q.x.scatter_forward()
             it += 1
-            self._check_state(converged=False)
+            self._timed_check_state(converged=False)
             r = self._residual_norm()
-        self._check_state(converged=True)
+        self._timed_check_state(converged=True)
         return it, r0, r
 
     # ------------------------------------------------------------------------------------------

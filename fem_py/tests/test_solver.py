@@ -220,3 +220,25 @@ def test_reference_gent_plane_stress_allen_cahn_full():
     _compare(rows, ref, 1e-5)
     with pytest.raises(SolveError):
         h.step(len(ref) * 0.01, 0.01)
+
+
+def test_timings_count_step_phases_without_changing_results():
+    h = Hydrogel(6, "gent", "plane-stress", solvent=solvent("allen-cahn"))
+    t = h.timings()
+    assert t["steps"] == 0 and t["step"] == 0.0
+    h.set_loads([2, 3], [3, 3], [1e-3, -1e-3], [0.0, 1e-3])
+    its, _, _ = h.step(0.01, 1e-3)
+    assert its > 0
+    first = h.save()
+    t = h.timings()
+    assert t["steps"] == 1
+    parts = ("residual", "jacobian", "solve", "checks", "other")
+    assert all(t[k] > 0.0 for k in parts[:4]) and t["other"] >= 0.0
+    assert abs(sum(t[k] for k in parts) - t["step"]) <= 1e-9 * max(t["step"], 1.0)
+    # resetting the counters changes nothing else
+    h.reset_timings()
+    assert h.timings()["step"] == 0.0 and h.timings()["steps"] == 0
+    h.reset()
+    h.step(0.01, 1e-3)
+    assert np.array_equal(h.save(), first)
+    assert h.timings()["steps"] == 1

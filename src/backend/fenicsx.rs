@@ -364,6 +364,33 @@ impl Fenicsx {
         })
     }
 
+    /// The cumulative wall-time counters of `Hydrogel.timings()` (seconds inside `step`:
+    /// `residual`, `jacobian`, `solve`, `checks`, `other`, `step`, and the call count `steps`),
+    /// sorted by name; None if the call fails (e.g. an older `fem_py`).
+    pub fn python_timings(&self) -> Option<Vec<(String, f64)>> {
+        Python::attach(|py| {
+            let d = self.obj.bind(py).call_method0("timings").ok()?;
+            let d = d.cast::<PyDict>().ok()?;
+            let mut v: Vec<(String, f64)> = d
+                .iter()
+                .map(|(k, x)| Some((k.extract::<String>().ok()?, x.extract::<f64>().ok()?)))
+                .collect::<Option<_>>()?;
+            v.sort_by(|a, b| a.0.cmp(&b.0));
+            Some(v)
+        })
+    }
+
+    /// Zero the counters of [`Fenicsx::python_timings`].
+    pub fn reset_python_timings(&self) -> Result<(), SolveError> {
+        Python::attach(|py| {
+            self.obj
+                .bind(py)
+                .call_method0("reset_timings")
+                .map(|_| ())
+                .map_err(|e| self.map_err(py, e))
+        })
+    }
+
     /// Call an argument-less method of the `Hydrogel` returning a float (diagnostics, tests).
     pub fn call_f64(&self, method: &str) -> Result<f64, SolveError> {
         Python::attach(|py| {
