@@ -137,7 +137,7 @@ fn main() {
             fen.total
         );
         table.push(format!(
-            "| {label} ({steps} steps) | {:.3} | {:.3} | {:.1} | {:.0} / {:.0} | {:.1} / {:.1} | {:.0}% | {:.0}% | {:.0}% | {:.0}% |",
+            "| {label} ({steps} steps) | {:.3} | {:.3} | {:.1} | {:.0} / {:.0} | {:.1} / {:.1} | {:.1}% | {:.1}% | {:.1}% | {:.1}% |",
             nat.per_step,
             fen.per_step,
             fen.per_step / nat.per_step,
