@@ -47,6 +47,49 @@ pub struct Assembler {
     pub is_dirichlet: Vec<bool>,
 }
 
+/// Nested dissection of the grid-point rectangle [a0, a1) × [b0, b1) (see
+/// [`Assembler::nested_dissection`]).
+fn dissect(a0: usize, a1: usize, b0: usize, b1: usize, ng: usize, out: &mut Vec<usize>) {
+    let (wa, wb) = (a1 - a0, b1 - b0);
+    let all = |out: &mut Vec<usize>| {
+        for b in b0..b1 {
+            for a in a0..a1 {
+                out.push(b * ng + a);
+            }
+        }
+    };
+    if wa * wb <= 48 {
+        return all(out);
+    }
+    // An even line strictly inside the longer side.
+    let split = |lo: usize, hi: usize| {
+        let mut m = (lo + hi) / 2;
+        if m % 2 == 1 {
+            m += 1;
+        }
+        (m > lo && m + 1 < hi).then_some(m)
+    };
+    if wa >= wb {
+        let Some(m) = split(a0, a1) else {
+            return all(out);
+        };
+        dissect(a0, m, b0, b1, ng, out);
+        dissect(m + 1, a1, b0, b1, ng, out);
+        for b in b0..b1 {
+            out.push(b * ng + m);
+        }
+    } else {
+        let Some(m) = split(b0, b1) else {
+            return all(out);
+        };
+        dissect(a0, a1, b0, m, ng, out);
+        dissect(a0, a1, m + 1, b1, ng, out);
+        for a in a0..a1 {
+            out.push(m * ng + a);
+        }
+    }
+}
+
 /// Threads for assembly (fixed, so that sums are the same on every machine).
 pub const ASSEMBLY_THREADS: usize = 2;
 
@@ -118,6 +161,34 @@ impl Assembler {
             dirichlet,
             is_dirichlet,
         }
+    }
+
+    /// A nested-dissection elimination order of the dofs (old indices in elimination order),
+    /// from the grid geometry: a region of P2 nodes is split by a line of vertex nodes (an even
+    /// grid line, which no element crosses, so it separates the two halves of the matrix graph),
+    /// halves first, separator last; small regions in grid order. Each node's dofs (u, then the
+    /// P1 unknowns of a vertex) stay together.
+    pub fn nested_dissection(&self) -> Vec<usize> {
+        let ng = 2 * self.mesh.n + 1;
+        let mut nodes = Vec::with_capacity(ng * ng);
+        dissect(0, ng, 0, ng, ng, &mut nodes);
+        let nv = self.mesh.n + 1;
+        let mut order = Vec::with_capacity(self.dofs.ndof);
+        for m in nodes {
+            order.push(2 * m);
+            order.push(2 * m + 1);
+            let (a, b) = (m % ng, m / ng);
+            if a % 2 == 0 && b % 2 == 0 {
+                let k = (b / 2) * nv + a / 2;
+                for off in [self.dofs.p, self.dofs.eta, self.dofs.c]
+                    .into_iter()
+                    .flatten()
+                {
+                    order.push(off + k);
+                }
+            }
+        }
+        order
     }
 
     pub fn nnz(&self) -> usize {

@@ -19,9 +19,11 @@ use super::material::PointError;
 use crate::backend::{SolveError, StepReport};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LdltRef, SymbolicCholesky};
-use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
+use faer::sparse::linalg::cholesky::{LltRef, SymmetricOrdering};
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::Side;
 use std::time::{Duration, Instant};
@@ -67,7 +69,9 @@ pub struct PhaseMedians {
 pub struct Newton {
     pub asm: Assembler,
     pub kind: Factorization,
-    sym_llt: Option<SymbolicLlt<usize>>,
+    /// Nested-dissection order (forward, inverse) for the symmetric factorizations.
+    order: (Vec<usize>, Vec<usize>),
+    llt_values: Vec<f64>,
     sym_lu: Option<SymbolicLu<usize>>,
     sym_ldlt: Option<SymbolicCholesky<usize>>,
     ldlt_values: Vec<f64>,
@@ -114,7 +118,8 @@ impl Newton {
         let mut newton = Newton {
             asm,
             kind,
-            sym_llt: None,
+            order: (Vec::new(), Vec::new()),
+            llt_values: Vec::new(),
             sym_lu: None,
             sym_ldlt: None,
             ldlt_values: Vec::new(),
@@ -125,6 +130,12 @@ impl Newton {
             timings: Timings::default(),
         };
         newton.signs = signs;
+        let fwd = newton.asm.nested_dissection();
+        let mut inv = vec![0; fwd.len()];
+        for (k, &d) in fwd.iter().enumerate() {
+            inv[d] = k;
+        }
+        newton.order = (fwd, inv);
         newton
     }
 
@@ -203,32 +214,13 @@ impl Newton {
         if self.vals.iter().any(|v| !v.is_finite()) {
             return Err(SolveError::NonFinite { what: "Jacobian" });
         }
-        let t = Instant::now();
         let lin = |e: String| SolveError::Linear(e);
         let mut solved = false;
         if self.kind == Factorization::Cholesky {
-            if self.sym_llt.is_none() {
-                let s = SymbolicLlt::try_new(self.pattern(), Side::Lower)
-                    .map_err(|e| lin(format!("{e:?}")))?;
-                self.sym_llt = Some(s);
-            }
-            let sym = self
-                .sym_llt
-                .clone()
-                .ok_or_else(|| lin("no symbolic factorization".into()))?;
-            let mat = SparseColMatRef::new(self.pattern(), &self.vals);
-            match Llt::try_new_with_symbolic(sym, mat, Side::Lower) {
-                Ok(llt) => {
-                    self.timings.factorization += t.elapsed();
-                    let t2 = Instant::now();
-                    llt.solve_in_place(faer::ColMut::from_slice_mut(&mut rhs).as_mat_mut());
-                    self.timings.solve += t2.elapsed();
-                    solved = true;
-                }
-                Err(_) => {
-                    // Not positive definite (e.g. past a material instability): use LU.
-                    self.kind = Factorization::Lu;
-                }
+            match self.llt_solve(&mut rhs) {
+                Ok(()) => solved = true,
+                // Not positive definite (e.g. past a material instability): LDLT, then LU.
+                Err(_) => self.kind = Factorization::Ldlt,
             }
         }
         if !solved && self.kind == Factorization::Ldlt {
@@ -270,6 +262,69 @@ impl Newton {
         Ok(rhs)
     }
 
+    /// The symbolic Cholesky structure (nested-dissection order), once per mesh.
+    fn ensure_symbolic(&mut self) -> Result<(), SolveError> {
+        if self.sym_ldlt.is_none() {
+            let n = self.asm.dofs.ndof;
+            let perm = faer::perm::PermRef::new_checked(&self.order.0, &self.order.1, n);
+            let s = factorize_symbolic_cholesky(
+                self.pattern(),
+                Side::Lower,
+                SymmetricOrdering::Custom(perm),
+                Default::default(),
+            )
+            .map_err(|e| SolveError::Linear(format!("{e:?}")))?;
+            self.ldlt_values = vec![0.0; s.len_val()];
+            self.sym_ldlt = Some(s);
+        }
+        Ok(())
+    }
+
+    /// Cholesky solve of J δ = b in place (J in `self.vals`, Dirichlet-eliminated, SPD).
+    fn llt_solve(&mut self, rhs: &mut [f64]) -> Result<(), SolveError> {
+        let lin = |e: String| SolveError::Linear(e);
+        let t = Instant::now();
+        self.ensure_symbolic()?;
+        let sym = self
+            .sym_ldlt
+            .as_ref()
+            .ok_or_else(|| lin("no symbolic factorization".into()))?;
+        if self.llt_values.len() != sym.len_val() {
+            self.llt_values = vec![0.0; sym.len_val()];
+        }
+        let par = faer::get_global_parallelism();
+        let n = self.asm.dofs.ndof;
+        let mat = SparseColMatRef::new(
+            SymbolicSparseColMatRef::new_checked(n, n, &self.asm.col_ptr, None, &self.asm.row_idx),
+            &self.vals,
+        );
+        let mut mem =
+            MemBuffer::try_new(sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()))
+                .map_err(|e| lin(format!("{e:?}")))?;
+        sym.factorize_numeric_llt(
+            &mut self.llt_values,
+            mat,
+            Side::Lower,
+            LltRegularization::default(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        )
+        .map_err(|e| lin(format!("LLT: {e:?}")))?;
+        self.timings.factorization += t.elapsed();
+        let t2 = Instant::now();
+        let mut smem = MemBuffer::try_new(sym.solve_in_place_scratch::<f64>(1, par))
+            .map_err(|e| lin(format!("{e:?}")))?;
+        LltRef::new(sym, &self.llt_values).solve_in_place_with_conj(
+            faer::Conj::No,
+            faer::ColMut::from_slice_mut(rhs).as_mat_mut(),
+            par,
+            MemStack::new(&mut smem),
+        );
+        self.timings.solve += t2.elapsed();
+        Ok(())
+    }
+
     /// Symmetric indefinite solve of J δ = b (J in `self.vals`, Dirichlet-eliminated): scale the
     /// η rows by −τ to symmetrize, LDLᵀ with sign-guided regularization, iterative refinement.
     fn ldlt_solve(&mut self, b: &[f64]) -> Result<Vec<f64>, SolveError> {
@@ -283,17 +338,7 @@ impl Newton {
                 a[k] *= self.row_scale[self.asm.row_idx[k]];
             }
         }
-        if self.sym_ldlt.is_none() {
-            let s = factorize_symbolic_cholesky(
-                self.pattern(),
-                Side::Lower,
-                Default::default(),
-                Default::default(),
-            )
-            .map_err(|e| lin(format!("{e:?}")))?;
-            self.ldlt_values = vec![0.0; s.len_val()];
-            self.sym_ldlt = Some(s);
-        }
+        self.ensure_symbolic()?;
         let sym = self
             .sym_ldlt
             .as_ref()

@@ -7,7 +7,9 @@ use std::path::Path;
 /// Loads and validates a scene file; panics with the loader's one-line message otherwise.
 pub fn load_scene(path: &Path) -> Scene {
     let scene = Scene::load(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    scene.validate().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    scene
+        .validate()
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     scene
 }
 
