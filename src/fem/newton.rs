@@ -229,12 +229,8 @@ impl Newton {
                     rhs = x;
                     solved = true;
                 }
-                Err(e) => {
-                    if std::env::var_os("ABM_DEBUG").is_some() {
-                        eprintln!("LDLT failed: {e}");
-                    }
-                    self.kind = Factorization::Lu
-                }
+                // Refinement not converging (severely ill-conditioned): LU from now on.
+                Err(_) => self.kind = Factorization::Lu,
             }
         }
         if !solved {
@@ -260,6 +256,15 @@ impl Newton {
             });
         }
         Ok(rhs)
+    }
+
+    /// The symmetrizing row scaling of the η rows, −τ (MODEL.md §4: the c–η coupling becomes −M
+    /// in both off-diagonal blocks).
+    fn set_row_scale(&mut self, dt: f64) {
+        if let Some(off) = self.asm.dofs.eta {
+            let nv = self.asm.dofs.n_vertices;
+            self.row_scale[off..off + nv].fill(-dt);
+        }
     }
 
     /// The symbolic Cholesky structure (nested-dissection order), once per mesh.
@@ -422,10 +427,7 @@ impl Newton {
         top: f64,
         reps: usize,
     ) -> Result<PhaseMedians, SolveError> {
-        if let Some(off) = self.asm.dofs.eta {
-            let nv = self.asm.dofs.n_vertices;
-            self.row_scale[off..off + nv].fill(-dt);
-        }
+        self.set_row_scale(dt);
         let median = |mut v: Vec<f64>| {
             v.sort_by(|a, b| a.total_cmp(b));
             v[v.len() / 2]
@@ -472,10 +474,7 @@ impl Newton {
         top: f64,
         p: &NewtonParams,
     ) -> Result<StepReport, SolveError> {
-        if let Some(off) = self.asm.dofs.eta {
-            let nv = self.asm.dofs.n_vertices;
-            self.row_scale[off..off + nv].fill(-dt);
-        }
+        self.set_row_scale(dt);
         let guess = x.clone();
         let result = self.iterate(x, x_old, dt, loads, top, p);
         if result.is_err() {
