@@ -454,6 +454,24 @@ impl Assembler {
         Ok(())
     }
 
+    /// det F > 0 at every quadrature point (checked on converged states).
+    pub fn check_state(&self, x: &[f64]) -> Result<(), Located> {
+        for e in 0..self.mesh.triangles.len() {
+            let (d, _) = self.dofs.element_dofs(&self.mesh, e);
+            let xl = self.gather(&d, x);
+            for (l, _) in triangle7() {
+                let q = self.point_state::<0>(e, &xl, &l);
+                self.mat
+                    .check_det(q.f.map(|v| v.v))
+                    .map_err(|err| Located {
+                        err,
+                        x: self.mesh.point(e, &l),
+                    })?;
+            }
+        }
+        Ok(())
+    }
+
     /// E = ∫ W (MODEL.md §3).
     pub fn energy(&self, x: &[f64]) -> Result<f64, Located> {
         let mut total = 0.0;
@@ -538,5 +556,36 @@ impl Assembler {
             u[1] += v[a] * x[d[2 * a + 1]];
         }
         u
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Scene;
+
+    /// u = (−2x, 0) folds the sheet over (F₁₁ = −1, det F = −1): the state check names it, with
+    /// a location inside the sheet; the undeformed state passes.
+    #[test]
+    fn inverted_states_are_rejected() {
+        let a = Assembler::new(
+            Mesh::unit_square(3),
+            Material::from_scene(&Scene::default()),
+        );
+        let mut x = a.reference_state();
+        assert!(a.check_state(&x).is_ok());
+        for m in 0..a.mesh.num_p2_nodes() {
+            x[2 * m] = -2.0 * a.mesh.p2_coords(m)[0];
+        }
+        match a.check_state(&x) {
+            Err(Located {
+                err: PointError::DetF(det),
+                x: [px, py],
+            }) => {
+                assert!((det + 1.0).abs() < 1e-12, "{det}");
+                assert!((0.0..=1.0).contains(&px) && (0.0..=1.0).contains(&py));
+            }
+            other => panic!("expected det F error, got {other:?}"),
+        }
     }
 }

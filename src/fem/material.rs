@@ -90,13 +90,23 @@ impl Material {
         f.iter().map(|x| x * x).sum::<f64>() + f33 * f33 - 3.0
     }
 
+    /// det F > 0, required of every accepted state (MODEL.md §3).
+    pub fn check_det(&self, f: [f64; 4]) -> Result<(), PointError> {
+        let det = f[0] * f[3] - f[1] * f[2];
+        if det > 0.0 {
+            Ok(())
+        } else {
+            Err(PointError::DetF(det))
+        }
+    }
+
     /// The total energy density W_el + W_ch [+ p(J − J̄)].
     pub fn density<const N: usize>(&self, q: &PointState<N>) -> Result<Dual2<N>, PointError> {
         let f = q.f;
+        // det F ≤ 0 is not rejected here: like the published code, Newton may pass through such
+        // iterates (W is defined off det F = 0); only converged states are checked
+        // ([`Material::check_det`]).
         let det = f[0] * f[3] - f[1] * f[2];
-        if !(det.v > 0.0) {
-            return Err(PointError::DetF(det.v));
-        }
         let jb = self.swelling(q.c);
         let f33 = jb / det;
         let i1 = f[0].sq() + f[1].sq() + f[2].sq() + f[3].sq() + f33.sq() - 3.0;

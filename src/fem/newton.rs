@@ -495,6 +495,7 @@ impl Newton {
         let r0 = self.residual(&EvalInput { x, x_old, dt }, loads, top, false)?;
         let done = |r: f64| r < p.atol || r / r0 < p.rtol;
         if done(r0) {
+            self.asm.check_state(x).map_err(locate)?;
             return Ok(StepReport {
                 newton_iterations: 0,
                 initial_residual: r0,
@@ -516,6 +517,7 @@ impl Newton {
             let more = it < p.max_iterations;
             r = self.residual(&EvalInput { x, x_old, dt }, loads, top, more)?;
             if done(r) {
+                self.asm.check_state(x).map_err(locate)?;
                 return Ok(StepReport {
                     newton_iterations: it,
                     initial_residual: r0,
