@@ -3,6 +3,7 @@
 //!   strain and the cause, exits non-zero, and leaves timeseries.csv (every finished step) and
 //!   the last good fields on disk;
 //! - a scene with a bad value stops before any work with one line naming the key.
+//!
 //! Expected values come from the model: with J_m = 2 a plane-stress Gent strip cannot reach a
 //! strain of 1 (tr(C̄ − I) ≥ J_m near the clamped corners well before), and from INTERFACE.md.
 

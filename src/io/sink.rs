@@ -12,6 +12,9 @@ use crate::coupling::{CouplingError, StepRecord, StepSink};
 use crate::fem::mesh::Mesh;
 use crate::fem::observables::DipoleCounter;
 
+/// Step, time, backend state and cells of the last recorded row.
+type LastState = (usize, f64, Vec<f64>, Vec<(usize, usize, u8)>);
+
 pub struct OutputSink {
     pub dir: OutputDir,
     scene: Scene,
@@ -22,7 +25,7 @@ pub struct OutputSink {
     dipoles: Option<DipoleCounter>,
     pub rows: Vec<TimeseriesRow>,
     /// The last row's state and cells (for the last snapshot and the final picture).
-    last_state: Option<(usize, f64, Vec<f64>, Vec<(usize, usize, u8)>)>,
+    last_state: Option<LastState>,
     last_snapshot: Option<usize>,
 }
 
@@ -139,13 +142,13 @@ impl StepSink for OutputSink {
         self.rows.push(row);
         let cells: Vec<(usize, usize, u8)> = rec.cells.iter().map(|c| c.to_triple()).collect();
         if let Some(tw) = self.trajectory.as_mut() {
-            if rec.step % self.scene.output.trajectory_every == 0
+            if rec.step.is_multiple_of(self.scene.output.trajectory_every)
                 || rec.step == self.scene.run.steps
             {
                 tw.write_step(rec.step, &cells).map_err(out)?;
             }
         }
-        if rec.step == 0 || rec.step % self.scene.output.fields_every == 0 {
+        if rec.step == 0 || rec.step.is_multiple_of(self.scene.output.fields_every) {
             self.snapshot(rec.step, rec.t, &cells, backend, false)
                 .map_err(out)?;
         }

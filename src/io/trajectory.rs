@@ -103,6 +103,54 @@ pub fn read_trajectory(path: impl AsRef<Path>) -> Result<Vec<TrajectoryRecord>, 
     Ok(out)
 }
 
+/// `vertex_u.csv` (`step,i,j,ux,uy`, as beside the published recordings) → step → vertex values
+/// indexed k = j(n+1) + i (vertices missing from the file are NaN).
+pub fn read_vertex_u(
+    path: impl AsRef<Path>,
+    n: usize,
+) -> Result<std::collections::BTreeMap<usize, Vec<[f64; 2]>>, IoError> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|source| IoError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut out: std::collections::BTreeMap<usize, Vec<[f64; 2]>> = Default::default();
+    let parse_err = |line: usize, reason: String| IoError::Parse {
+        path: path.to_path_buf(),
+        line,
+        reason,
+    };
+    for (ln, line) in text.lines().enumerate().skip(1) {
+        let f: Vec<&str> = line.trim().split(',').collect();
+        if f.len() != 5 {
+            if line.trim().is_empty() {
+                continue;
+            }
+            return Err(parse_err(ln + 1, "expected step,i,j,ux,uy".into()));
+        }
+        let int = |s: &str| {
+            s.parse::<usize>()
+                .map_err(|e| parse_err(ln + 1, e.to_string()))
+        };
+        let flt = |s: &str| {
+            s.parse::<f64>()
+                .map_err(|e| parse_err(ln + 1, e.to_string()))
+        };
+        let (step, i, j) = (int(f[0])?, int(f[1])?, int(f[2])?);
+        if i > n || j > n {
+            return Err(parse_err(
+                ln + 1,
+                format!("vertex ({i}, {j}) outside the n = {n} mesh"),
+            ));
+        }
+        let v = out
+            .entry(step)
+            .or_insert_with(|| vec![[f64::NAN; 2]; (n + 1) * (n + 1)]);
+        v[j * (n + 1) + i] = [flt(f[3])?, flt(f[4])?];
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -172,52 +220,4 @@ mod tests {
         let first = text.lines().next().unwrap();
         assert_eq!(trajectory_line(t[0].0, &t[0].1), first);
     }
-}
-
-/// `vertex_u.csv` (`step,i,j,ux,uy`, as beside the published recordings) → step → vertex values
-/// indexed k = j(n+1) + i (vertices missing from the file are NaN).
-pub fn read_vertex_u(
-    path: impl AsRef<Path>,
-    n: usize,
-) -> Result<std::collections::BTreeMap<usize, Vec<[f64; 2]>>, IoError> {
-    let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| IoError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let mut out: std::collections::BTreeMap<usize, Vec<[f64; 2]>> = Default::default();
-    let parse_err = |line: usize, reason: String| IoError::Parse {
-        path: path.to_path_buf(),
-        line,
-        reason,
-    };
-    for (ln, line) in text.lines().enumerate().skip(1) {
-        let f: Vec<&str> = line.trim().split(',').collect();
-        if f.len() != 5 {
-            if line.trim().is_empty() {
-                continue;
-            }
-            return Err(parse_err(ln + 1, "expected step,i,j,ux,uy".into()));
-        }
-        let int = |s: &str| {
-            s.parse::<usize>()
-                .map_err(|e| parse_err(ln + 1, e.to_string()))
-        };
-        let flt = |s: &str| {
-            s.parse::<f64>()
-                .map_err(|e| parse_err(ln + 1, e.to_string()))
-        };
-        let (step, i, j) = (int(f[0])?, int(f[1])?, int(f[2])?);
-        if i > n || j > n {
-            return Err(parse_err(
-                ln + 1,
-                format!("vertex ({i}, {j}) outside the n = {n} mesh"),
-            ));
-        }
-        let v = out
-            .entry(step)
-            .or_insert_with(|| vec![[f64::NAN; 2]; (n + 1) * (n + 1)]);
-        v[j * (n + 1) + i] = [flt(f[3])?, flt(f[4])?];
-    }
-    Ok(out)
 }
