@@ -28,6 +28,11 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::Side;
 use std::time::{Duration, Instant};
 
+/// Parallelism of the sparse factorizations and solves. Sequential: on the 2-core machines this
+/// project runs on, faer's rayon-parallel supernodal kernels took 1.8× longer than sequential
+/// ones for the n = 100 systems (docs/performance.md), and the results do not depend on it.
+pub const FACTOR_PARALLELISM: faer::Par = faer::Par::Seq;
+
 /// Stopping rule and iteration cap.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonParams {
@@ -297,7 +302,7 @@ impl Newton {
         if self.llt_values.len() != sym.len_val() {
             self.llt_values = vec![0.0; sym.len_val()];
         }
-        let par = faer::get_global_parallelism();
+        let par = FACTOR_PARALLELISM;
         let n = self.asm.dofs.ndof;
         let mat = SparseColMatRef::new(
             SymbolicSparseColMatRef::new_checked(n, n, &self.asm.col_ptr, None, &self.asm.row_idx),
@@ -348,7 +353,7 @@ impl Newton {
             .sym_ldlt
             .as_ref()
             .ok_or_else(|| lin("no symbolic factorization".into()))?;
-        let par = faer::get_global_parallelism();
+        let par = FACTOR_PARALLELISM;
         let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let reg = LdltRegularization {
             dynamic_regularization_signs: Some(&self.signs),
