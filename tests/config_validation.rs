@@ -558,16 +558,9 @@ fn scene_files_under(dir: &Path) -> Vec<PathBuf> {
 
 #[test]
 fn reference_scenes_load_and_validate() {
-    // shared/ sits beside the checkout (INTERFACE.md); /work/shared on the development machine
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let candidates = [
-        manifest.join("../shared/reference"),
-        PathBuf::from("/work/shared/reference"),
-    ];
-    let Some(dir) = candidates.iter().find(|d| d.is_dir()) else {
-        eprintln!("no shared/reference directory found; skipping");
-        return;
-    };
+    // shared/ sits beside the checkout (INTERFACE.md); missing data is a failure, not a skip.
+    let dir = &Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference");
+    assert!(dir.is_dir(), "{} missing", dir.display());
     let files = scene_files_under(dir);
     assert!(!files.is_empty(), "no scene.toml under {}", dir.display());
     for f in files {

@@ -184,8 +184,14 @@ fn timings(label: &str, r: &CrosscheckReport) {
     }
 }
 
-const PUBLISHED: &str = "/work/shared/reference/stretch_gent_plane_stress_elastic";
-const PUBLISHED_AC: &str = "/work/shared/reference/stretch_gent_plane_stress_ac_c1";
+const PUBLISHED: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/reference/stretch_gent_plane_stress_elastic"
+);
+const PUBLISHED_AC: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/reference/stretch_gent_plane_stress_ac_c1"
+);
 
 fn published_gent_stretch_rows(failures: &mut Vec<String>) {
     published_rows("published", PUBLISHED, failures);

@@ -311,7 +311,7 @@ fn the_reference_scenes_match_their_paper_configs_except_for_the_shortening() {
     ] {
         let (_, paper) = load(name);
         let mut r = common::scene_file::load_scene(
-            &Path::new("/work/shared/reference")
+            &Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/reference"))
                 .join(name)
                 .join("scene.toml"),
         );

@@ -23,7 +23,7 @@ use std::time::Instant;
 
 mod common;
 
-const REFERENCE: &str = "/work/shared/reference";
+const REFERENCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/reference");
 
 /// One row of stress_strain.csv.
 #[derive(Debug, Clone, Copy)]

@@ -1,12 +1,14 @@
-"""Helper: run a load-free stretching scene of /work/shared/reference (MODEL.md §6.5)."""
+"""Helper: run a load-free stretching scene of ../shared/reference (MODEL.md §6.5)."""
 import csv
+from pathlib import Path
 import time
 
 import numpy as np
 
 from fem_py.solver import Hydrogel
 
-REF = "/work/shared/reference"
+# shared/ sits beside the checkout: <repo>/../shared/reference.
+REF = str(Path(__file__).resolve().parents[2].parent / "shared" / "reference")
 
 
 def read_csv(name):

@@ -178,7 +178,7 @@ def _compare(rows, ref, tol):
 
 
 def test_reference_gent_plane_stress_elastic_first_10_steps():
-    """/work/shared/reference/stretch_gent_plane_stress_elastic, n = 100, rows 1–10."""
+    """../shared/reference/stretch_gent_plane_stress_elastic, n = 100, rows 1–10."""
     ref = read_csv("stretch_gent_plane_stress_elastic")
     t0 = time.perf_counter()
     h = Hydrogel(100, "gent", "plane-stress", 1.0, 2.0, None, atol=1e-6, rtol=1e-9,
@@ -201,7 +201,7 @@ def test_reference_gent_plane_stress_elastic_full():
 
 
 def test_reference_gent_plane_stress_allen_cahn_first_10_steps():
-    """/work/shared/reference/stretch_gent_plane_stress_ac_c1, n = 100, rows 1–10 (~30 s)."""
+    """../shared/reference/stretch_gent_plane_stress_ac_c1, n = 100, rows 1–10 (~30 s)."""
     ref = read_csv("stretch_gent_plane_stress_ac_c1")
     h = Hydrogel(100, "gent", "plane-stress", 1.0, 2.0, dict(SOLVENT, dynamics="allen-cahn"),
                  atol=1e-6, rtol=1e-9, max_iterations=10)

@@ -201,16 +201,7 @@ mod tests {
     fn reads_the_published_recording() {
         let p = Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../shared/reference/abm_elastic_nh_plane_stress_seed30/trajectory.jsonl");
-        let p = if p.is_file() {
-            p
-        } else {
-            PathBuf::from(
-                "/work/shared/reference/abm_elastic_nh_plane_stress_seed30/trajectory.jsonl",
-            )
-        };
-        if !p.is_file() {
-            return;
-        }
+        // shared/ sits beside the checkout (the project's contract); missing data fails.
         let t = read_trajectory(&p).unwrap();
         assert_eq!(t[0].0, 0);
         assert_eq!(t[0].1.len(), 500);

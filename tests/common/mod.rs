@@ -8,9 +8,12 @@ pub mod scene_file;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// The published seed-30 elastic run (see /work/shared/reference/README.md).
+/// The published seed-30 elastic run (`../shared/reference/README.md`, beside the checkout).
 pub fn reference_dir() -> PathBuf {
-    PathBuf::from("/work/shared/reference/abm_elastic_nh_plane_stress_seed30")
+    PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/reference/abm_elastic_nh_plane_stress_seed30"
+    ))
 }
 
 /// One recorded cell list: `(i, j, code)` in list order.
