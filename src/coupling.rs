@@ -183,6 +183,15 @@ fn check_mesh(scene: &Scene, backend: &dyn Backend) -> Result<(), CouplingError>
     Ok(())
 }
 
+/// After the row of the step that started at t_k is recorded: the predictor of MODEL.md §6
+/// step 5 (if t_k < t_ramp), then the stop flag; `true` ends the loop.
+fn end_of_step(backend: &mut dyn Backend, ramp: &Ramp, k: usize, stop: &AtomicBool) -> bool {
+    if let Some(slope) = ramp.predictor_after(k) {
+        backend.add_predictor(slope);
+    }
+    stop.load(Ordering::Relaxed)
+}
+
 /// Run the scene (`scene.run.steps` steps) on `backend`, delivering row 0 and every step to
 /// `sink`. Cells or load-free stretching depending on `scene.cells.count`.
 pub fn run(
@@ -287,10 +296,7 @@ fn run_cells(
         summary.reverted += rec.reverted;
         summary.newton_iterations += its;
         sink.record(&rec, backend)?;
-        if let Some(slope) = ramp.predictor_after(k) {
-            backend.add_predictor(slope);
-        }
-        if stop.load(Ordering::Relaxed) {
+        if end_of_step(backend, &ramp, k, stop) {
             summary.stopped = step < scene.run.steps;
             break;
         }
@@ -336,10 +342,7 @@ fn run_stretch(
         summary.steps = step;
         summary.newton_iterations += its;
         sink.record(&rec, backend)?;
-        if let Some(slope) = ramp.predictor_after(step - 1) {
-            backend.add_predictor(slope);
-        }
-        if stop.load(Ordering::Relaxed) {
+        if end_of_step(backend, &ramp, step - 1, stop) {
             summary.stopped = step < scene.run.steps;
             break;
         }
@@ -521,10 +524,7 @@ pub fn replay(
         def_k = DefMap::compute(&next, &u);
         row.max_du = max_du(&u, reference_u.and_then(|m| m.get(&step)));
         report.steps.push(row);
-        if let Some(slope) = ramp.predictor_after(k) {
-            backend.add_predictor(slope);
-        }
-        if stop.load(Ordering::Relaxed) {
+        if end_of_step(backend, &ramp, k, stop) {
             report.stopped = step < steps;
             break;
         }

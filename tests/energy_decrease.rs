@@ -3,22 +3,16 @@
 //! expected behaviour is the dissipation inequality of the model, not a stored number.
 
 use abm_fenicsx::backend::{native::Native, Backend, VertexLoad};
-use abm_fenicsx::config::{Dynamics, Kinematics, Law, Scene, SolventCfg};
+use abm_fenicsx::config::Scene;
+
+mod common;
+use common::variants::{all_variants, label};
 
 fn wiggle(k: usize) -> f64 {
-    ((k as f64 * 78.233).sin() * 43758.5453).fract()
+    common::variants::wiggle(k, 78.233)
 }
 
-fn run(law: Law, kin: Kinematics, dynamics: Option<Dynamics>, loaded: bool) {
-    let mut s = Scene::default();
-    s.mesh.n = 6;
-    s.material.law = law;
-    s.material.kinematics = kin;
-    s.solvent = dynamics.map(|d| SolventCfg {
-        dynamics: d,
-        mobility: 1.0,
-        ..SolventCfg::default()
-    });
+fn run(mut s: Scene, loaded: bool) {
     s.solver.atol = 1e-12;
     s.solver.rtol = 1e-12;
     let mut b = Native::new(&s);
@@ -67,7 +61,8 @@ fn run(law: Law, kin: Kinematics, dynamics: Option<Dynamics>, loaded: bool) {
         let pi = b.energy() - work(&b);
         assert!(
             pi <= last + 1e-13 * last.abs().max(1.0),
-            "{law:?} {kin:?} {dynamics:?} loaded={loaded}: step {step} raised E - <f,u> from {last} to {pi}"
+            "{} loaded={loaded}: step {step} raised E - <f,u> from {last} to {pi}",
+            label(&s)
         );
         last = pi;
     }
@@ -75,17 +70,9 @@ fn run(law: Law, kin: Kinematics, dynamics: Option<Dynamics>, loaded: bool) {
 
 #[test]
 fn implicit_euler_steps_never_increase_the_energy() {
-    for law in [Law::NeoHooke, Law::Gent] {
-        for kin in [Kinematics::PlaneStress, Kinematics::PlaneStrain] {
-            for dynamics in [
-                None,
-                Some(Dynamics::AllenCahn),
-                Some(Dynamics::CahnHilliard),
-            ] {
-                for loaded in [false, true] {
-                    run(law, kin, dynamics, loaded);
-                }
-            }
+    for s in all_variants(6, 1.0) {
+        for loaded in [false, true] {
+            run(s.clone(), loaded);
         }
     }
 }

@@ -6,38 +6,14 @@
 //! (a plain sum of density values at quadrature points) and of the residual itself.
 
 use abm_fenicsx::backend::{native::Native, Backend, VertexLoad};
-use abm_fenicsx::config::{Dynamics, Kinematics, Law, Scene, SolventCfg};
 use abm_fenicsx::fem::assembly::EvalInput;
 
-fn scenes() -> Vec<Scene> {
-    let mut out = Vec::new();
-    for law in [Law::NeoHooke, Law::Gent] {
-        for kin in [Kinematics::PlaneStress, Kinematics::PlaneStrain] {
-            for dynamics in [
-                None,
-                Some(Dynamics::AllenCahn),
-                Some(Dynamics::CahnHilliard),
-            ] {
-                let mut s = Scene::default();
-                s.mesh.n = 4;
-                s.material.law = law;
-                s.material.kinematics = kin;
-                // Soften the mobility so the η terms are of the size of the others.
-                s.solvent = dynamics.map(|d| SolventCfg {
-                    dynamics: d,
-                    mobility: 3.0,
-                    ..SolventCfg::default()
-                });
-                out.push(s);
-            }
-        }
-    }
-    out
-}
+mod common;
+use common::variants::{all_variants, label};
 
 /// A deterministic pseudo-random sequence in (−1, 1).
 fn wiggle(k: usize) -> f64 {
-    ((k as f64 * 12.9898).sin() * 43758.5453).fract()
+    common::variants::wiggle(k, 12.9898)
 }
 
 /// A perturbed state: u stretched by 0.1 plus noise, c = c̄ + noise, η and p noise.
@@ -60,7 +36,8 @@ fn perturbed(b: &mut Native) -> Vec<f64> {
 
 #[test]
 fn residual_is_the_energy_gradient_and_jacobian_its_derivative() {
-    for s in scenes() {
+    // Soften the mobility so the η terms are of the size of the others.
+    for s in all_variants(4, 3.0) {
         let mut b = Native::new(&s);
         b.set_loads(&[
             VertexLoad {
@@ -122,10 +99,8 @@ fn residual_is_the_energy_gradient_and_jacobian_its_derivative() {
             let fd = (pi(&xp) - pi(&xm)) / (2.0 * h);
             assert!(
                 (r0[k] - fd).abs() < 1e-6 * scale,
-                "{:?} {:?} {:?}: dof {k}: R = {} but dE = {fd}",
-                s.material.law,
-                s.material.kinematics,
-                s.solvent.as_ref().map(|v| v.dynamics),
+                "{}: dof {k}: R = {} but dE = {fd}",
+                label(&s),
                 r0[k]
             );
         }
@@ -159,10 +134,8 @@ fn residual_is_the_energy_gradient_and_jacobian_its_derivative() {
                 let fd = (rp[k] - rm[k]) / (2.0 * h);
                 assert!(
                     (jv[k] - fd).abs() < 1e-6 * scale,
-                    "{:?} {:?} {:?}: row {k}: Jv = {} but dR = {fd}",
-                    s.material.law,
-                    s.material.kinematics,
-                    s.solvent.as_ref().map(|v| v.dynamics),
+                    "{}: row {k}: Jv = {} but dR = {fd}",
+                    label(&s),
                     jv[k]
                 );
             }

@@ -91,10 +91,16 @@ impl Backend for Native {
         }
     }
     fn step(&mut self, top: f64, dt: f64) -> Result<StepReport, SolveError> {
+        // q_old is the current state and the initial guess; on failure the state is unchanged.
         let old = self.x.clone();
         let params = self.params;
-        self.newton
-            .solve(&mut self.x, &old, dt, &self.loads, top, &params)
+        let result = self
+            .newton
+            .solve(&mut self.x, &old, dt, &self.loads, top, &params);
+        if result.is_err() {
+            self.x = old;
+        }
+        result
     }
     fn add_predictor(&mut self, slope: f64) {
         let asm = &self.newton.asm;

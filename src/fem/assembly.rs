@@ -93,10 +93,6 @@ fn dissect(a0: usize, a1: usize, b0: usize, b1: usize, ng: usize, out: &mut Vec<
 /// Threads for assembly (fixed, so that sums are the same on every machine).
 pub const ASSEMBLY_THREADS: usize = 2;
 
-fn res_len(a: &Assembler) -> usize {
-    a.dofs.ndof
-}
-
 type Local = [f64; MAX_LOCAL];
 type LocalMat = [[f64; MAX_LOCAL]; MAX_LOCAL];
 
@@ -224,7 +220,7 @@ impl Assembler {
                     .map(|t| {
                         let range = (t * chunk).min(ne)..((t + 1) * chunk).min(ne);
                         scope.spawn(move || {
-                            let mut r = vec![0.0; res_len(self)];
+                            let mut r = vec![0.0; self.dofs.ndof];
                             let mut v = if want_k {
                                 vec![0.0; self.nnz()]
                             } else {

@@ -88,16 +88,12 @@ pub struct Newton {
     pub timings: Timings,
 }
 
-pub fn locate(l: Located) -> SolveError {
+/// The solver error for a density undefined at a point (`jm`: the Gent limit, for the message).
+pub fn locate(l: Located, jm: f64) -> SolveError {
     let [x, y] = l.x;
     match l.err {
         PointError::DetF(det) => SolveError::NonPositiveDetF { det, x, y },
-        PointError::Gent(trc) => SolveError::GentLimit {
-            trc,
-            jm: f64::NAN,
-            x,
-            y,
-        },
+        PointError::Gent(trc) => SolveError::GentLimit { trc, jm, x, y },
         PointError::Phi(phi) => SolveError::PhiOutOfRange { phi, x, y },
     }
 }
@@ -149,18 +145,6 @@ impl Newton {
         SymbolicSparseColMatRef::new_checked(n, n, &self.asm.col_ptr, None, &self.asm.row_idx)
     }
 
-    fn gent_jm(&self, e: SolveError) -> SolveError {
-        match e {
-            SolveError::GentLimit { trc, x, y, .. } => SolveError::GentLimit {
-                trc,
-                jm: self.asm.mat.jm,
-                x,
-                y,
-            },
-            other => other,
-        }
-    }
-
     /// R(x) − f with Dirichlet rows x − g, into `self.res`; returns ‖R‖₂.
     fn residual(
         &mut self,
@@ -177,7 +161,7 @@ impl Newton {
         };
         self.asm
             .assemble(inp, &mut self.res, vals)
-            .map_err(|l| self.gent_jm(locate(l)))?;
+            .map_err(|l| locate(l, self.asm.mat.jm))?;
         for (r, f) in self.res.iter_mut().zip(loads) {
             *r -= f;
         }
@@ -469,7 +453,8 @@ impl Newton {
     }
 
     /// One implicit Euler step: `x` is the initial guess on entry (and `x_old` the previous
-    /// state), the solution on success; on failure `x` is left at the guess.
+    /// state), the solution on success; on failure `x` holds the last iterate (callers keep the
+    /// guess if they need it: the native backend's guess is `x_old` itself).
     pub fn solve(
         &mut self,
         x: &mut Vec<f64>,
@@ -480,12 +465,7 @@ impl Newton {
         p: &NewtonParams,
     ) -> Result<StepReport, SolveError> {
         self.set_row_scale(dt);
-        let guess = x.clone();
-        let result = self.iterate(x, x_old, dt, loads, top, p);
-        if result.is_err() {
-            *x = guess;
-        }
-        result
+        self.iterate(x, x_old, dt, loads, top, p)
     }
 
     fn iterate(
@@ -500,7 +480,9 @@ impl Newton {
         let r0 = self.residual(&EvalInput { x, x_old, dt }, loads, top, false)?;
         let done = |r: f64| r < p.atol || r / r0 < p.rtol;
         if done(r0) {
-            self.asm.check_state(x).map_err(locate)?;
+            self.asm
+                .check_state(x)
+                .map_err(|l| locate(l, self.asm.mat.jm))?;
             return Ok(StepReport {
                 newton_iterations: 0,
                 initial_residual: r0,
@@ -522,7 +504,9 @@ impl Newton {
             let more = it < p.max_iterations;
             r = self.residual(&EvalInput { x, x_old, dt }, loads, top, more)?;
             if done(r) {
-                self.asm.check_state(x).map_err(locate)?;
+                self.asm
+                    .check_state(x)
+                    .map_err(|l| locate(l, self.asm.mat.jm))?;
                 return Ok(StepReport {
                     newton_iterations: it,
                     initial_residual: r0,

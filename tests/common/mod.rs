@@ -4,6 +4,7 @@
 
 pub mod fake;
 pub mod scene_file;
+pub mod variants;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
