@@ -1,4 +1,5 @@
-//! `cargo bench --bench solver [-- --quick]`: median wall time of the phases of one Newton
+//! `cargo bench --bench solver [-- --quick | --abm | --phases]` (only the ABM steps, only the
+//! phases of one iteration): median wall time of the phases of one Newton
 //! iteration at n = 100 (residual, residual + Jacobian assembly, numeric factorization,
 //! triangular solves, whole iteration) for an elastic plane-stress, an elastic plane-strain and
 //! a hydrogel Allen–Cahn scene, side by side in one run, and the whole 100-step Gent stretching
@@ -26,6 +27,8 @@ fn scene(kin: Kinematics, solvent: Option<Dynamics>) -> Scene {
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
+    let abm_only = std::env::args().any(|a| a == "--abm");
+    let phases_only = std::env::args().any(|a| a == "--phases");
     let reps = if quick { 3 } else { 7 };
     println!("n = 100, {reps} repetitions, median seconds");
     println!(
@@ -33,15 +36,20 @@ fn main() {
         "scene", "solver", "residual", "assembly", "factor", "solve", "iteration", "dofs"
     );
     let mut rows = Vec::new();
-    for (label, kin, dyn_) in [
-        ("elastic Gent plane stress", Kinematics::PlaneStress, None),
-        ("elastic Gent plane strain", Kinematics::PlaneStrain, None),
-        (
-            "hydrogel Gent AC (stress)",
-            Kinematics::PlaneStress,
-            Some(Dynamics::AllenCahn),
-        ),
-    ] {
+    let phases = if abm_only {
+        vec![]
+    } else {
+        vec![
+            ("elastic Gent plane stress", Kinematics::PlaneStress, None),
+            ("elastic Gent plane strain", Kinematics::PlaneStrain, None),
+            (
+                "hydrogel Gent AC (stress)",
+                Kinematics::PlaneStress,
+                Some(Dynamics::AllenCahn),
+            ),
+        ]
+    };
+    for (label, kin, dyn_) in phases {
         let s = scene(kin, dyn_);
         let mut b = Native::new(&s);
         // A stretched, loaded state: a few dipoles and the predictor of a 0.05 strain step.
@@ -77,7 +85,7 @@ fn main() {
         );
         rows.push((label, m.iteration));
     }
-    let base = rows[0].1;
+    let base = rows.first().map_or(1.0, |r| r.1);
     for (label, t) in &rows {
         println!(
             "ratio iteration {label} / elastic plane stress: {:.2}",
@@ -85,6 +93,9 @@ fn main() {
         );
     }
     // ABM steps (issue 3): n = 100, 500 cells, the paper scenes, a few steps each.
+    if phases_only {
+        return;
+    }
     let abm_steps = if quick { 2 } else { 5 };
     for file in ["elastic_nh_plane_stress.toml", "hydrogel_gent_ac.toml"] {
         let path = format!("{}/configs/paper/{file}", env!("CARGO_MANIFEST_DIR"));
@@ -108,8 +119,20 @@ fn main() {
             t.len(),
             its as f64 / t.len() as f64
         );
+        // Where the time of the whole run (row 0 and the steps) went.
+        let tm = b.newton.timings;
+        let wall: f64 = sink.rows.iter().map(|r| r.wall_seconds).sum();
+        println!(
+            "  whole run {wall:.2} s: assembly {:.2} s, factorization {:.2} s ({} new), solves {:.2} s ({} by a kept factorization), rest {:.2} s",
+            tm.assembly.as_secs_f64(),
+            tm.factorization.as_secs_f64(),
+            tm.factorizations,
+            tm.solve.as_secs_f64(),
+            tm.reused,
+            wall - (tm.assembly + tm.factorization + tm.solve).as_secs_f64()
+        );
     }
-    if !quick {
+    if !quick && !abm_only {
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/../shared/reference/stretch_gent_plane_stress_elastic/scene.toml"

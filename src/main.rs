@@ -167,6 +167,9 @@ fn run(scene: Scene, quiet: bool) -> Result<()> {
         coupling::run(&scene, backend.as_mut(), &mut progress, &stop)
     };
     bar.finish_and_clear();
+    for note in backend.notes() {
+        eprintln!("note: {note}");
+    }
     let finished = sink.finish(backend.as_mut());
     let dir = scene.output_dir.display();
     match result {

@@ -88,4 +88,9 @@ pub trait Backend {
     fn energy(&self) -> f64;
     /// σ_eng of MODEL.md §8 at the current state.
     fn stress(&self) -> f64;
+    /// Things the user should know about how the solves went (e.g. a change of linear solver
+    /// after a factorization failed), in the order they happened.
+    fn notes(&self) -> Vec<String> {
+        Vec::new()
+    }
 }

@@ -127,4 +127,7 @@ impl Backend for Native {
     fn stress(&self) -> f64 {
         self.asm().stress(&self.x).unwrap_or(f64::NAN)
     }
+    fn notes(&self) -> Vec<String> {
+        self.newton.lin.fallbacks.clone()
+    }
 }

@@ -93,6 +93,54 @@ fn dissect(a0: usize, a1: usize, b0: usize, b1: usize, ng: usize, out: &mut Vec<
 /// Threads for assembly (fixed, so that sums are the same on every machine).
 pub const ASSEMBLY_THREADS: usize = 2;
 
+/// The residual and Jacobian arrays the assembly threads add into, shared between the threads of
+/// [`Assembler::assemble`], which give them element sets without a common dof: no entry is
+/// touched by two threads. Indices are bounds-checked.
+#[derive(Clone, Copy)]
+struct Out {
+    res: *mut f64,
+    n_res: usize,
+    vals: *mut f64,
+    n_vals: usize,
+}
+
+// SAFETY: the pointers come from `&mut` slices borrowed for the whole of `assemble`, and the
+// threads write disjoint entries (see `assemble`).
+unsafe impl Send for Out {}
+
+impl Out {
+    fn new(res: &mut [f64], vals: Option<&mut [f64]>) -> Out {
+        let (vals, n_vals) = match vals {
+            Some(v) => (v.as_mut_ptr(), v.len()),
+            None => (std::ptr::null_mut(), 0),
+        };
+        Out {
+            res: res.as_mut_ptr(),
+            n_res: res.len(),
+            vals,
+            n_vals,
+        }
+    }
+
+    fn has_vals(&self) -> bool {
+        !self.vals.is_null()
+    }
+
+    #[inline]
+    fn add_res(&self, i: usize, v: f64) {
+        assert!(i < self.n_res);
+        // SAFETY: in bounds; no other thread writes entry i (see `Out`).
+        unsafe { *self.res.add(i) += v }
+    }
+
+    #[inline]
+    fn add_val(&self, i: usize, v: f64) {
+        assert!(i < self.n_vals);
+        // SAFETY: in bounds (n_vals is 0 without a matrix); no other thread writes entry i.
+        unsafe { *self.vals.add(i) += v }
+    }
+}
+
 type Local = [f64; MAX_LOCAL];
 type LocalMat = [[f64; MAX_LOCAL]; MAX_LOCAL];
 
@@ -203,73 +251,52 @@ impl Assembler {
     /// Residual (without point loads and Dirichlet rows) into `res`, and, when `vals` is given,
     /// the Jacobian values in the CSC pattern. Both are overwritten.
     ///
-    /// The elements are split into [`ASSEMBLY_THREADS`] contiguous ranges assembled in parallel
-    /// and summed in a fixed order, so results do not depend on the machine.
+    /// Two threads assemble the lower and the upper half of the element rows; the middle row of
+    /// squares is left out and assembled after them. The two halves share no node, so they add
+    /// into disjoint entries of `res` and `vals`, and every entry receives its contributions in
+    /// the same order on every run and machine.
     pub fn assemble(
         &self,
         inp: &EvalInput,
         res: &mut [f64],
-        mut vals: Option<&mut [f64]>,
+        vals: Option<&mut [f64]>,
     ) -> Result<(), Located> {
-        let ne = self.mesh.triangles.len();
-        let chunk = ne.div_ceil(ASSEMBLY_THREADS);
-        let want_k = vals.is_some();
-        let results: Vec<Result<Option<(Vec<f64>, Vec<f64>)>, Located>> =
-            std::thread::scope(|scope| {
-                let handles: Vec<_> = (1..ASSEMBLY_THREADS)
-                    .map(|t| {
-                        let range = (t * chunk).min(ne)..((t + 1) * chunk).min(ne);
-                        scope.spawn(move || {
-                            let mut r = vec![0.0; self.dofs.ndof];
-                            let mut v = if want_k {
-                                vec![0.0; self.nnz()]
-                            } else {
-                                Vec::new()
-                            };
-                            self.assemble_range(range, inp, &mut r, want_k.then_some(&mut v[..]))?;
-                            Ok(Some((r, v)))
-                        })
-                    })
-                    .collect();
-                let first = self
-                    .assemble_range(0..chunk.min(ne), inp, res, vals.as_deref_mut())
-                    .map(|_| None);
-                let mut all = vec![first];
-                for h in handles {
-                    all.push(h.join().unwrap_or(Ok(None)));
-                }
-                all
-            });
-        for r in results {
-            if let Some((rr, vv)) = r? {
-                for (a, b) in res.iter_mut().zip(&rr) {
-                    *a += b;
-                }
-                if let Some(v) = vals.as_deref_mut() {
-                    for (a, b) in v.iter_mut().zip(&vv) {
-                        *a += b;
-                    }
-                }
+        res.fill(0.0);
+        let out = match vals {
+            Some(v) => {
+                v.fill(0.0);
+                Out::new(res, Some(v))
             }
+            None => Out::new(res, None),
+        };
+        let ne = self.mesh.triangles.len();
+        let n = self.mesh.n;
+        if ASSEMBLY_THREADS < 2 || n < 4 {
+            return self.assemble_range(0..ne, inp, out);
         }
-        Ok(())
+        let row = 2 * n;
+        let m = n / 2;
+        let (lower, middle, upper) = (0..m * row, m * row..(m + 1) * row, (m + 1) * row..ne);
+        let (a, b) = std::thread::scope(|scope| {
+            let h = scope.spawn(move || self.assemble_range(upper, inp, out));
+            let a = self.assemble_range(lower, inp, out);
+            (a, h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+        });
+        a?;
+        b?;
+        self.assemble_range(middle, inp, out)
     }
 
     fn assemble_range(
         &self,
         range: std::ops::Range<usize>,
         inp: &EvalInput,
-        res: &mut [f64],
-        mut vals: Option<&mut [f64]>,
+        out: Out,
     ) -> Result<(), Located> {
-        res.fill(0.0);
-        if let Some(v) = vals.as_deref_mut() {
-            v.fill(0.0);
-        }
         let nloc = self.dofs.nloc;
         let mut rl: Local = [0.0; MAX_LOCAL];
         let mut kl: LocalMat = [[0.0; MAX_LOCAL]; MAX_LOCAL];
-        let want_k = vals.is_some();
+        let want_k = out.has_vals();
         for e in range {
             let (d, _) = self.dofs.element_dofs(&self.mesh, e);
             match (self.mat.solvent.is_some(), self.mat.plane_strain) {
@@ -279,13 +306,13 @@ impl Assembler {
                 (true, true) => self.element::<8>(e, &d, inp, want_k, &mut rl, &mut kl)?,
             }
             for r in 0..nloc {
-                res[d[r]] += rl[r];
+                out.add_res(d[r], rl[r]);
             }
-            if let Some(v) = vals.as_deref_mut() {
+            if want_k {
                 let map = &self.elem_map[e * nloc * nloc..(e + 1) * nloc * nloc];
                 for r in 0..nloc {
                     for c in 0..nloc {
-                        v[map[r * nloc + c] as usize] += kl[r][c];
+                        out.add_val(map[r * nloc + c] as usize, kl[r][c]);
                     }
                 }
             }
@@ -372,58 +399,68 @@ impl Assembler {
                 x: self.mesh.point(e, &l),
             })?;
             let wq = w * area;
-            // B = ∂z/∂(local dofs), dense N × nloc.
+            // B = ∂z/∂(local dofs), N × nloc, by rows: the F rows have 6 entries (the u dofs of
+            // one component), the c, ∇c and p rows 3 (the P1 dofs).
             let g2 = p2_grads(&l, gl);
-            let mut b = [[0.0; MAX_LOCAL]; N];
-            for a in 0..6 {
-                for i in 0..2 {
-                    for j in 0..2 {
-                        b[2 * i + j][2 * a + i] = g2[a][j];
+            let mut b = [([0usize; 6], [0.0; 6], 0usize); N];
+            for i in 0..2 {
+                for j in 0..2 {
+                    let row = &mut b[2 * i + j];
+                    for a in 0..6 {
+                        row.0[a] = 2 * a + i;
+                        row.1[a] = g2[a][j];
                     }
+                    row.2 = 6;
                 }
             }
-            if let Some(o) = lc {
+            let mut p1_row = |z: usize, o: usize, v: [f64; 3]| {
                 for a in 0..3 {
-                    b[4][o + a] = l[a];
-                    b[5][o + a] = gl[a][0];
-                    b[6][o + a] = gl[a][1];
+                    b[z].0[a] = o + a;
+                    b[z].1[a] = v[a];
                 }
+                b[z].2 = 3;
+            };
+            if let Some(o) = lc {
+                p1_row(4, o, l);
+                p1_row(5, o, [gl[0][0], gl[1][0], gl[2][0]]);
+                p1_row(6, o, [gl[0][1], gl[1][1], gl[2][1]]);
             }
             if let Some(o) = lp {
-                let ip = if hyd { 7 } else { 4 };
-                for a in 0..3 {
-                    b[ip][o + a] = l[a];
-                }
+                p1_row(if hyd { 7 } else { 4 }, o, l);
             }
-            for r in 0..nloc {
-                let mut s = 0.0;
-                for z in 0..N {
-                    s += dens.g[z] * b[z][r];
+            for (z, (cols, vals, len)) in b.iter().enumerate() {
+                for k in 0..*len {
+                    rl[cols[k]] += wq * dens.g[z] * vals[k];
                 }
-                rl[r] += wq * s;
             }
             if want_k {
+                // (H B)[z][c], then the upper triangle of Bᵀ H B (K is symmetric: mirrored below).
                 let mut hb = [[0.0; MAX_LOCAL]; N];
-                for z in 0..N {
-                    for z2 in 0..N {
-                        let h = dens.h[z][z2];
+                for (z, hbz) in hb.iter_mut().enumerate() {
+                    for (z2, (cols, vals, len)) in b.iter().enumerate() {
+                        let h = dens.hess(z, z2);
                         if h != 0.0 {
-                            for c in 0..nloc {
-                                hb[z][c] += h * b[z2][c];
+                            for k in 0..*len {
+                                hbz[cols[k]] += h * vals[k];
                             }
                         }
                     }
                 }
-                for r in 0..nloc {
-                    for z in 0..N {
-                        let bzr = b[z][r];
-                        if bzr != 0.0 {
-                            let s = wq * bzr;
-                            for c in 0..nloc {
-                                kl[r][c] += s * hb[z][c];
-                            }
+                for (z, (cols, vals, len)) in b.iter().enumerate() {
+                    for k in 0..*len {
+                        let r = cols[k];
+                        let s = wq * vals[k];
+                        for c in r..nloc {
+                            kl[r][c] += s * hb[z][c];
                         }
                     }
+                }
+            }
+        }
+        if want_k {
+            for r in 0..nloc {
+                for c in 0..r {
+                    kl[r][c] = kl[c][r];
                 }
             }
         }
@@ -583,5 +620,55 @@ mod tests {
             }
             other => panic!("expected det F error, got {other:?}"),
         }
+    }
+
+    /// The two assembly threads get element sets without a common dof, and the threaded
+    /// assembly equals a serial pass over all elements (to roundoff: only the order of the
+    /// sums differs), for the largest element (hydrogel, plane strain) at n = 8.
+    #[test]
+    fn threaded_assembly_matches_serial() {
+        let mut scene = Scene::default();
+        scene.material.kinematics = crate::config::Kinematics::PlaneStrain;
+        scene.solvent = Some(crate::config::SolventCfg::default());
+        let n = 8;
+        let a = Assembler::new(Mesh::unit_square(n), Material::from_scene(&scene));
+        let (row, m) = (2 * n, n / 2);
+        let dofs_of = |r: std::ops::Range<usize>| {
+            let mut set = std::collections::BTreeSet::new();
+            for e in r {
+                let (d, _) = a.dofs.element_dofs(&a.mesh, e);
+                set.extend(d[..a.dofs.nloc].iter().copied());
+            }
+            set
+        };
+        let lower = dofs_of(0..m * row);
+        let upper = dofs_of((m + 1) * row..a.mesh.triangles.len());
+        assert!(!lower.is_empty() && !upper.is_empty());
+        assert!(lower.is_disjoint(&upper));
+        let mut x = a.reference_state();
+        for (k, v) in x.iter_mut().enumerate() {
+            *v += 1e-2 * ((k as f64) * 0.37).sin();
+        }
+        let old = a.reference_state();
+        let inp = EvalInput {
+            x: &x,
+            x_old: &old,
+            dt: 1e-3,
+        };
+        let (mut r1, mut v1) = (vec![0.0; a.dofs.ndof], vec![0.0; a.nnz()]);
+        a.assemble(&inp, &mut r1, Some(&mut v1)).unwrap();
+        let (mut r2, mut v2) = (vec![0.0; a.dofs.ndof], vec![0.0; a.nnz()]);
+        a.assemble_range(
+            0..a.mesh.triangles.len(),
+            &inp,
+            Out::new(&mut r2, Some(&mut v2)),
+        )
+        .unwrap();
+        let close = |p: &[f64], q: &[f64]| {
+            let scale = q.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            p.iter().zip(q).all(|(u, v)| (u - v).abs() <= 1e-13 * scale)
+        };
+        assert!(close(&r1, &r2) && close(&v1, &v2));
+        assert!(r1.iter().any(|v| *v != 0.0) && v1.iter().any(|v| *v != 0.0));
     }
 }

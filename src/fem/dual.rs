@@ -1,5 +1,8 @@
 //! Second-order forward-mode dual numbers (value, gradient, Hessian) over `N` variables.
 //!
+//! The Hessian is symmetric, so only its upper triangle `h[i][j]`, `j ≥ i`, is computed (the
+//! lower one stays 0): read it with [`Dual2::hess`].
+//!
 //! Each energy density of MODEL.md §3 is written once, generically over this type; its gradient
 //! gives the residual integrand and its Hessian the tangent. `N = 0` evaluates the value alone.
 
@@ -33,6 +36,16 @@ impl<const N: usize> Dual2<N> {
         d
     }
 
+    /// ∂²/∂zᵢ∂zⱼ (from the upper triangle).
+    #[inline]
+    pub fn hess(&self, i: usize, j: usize) -> f64 {
+        if i <= j {
+            self.h[i][j]
+        } else {
+            self.h[j][i]
+        }
+    }
+
     /// f(self) from f, f', f'' at self.v (the chain rule to second order).
     #[inline]
     pub fn chain(self, f: f64, df: f64, ddf: f64) -> Self {
@@ -43,7 +56,7 @@ impl<const N: usize> Dual2<N> {
         };
         for i in 0..N {
             r.g[i] = df * self.g[i];
-            for j in 0..N {
+            for j in i..N {
                 r.h[i][j] = df * self.h[i][j] + ddf * self.g[i] * self.g[j];
             }
         }
@@ -73,7 +86,7 @@ impl<const N: usize> Dual2<N> {
         r.v *= s;
         for i in 0..N {
             r.g[i] *= s;
-            for j in 0..N {
+            for j in i..N {
                 r.h[i][j] *= s;
             }
         }
@@ -89,7 +102,7 @@ impl<const N: usize> Add for Dual2<N> {
         r.v += b.v;
         for i in 0..N {
             r.g[i] += b.g[i];
-            for j in 0..N {
+            for j in i..N {
                 r.h[i][j] += b.h[i][j];
             }
         }
@@ -125,7 +138,7 @@ impl<const N: usize> Mul for Dual2<N> {
         };
         for i in 0..N {
             r.g[i] = a.v * b.g[i] + b.v * a.g[i];
-            for j in 0..N {
+            for j in i..N {
                 r.h[i][j] = a.v * b.h[i][j] + b.v * a.h[i][j] + a.g[i] * b.g[j] + b.g[i] * a.g[j];
             }
         }
@@ -136,6 +149,8 @@ impl<const N: usize> Mul for Dual2<N> {
 impl<const N: usize> Div for Dual2<N> {
     type Output = Self;
     #[inline]
+    // a / b = a · (1/b): the chain rule of `recip`, then the product rule.
+    #[allow(clippy::suspicious_arithmetic_impl)]
     fn div(self, b: Self) -> Self {
         self * b.recip()
     }
@@ -186,7 +201,12 @@ mod tests {
         let hxy = (fv(x0 + h, y0 + h) - fv(x0 + h, y0 - h) - fv(x0 - h, y0 + h)
             + fv(x0 - h, y0 - h))
             / (4.0 * h * h);
-        assert!((d.h[0][0] - hxx).abs() < 1e-5, "{} {}", d.h[0][0], hxx);
-        assert!((d.h[0][1] - hxy).abs() < 1e-5 && (d.h[1][0] - hxy).abs() < 1e-5);
+        assert!(
+            (d.hess(0, 0) - hxx).abs() < 1e-5,
+            "{} {}",
+            d.hess(0, 0),
+            hxx
+        );
+        assert!((d.hess(0, 1) - hxy).abs() < 1e-5 && (d.hess(1, 0) - hxy).abs() < 1e-5);
     }
 }

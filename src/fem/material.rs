@@ -207,9 +207,9 @@ mod tests {
                 for j in 0..8 {
                     let fd = (gp[j] - gm[j]) / (2.0 * h);
                     assert!(
-                        (d.h[j][i] - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+                        (d.hess(j, i) - fd).abs() < 1e-6 * (1.0 + fd.abs()),
                         "{m:?} h[{j}][{i}] {} {fd}",
-                        d.h[j][i]
+                        d.hess(j, i)
                     );
                 }
             }

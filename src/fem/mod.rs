@@ -9,6 +9,7 @@ pub mod assembly;
 pub mod dofs;
 pub mod dual;
 pub mod element;
+pub mod linsolve;
 pub mod material;
 pub mod mesh;
 pub mod newton;

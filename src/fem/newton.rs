@@ -2,36 +2,25 @@
 //! stopping when ‖R‖₂ < atol or ‖R‖₂/‖R₀‖₂ < rtol, R₀ the residual at the guess, with the
 //! Dirichlet rows of R holding x − g. A guess that already meets the rule costs no iteration.
 //!
-//! R = ∂E/∂q + (solvent terms) − f, f the nodal point loads. The linear systems are solved with
-//! faer: the symbolic factorization is computed once per mesh and reused. The factorization is
-//! chosen by the system's structure:
-//! - elastic plane stress: the tangent is the Hessian of E, symmetric positive definite near
-//!   stable states once the Dirichlet dofs are eliminated symmetrically: sparse Cholesky (LLᵀ);
-//! - everything else is symmetric after scaling the η rows by −τ (the c–η coupling becomes
-//!   −M in both blocks) and indefinite: p and η are "negative" unknowns. Sparse LDLᵀ with the
-//!   expected pivot signs (+ for u, c; − for p, η) and dynamic regularization of pivots that are
-//!   zero or of the wrong sign (the p block of plane strain), followed by iterative refinement
-//!   against the unregularized matrix until the solve is exact to roundoff;
-//! - sparse LU when either of those fails (not positive definite, refinement not converging).
+//! R = ∂E/∂q + (solvent terms) − f, f the nodal point loads; the linear systems are
+//! [`super::linsolve`]'s business.
+//!
+//! **Nothing is computed twice.** The coupled loop of MODEL.md §6 solves from the same state more
+//! than once: the final solve of an ABM step starts from q_k like the tentative one, and a solve
+//! starts where the previous one ended (the second substep; the next step when nothing is
+//! stretched). So the solver remembers the residual and Jacobian of its last assembly and of the
+//! starting points of its two latest solves, keyed by the exact state: R(x) (without loads) is
+//! reused when x, and with a solvent q_old and τ, are bitwise the same; J(x) when x (and τ) are,
+//! since J does not depend on q_old. With the kept factorizations of [`super::linsolve`] the
+//! first iteration of a final solve costs one triangular solve. The iterates are the same as
+//! without the reuse.
 
 use super::assembly::{Assembler, EvalInput, Located};
+use super::linsolve::{Eliminated, FactorRef, LinearSolver, Reuse};
+pub use super::linsolve::{Factorization, Timings, FACTOR_PARALLELISM};
 use super::material::PointError;
 use crate::backend::{SolveError, StepReport};
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
-use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LdltRef, SymbolicCholesky};
-use faer::sparse::linalg::cholesky::{LltRef, SymmetricOrdering};
-use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::Side;
-use std::time::{Duration, Instant};
-
-/// Parallelism of the sparse factorizations and solves. Sequential: on the 2-core machines this
-/// project runs on, faer's rayon-parallel supernodal kernels took 1.8× longer than sequential
-/// ones for the n = 100 systems (docs/performance.md), and the results do not depend on it.
-pub const FACTOR_PARALLELISM: faer::Par = faer::Par::Seq;
+use std::time::Instant;
 
 /// Stopping rule and iteration cap.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,23 +28,6 @@ pub struct NewtonParams {
     pub atol: f64,
     pub rtol: f64,
     pub max_iterations: usize,
-}
-
-/// Which factorization the system's structure allows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Factorization {
-    Cholesky,
-    Ldlt,
-    Lu,
-}
-
-/// Accumulated wall time per phase (for benchmarks).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Timings {
-    pub assembly: Duration,
-    pub factorization: Duration,
-    pub solve: Duration,
-    pub iterations: usize,
 }
 
 /// Median seconds per phase of one Newton iteration ([`Newton::phase_medians`]).
@@ -69,21 +41,43 @@ pub struct PhaseMedians {
     pub kind: Factorization,
 }
 
-/// The Newton solver of one mesh and material: the assembler, the fixed pattern, the symbolic
-/// factorization and work arrays.
+/// R and J assembled at one state: R without point loads and Dirichlet rows, at (x, q_old, τ);
+/// J Dirichlet-eliminated, at (x, τ); and a kept factorization known to solve with this J.
+#[derive(Debug, Clone, Default)]
+struct Assembled {
+    x: Vec<f64>,
+    x_old: Vec<f64>,
+    dt: f64,
+    r: Vec<f64>,
+    has_r: bool,
+    vals: Vec<f64>,
+    dcol: Vec<f64>,
+    has_j: bool,
+    factor: Option<FactorRef>,
+    last_used: u64,
+}
+
+impl Assembled {
+    /// R(x; q_old, τ) is held (an elastic R depends on x alone).
+    fn holds_r(&self, x: &[f64], x_old: &[f64], dt: f64, solvent: bool) -> bool {
+        self.has_r && self.x == x && (!solvent || (self.dt == dt && self.x_old == x_old))
+    }
+
+    /// J(x; τ) is held (an elastic J depends on x alone; no J depends on q_old).
+    fn holds_j(&self, x: &[f64], dt: f64, solvent: bool) -> bool {
+        self.has_j && self.x == x && (!solvent || self.dt == dt)
+    }
+}
+
+/// The Newton solver of one mesh and material: the assembler, the linear solver, the last
+/// assembly and the starting points of the two latest solves.
 pub struct Newton {
     pub asm: Assembler,
-    pub kind: Factorization,
-    /// Nested-dissection order (forward, inverse) for the symmetric factorizations.
-    order: (Vec<usize>, Vec<usize>),
-    llt_values: Vec<f64>,
-    sym_lu: Option<SymbolicLu<usize>>,
-    sym_ldlt: Option<SymbolicCholesky<usize>>,
-    ldlt_values: Vec<f64>,
-    /// Expected pivot signs (+1 for u and c, −1 for p and η) and the row scaling (−τ for η).
-    signs: Vec<i8>,
-    row_scale: Vec<f64>,
-    vals: Vec<f64>,
+    pub lin: LinearSolver,
+    work: Assembled,
+    starts: [Assembled; 2],
+    clock: u64,
+    /// R − f with Dirichlet rows x − g at the current iterate.
     res: Vec<f64>,
     pub timings: Timings,
 }
@@ -104,309 +98,99 @@ fn norm(v: &[f64]) -> f64 {
 
 impl Newton {
     pub fn new(asm: Assembler) -> Newton {
-        let kind = if asm.mat.solvent.is_none() && !asm.mat.plane_strain {
-            Factorization::Cholesky
-        } else {
-            Factorization::Ldlt
-        };
-        let nnz = asm.nnz();
         let ndof = asm.dofs.ndof;
-        let mut signs = vec![1i8; ndof];
-        let nv = asm.dofs.n_vertices;
-        for off in [asm.dofs.p, asm.dofs.eta].into_iter().flatten() {
-            signs[off..off + nv].fill(-1);
-        }
-        let mut newton = Newton {
+        let work = Assembled {
+            vals: vec![0.0; asm.nnz()],
+            ..Assembled::default()
+        };
+        Newton {
+            lin: LinearSolver::new(&asm),
             asm,
-            kind,
-            order: (Vec::new(), Vec::new()),
-            llt_values: Vec::new(),
-            sym_lu: None,
-            sym_ldlt: None,
-            ldlt_values: Vec::new(),
-            signs: Vec::new(),
-            row_scale: vec![1.0; ndof],
-            vals: vec![0.0; nnz],
+            work,
+            starts: Default::default(),
+            clock: 0,
             res: vec![0.0; ndof],
             timings: Timings::default(),
-        };
-        newton.signs = signs;
-        let fwd = newton.asm.nested_dissection();
-        let mut inv = vec![0; fwd.len()];
-        for (k, &d) in fwd.iter().enumerate() {
-            inv[d] = k;
         }
-        newton.order = (fwd, inv);
-        newton
     }
 
-    fn pattern(&self) -> SymbolicSparseColMatRef<'_, usize> {
-        let n = self.asm.dofs.ndof;
-        SymbolicSparseColMatRef::new_checked(n, n, &self.asm.col_ptr, None, &self.asm.row_idx)
+    /// Which factorization the solver uses now.
+    pub fn kind(&self) -> Factorization {
+        self.lin.kind
     }
 
-    /// R(x) − f with Dirichlet rows x − g, into `self.res`; returns ‖R‖₂.
-    fn residual(
+    fn solvent(&self) -> bool {
+        self.asm.mat.solvent.is_some()
+    }
+
+    /// Assemble R (and, `with_j`, J) at (x, q_old, τ) into the working buffers. An R-only
+    /// assembly at the state of the held J keeps it.
+    fn assemble(
         &mut self,
-        inp: &EvalInput,
+        x: &[f64],
+        x_old: &[f64],
+        dt: f64,
+        with_j: bool,
+    ) -> Result<(), SolveError> {
+        let t = Instant::now();
+        let keep_j = !with_j && self.work.holds_j(x, dt, self.solvent());
+        let w = &mut self.work;
+        w.has_r = false;
+        w.has_j &= keep_j;
+        if !keep_j {
+            w.factor = None;
+        }
+        w.r.resize(self.asm.dofs.ndof, 0.0);
+        w.vals.resize(self.asm.nnz(), 0.0);
+        let inp = EvalInput { x, x_old, dt };
+        let vals = if with_j { Some(&mut w.vals[..]) } else { None };
+        self.asm
+            .assemble(&inp, &mut w.r, vals)
+            .map_err(|l| locate(l, self.asm.mat.jm))?;
+        if with_j {
+            self.lin.eliminate(&mut w.vals, &mut w.dcol);
+            w.has_j = true;
+        }
+        w.x.clear();
+        w.x.extend_from_slice(x);
+        w.x_old.clear();
+        w.x_old.extend_from_slice(x_old);
+        w.dt = dt;
+        w.has_r = true;
+        self.timings.assembly += t.elapsed();
+        Ok(())
+    }
+
+    /// `self.res` = R − f with the Dirichlet rows x − g, from the held R of `src`
+    /// (None: the working buffers); returns ‖R‖₂.
+    fn load_residual(
+        &mut self,
+        src: Option<usize>,
+        x: &[f64],
         loads: &[f64],
         top: f64,
-        with_matrix: bool,
     ) -> Result<f64, SolveError> {
-        let t = Instant::now();
-        let vals = if with_matrix {
-            Some(&mut self.vals[..])
-        } else {
-            None
+        let r = match src {
+            Some(i) => &self.starts[i].r,
+            None => &self.work.r,
         };
-        self.asm
-            .assemble(inp, &mut self.res, vals)
-            .map_err(|l| locate(l, self.asm.mat.jm))?;
-        for (r, f) in self.res.iter_mut().zip(loads) {
-            *r -= f;
+        for ((o, a), f) in self.res.iter_mut().zip(r).zip(loads) {
+            *o = a - f;
         }
         for &(d, factor) in &self.asm.dirichlet {
-            self.res[d] = inp.x[d] - factor * top;
+            self.res[d] = x[d] - factor * top;
         }
-        self.timings.assembly += t.elapsed();
-        let r = norm(&self.res);
-        if !r.is_finite() {
+        let n = norm(&self.res);
+        if !n.is_finite() {
             return Err(SolveError::NonFinite { what: "residual" });
         }
-        Ok(r)
-    }
-
-    /// Solves J δ = −R (with the current `self.vals`, `self.res`), eliminating Dirichlet dofs
-    /// symmetrically; returns δ.
-    fn linear_solve(&mut self) -> Result<Vec<f64>, SolveError> {
-        let n = self.asm.dofs.ndof;
-        let mut rhs: Vec<f64> = self.res.iter().map(|r| -r).collect();
-        // Dirichlet rows: δ_d = −(x_d − g_d); move J_{:,d} δ_d to the right-hand side.
-        for &(d, _) in &self.asm.dirichlet {
-            let dd = rhs[d];
-            for k in self.asm.col_ptr[d]..self.asm.col_ptr[d + 1] {
-                let r = self.asm.row_idx[k];
-                if !self.asm.is_dirichlet[r] && dd != 0.0 {
-                    rhs[r] -= self.vals[k] * dd;
-                }
-            }
-        }
-        for c in 0..n {
-            let cd = self.asm.is_dirichlet[c];
-            for k in self.asm.col_ptr[c]..self.asm.col_ptr[c + 1] {
-                let r = self.asm.row_idx[k];
-                if cd || self.asm.is_dirichlet[r] {
-                    self.vals[k] = if r == c { 1.0 } else { 0.0 };
-                }
-            }
-        }
-        if self.vals.iter().any(|v| !v.is_finite()) {
-            return Err(SolveError::NonFinite { what: "Jacobian" });
-        }
-        let lin = |e: String| SolveError::Linear(e);
-        let mut solved = false;
-        if self.kind == Factorization::Cholesky {
-            match self.llt_solve(&mut rhs) {
-                Ok(()) => solved = true,
-                // Not positive definite (e.g. past a material instability): LDLT, then LU.
-                Err(_) => self.kind = Factorization::Ldlt,
-            }
-        }
-        if !solved && self.kind == Factorization::Ldlt {
-            match self.ldlt_solve(&rhs) {
-                Ok(x) => {
-                    rhs = x;
-                    solved = true;
-                }
-                // Refinement not converging (severely ill-conditioned): LU from now on.
-                Err(_) => self.kind = Factorization::Lu,
-            }
-        }
-        if !solved {
-            let t = Instant::now();
-            if self.sym_lu.is_none() {
-                let s = SymbolicLu::try_new(self.pattern()).map_err(|e| lin(format!("{e:?}")))?;
-                self.sym_lu = Some(s);
-            }
-            let sym = self
-                .sym_lu
-                .clone()
-                .ok_or_else(|| lin("no symbolic factorization".into()))?;
-            let mat = SparseColMatRef::new(self.pattern(), &self.vals);
-            let lu = Lu::try_new_with_symbolic(sym, mat).map_err(|e| lin(format!("LU: {e:?}")))?;
-            self.timings.factorization += t.elapsed();
-            let t2 = Instant::now();
-            lu.solve_in_place(faer::ColMut::from_slice_mut(&mut rhs).as_mat_mut());
-            self.timings.solve += t2.elapsed();
-        }
-        if rhs.iter().any(|v| !v.is_finite()) {
-            return Err(SolveError::NonFinite {
-                what: "Newton update",
-            });
-        }
-        Ok(rhs)
-    }
-
-    /// The symmetrizing row scaling of the η rows, −τ (MODEL.md §4: the c–η coupling becomes −M
-    /// in both off-diagonal blocks).
-    fn set_row_scale(&mut self, dt: f64) {
-        if let Some(off) = self.asm.dofs.eta {
-            let nv = self.asm.dofs.n_vertices;
-            self.row_scale[off..off + nv].fill(-dt);
-        }
-    }
-
-    /// The symbolic Cholesky structure (nested-dissection order), once per mesh.
-    fn ensure_symbolic(&mut self) -> Result<(), SolveError> {
-        if self.sym_ldlt.is_none() {
-            let n = self.asm.dofs.ndof;
-            let perm = faer::perm::PermRef::new_checked(&self.order.0, &self.order.1, n);
-            let s = factorize_symbolic_cholesky(
-                self.pattern(),
-                Side::Lower,
-                SymmetricOrdering::Custom(perm),
-                Default::default(),
-            )
-            .map_err(|e| SolveError::Linear(format!("{e:?}")))?;
-            self.ldlt_values = vec![0.0; s.len_val()];
-            self.sym_ldlt = Some(s);
-        }
-        Ok(())
-    }
-
-    /// Cholesky solve of J δ = b in place (J in `self.vals`, Dirichlet-eliminated, SPD).
-    fn llt_solve(&mut self, rhs: &mut [f64]) -> Result<(), SolveError> {
-        let lin = |e: String| SolveError::Linear(e);
-        let t = Instant::now();
-        self.ensure_symbolic()?;
-        let sym = self
-            .sym_ldlt
-            .as_ref()
-            .ok_or_else(|| lin("no symbolic factorization".into()))?;
-        if self.llt_values.len() != sym.len_val() {
-            self.llt_values = vec![0.0; sym.len_val()];
-        }
-        let par = FACTOR_PARALLELISM;
-        let n = self.asm.dofs.ndof;
-        let mat = SparseColMatRef::new(
-            SymbolicSparseColMatRef::new_checked(n, n, &self.asm.col_ptr, None, &self.asm.row_idx),
-            &self.vals,
-        );
-        let mut mem =
-            MemBuffer::try_new(sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()))
-                .map_err(|e| lin(format!("{e:?}")))?;
-        sym.factorize_numeric_llt(
-            &mut self.llt_values,
-            mat,
-            Side::Lower,
-            LltRegularization::default(),
-            par,
-            MemStack::new(&mut mem),
-            Default::default(),
-        )
-        .map_err(|e| lin(format!("LLT: {e:?}")))?;
-        self.timings.factorization += t.elapsed();
-        let t2 = Instant::now();
-        let mut smem = MemBuffer::try_new(sym.solve_in_place_scratch::<f64>(1, par))
-            .map_err(|e| lin(format!("{e:?}")))?;
-        LltRef::new(sym, &self.llt_values).solve_in_place_with_conj(
-            faer::Conj::No,
-            faer::ColMut::from_slice_mut(rhs).as_mat_mut(),
-            par,
-            MemStack::new(&mut smem),
-        );
-        self.timings.solve += t2.elapsed();
-        Ok(())
-    }
-
-    /// Symmetric indefinite solve of J δ = b (J in `self.vals`, Dirichlet-eliminated): scale the
-    /// η rows by −τ to symmetrize, LDLᵀ with sign-guided regularization, iterative refinement.
-    fn ldlt_solve(&mut self, b: &[f64]) -> Result<Vec<f64>, SolveError> {
-        let n = self.asm.dofs.ndof;
-        let lin = |e: String| SolveError::Linear(e);
-        let t = Instant::now();
-        // Row scaling (−τ on η rows) and the scaled values.
-        let mut a = self.vals.clone();
-        for c in 0..n {
-            for k in self.asm.col_ptr[c]..self.asm.col_ptr[c + 1] {
-                a[k] *= self.row_scale[self.asm.row_idx[k]];
-            }
-        }
-        self.ensure_symbolic()?;
-        let sym = self
-            .sym_ldlt
-            .as_ref()
-            .ok_or_else(|| lin("no symbolic factorization".into()))?;
-        let par = FACTOR_PARALLELISM;
-        let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let reg = LdltRegularization {
-            dynamic_regularization_signs: Some(&self.signs),
-            dynamic_regularization_delta: 1e-10 * scale,
-            dynamic_regularization_epsilon: 1e-14 * scale,
-        };
-        let mat = SparseColMatRef::new(
-            SymbolicSparseColMatRef::new_checked(n, n, &self.asm.col_ptr, None, &self.asm.row_idx),
-            &a,
-        );
-        let mut mem =
-            MemBuffer::try_new(sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()))
-                .map_err(|e| lin(format!("{e:?}")))?;
-        sym.factorize_numeric_ldlt(
-            &mut self.ldlt_values,
-            mat,
-            Side::Lower,
-            reg,
-            par,
-            MemStack::new(&mut mem),
-            Default::default(),
-        )
-        .map_err(|e| lin(format!("LDLT: {e:?}")))?;
-        if self.ldlt_values.iter().any(|v| !v.is_finite()) {
-            return Err(lin("LDLT: non-finite factor".into()));
-        }
-        self.timings.factorization += t.elapsed();
-        let t2 = Instant::now();
-        let mut smem = MemBuffer::try_new(sym.solve_in_place_scratch::<f64>(1, par))
-            .map_err(|e| lin(format!("{e:?}")))?;
-        let ldlt = LdltRef::new(sym, &self.ldlt_values);
-        // Scaled right-hand side, then refinement: x += A⁻¹_reg (b − A x).
-        let bs: Vec<f64> = b.iter().zip(&self.row_scale).map(|(v, s)| v * s).collect();
-        let bnorm = norm(&bs);
-        let mut x = vec![0.0; n];
-        let mut r = bs.clone();
-        let mut last = f64::INFINITY;
-        for _ in 0..20 {
-            let mut d = r.clone();
-            ldlt.solve_in_place_with_conj(
-                faer::Conj::No,
-                faer::ColMut::from_slice_mut(&mut d).as_mat_mut(),
-                par,
-                MemStack::new(&mut smem),
-            );
-            for (xi, di) in x.iter_mut().zip(&d) {
-                *xi += di;
-            }
-            r.copy_from_slice(&bs);
-            for c in 0..n {
-                for k in self.asm.col_ptr[c]..self.asm.col_ptr[c + 1] {
-                    r[self.asm.row_idx[k]] -= a[k] * x[c];
-                }
-            }
-            // Converged to roundoff, or stagnating at a level far below Newton's needs.
-            let rn = norm(&r);
-            if !(rn > 1e-12 * bnorm) || (rn > 0.5 * last && rn <= 1e-9 * bnorm) {
-                self.timings.solve += t2.elapsed();
-                return Ok(x);
-            }
-            last = rn;
-        }
-        Err(lin("LDLT refinement did not converge".into()))
+        Ok(n)
     }
 
     /// Median wall time of each phase of one Newton iteration at state `x` over `reps`
     /// repetitions (for `cargo bench`): residual assembly, residual + Jacobian assembly, numeric
-    /// factorization, triangular solves, and the whole iteration (assembly + factorization +
-    /// solve + the residual of the update).
+    /// factorization (always a new one), triangular solves, and the whole iteration (assembly +
+    /// factorization + solve + the residual of the update).
     pub fn phase_medians(
         &mut self,
         x: &[f64],
@@ -416,7 +200,7 @@ impl Newton {
         top: f64,
         reps: usize,
     ) -> Result<PhaseMedians, SolveError> {
-        self.set_row_scale(dt);
+        self.lin.set_row_scale(&self.asm, dt);
         let median = |mut v: Vec<f64>| {
             v.sort_by(|a, b| a.total_cmp(b));
             v[v.len() / 2]
@@ -424,22 +208,36 @@ impl Newton {
         let (mut res, mut jac, mut fac, mut sol, mut whole) =
             (vec![], vec![], vec![], vec![], vec![]);
         for _ in 0..reps.max(1) {
-            let inp = EvalInput { x, x_old, dt };
+            self.work.has_j = false;
             let t = Instant::now();
-            self.residual(&inp, loads, top, false)?;
+            self.assemble(x, x_old, dt, false)?;
+            self.load_residual(None, x, loads, top)?;
             res.push(t.elapsed().as_secs_f64());
             let t = Instant::now();
-            self.residual(&inp, loads, top, true)?;
+            self.assemble(x, x_old, dt, true)?;
+            self.load_residual(None, x, loads, top)?;
             jac.push(t.elapsed().as_secs_f64());
             let before = self.timings;
             let t = Instant::now();
-            let delta = self.linear_solve()?;
+            let jacobian = Eliminated {
+                vals: &self.work.vals,
+                dcol: &self.work.dcol,
+            };
+            let (delta, _) = self.lin.solve(
+                &self.asm,
+                jacobian,
+                &self.res,
+                None,
+                Reuse::Never,
+                &mut self.timings,
+            )?;
             let lin = t.elapsed().as_secs_f64();
             fac.push((self.timings.factorization - before.factorization).as_secs_f64());
             sol.push((self.timings.solve - before.solve).as_secs_f64());
             let x1: Vec<f64> = x.iter().zip(&delta).map(|(a, b)| a + b).collect();
             let t = Instant::now();
-            self.residual(&EvalInput { x: &x1, x_old, dt }, loads, top, false)?;
+            self.assemble(&x1, x_old, dt, false)?;
+            self.load_residual(None, &x1, loads, top)?;
             whole.push(jac.last().copied().unwrap_or(0.0) + lin + t.elapsed().as_secs_f64());
         }
         Ok(PhaseMedians {
@@ -448,7 +246,7 @@ impl Newton {
             factorization: median(fac),
             solve: median(sol),
             iteration: median(whole),
-            kind: self.kind,
+            kind: self.lin.kind,
         })
     }
 
@@ -457,67 +255,119 @@ impl Newton {
     /// guess if they need it: the native backend's guess is `x_old` itself).
     pub fn solve(
         &mut self,
-        x: &mut Vec<f64>,
+        x: &mut [f64],
         x_old: &[f64],
         dt: f64,
         loads: &[f64],
         top: f64,
         p: &NewtonParams,
     ) -> Result<StepReport, SolveError> {
-        self.set_row_scale(dt);
-        self.iterate(x, x_old, dt, loads, top, p)
-    }
-
-    fn iterate(
-        &mut self,
-        x: &mut Vec<f64>,
-        x_old: &[f64],
-        dt: f64,
-        loads: &[f64],
-        top: f64,
-        p: &NewtonParams,
-    ) -> Result<StepReport, SolveError> {
-        let r0 = self.residual(&EvalInput { x, x_old, dt }, loads, top, false)?;
+        self.lin.set_row_scale(&self.asm, dt);
+        let solvent = self.solvent();
+        // R at the guess: held by a start entry, by the working buffers, or assembled now (with
+        // J unless that is held).
+        let held_r = (0..2).find(|&i| self.starts[i].holds_r(x, x_old, dt, solvent));
+        if held_r.is_none() && !self.work.holds_r(x, x_old, dt, solvent) {
+            let j_held = self.work.holds_j(x, dt, solvent)
+                || self.starts.iter().any(|s| s.holds_j(x, dt, solvent));
+            self.assemble(x, x_old, dt, !j_held)?;
+        }
+        let r0 = self.load_residual(held_r, x, loads, top)?;
         let done = |r: f64| r < p.atol || r / r0 < p.rtol;
         if done(r0) {
-            self.asm
-                .check_state(x)
-                .map_err(|l| locate(l, self.asm.mat.jm))?;
-            return Ok(StepReport {
-                newton_iterations: 0,
-                initial_residual: r0,
-                final_residual: r0,
-            });
+            return self.converged(x, 0, r0, r0);
         }
+        // The first linear solve, with J(x₀) kept in a start entry.
+        let si = match (0..2).find(|&i| self.starts[i].holds_j(x, dt, solvent)) {
+            Some(i) => i,
+            None => {
+                if !self.work.holds_j(x, dt, solvent) {
+                    self.assemble(x, x_old, dt, true)?;
+                }
+                let i = if self.starts[0].last_used <= self.starts[1].last_used {
+                    0
+                } else {
+                    1
+                };
+                std::mem::swap(&mut self.starts[i], &mut self.work);
+                self.work.has_r = false;
+                self.work.has_j = false;
+                self.work.factor = None;
+                i
+            }
+        };
+        self.clock += 1;
+        self.starts[si].last_used = self.clock;
+        let entry = &self.starts[si];
+        let jacobian = Eliminated {
+            vals: &entry.vals,
+            dcol: &entry.dcol,
+        };
+        let (delta, used) = self.lin.solve(
+            &self.asm,
+            jacobian,
+            &self.res,
+            entry.factor,
+            Reuse::First,
+            &mut self.timings,
+        )?;
+        self.starts[si].factor = used;
+        let mut delta = delta;
         let mut r = r0;
         for it in 1..=p.max_iterations {
-            // The tangent at the current iterate: at the first iteration assembled now, later
-            // alongside the residual of the previous update (one assembly pass per iteration).
-            if it == 1 {
-                self.residual(&EvalInput { x, x_old, dt }, loads, top, true)?;
-            }
-            let delta = self.linear_solve()?;
             for (xi, di) in x.iter_mut().zip(&delta) {
                 *xi += di;
             }
             self.timings.iterations += 1;
+            // The tangent is assembled alongside the residual of each update (one assembly
+            // pass per iteration).
             let more = it < p.max_iterations;
-            r = self.residual(&EvalInput { x, x_old, dt }, loads, top, more)?;
+            self.assemble(x, x_old, dt, more)?;
+            r = self.load_residual(None, x, loads, top)?;
             if done(r) {
-                self.asm
-                    .check_state(x)
-                    .map_err(|l| locate(l, self.asm.mat.jm))?;
-                return Ok(StepReport {
-                    newton_iterations: it,
-                    initial_residual: r0,
-                    final_residual: r,
-                });
+                return self.converged(x, it, r0, r);
             }
+            if !more {
+                break;
+            }
+            let jacobian = Eliminated {
+                vals: &self.work.vals,
+                dcol: &self.work.dcol,
+            };
+            delta = self
+                .lin
+                .solve(
+                    &self.asm,
+                    jacobian,
+                    &self.res,
+                    None,
+                    Reuse::Never,
+                    &mut self.timings,
+                )?
+                .0;
         }
         Err(SolveError::NotConverged {
             iterations: p.max_iterations,
             residual: r,
             initial: r0,
+        })
+    }
+
+    /// det F > 0 at every quadrature point of the solution, then the report.
+    fn converged(
+        &self,
+        x: &[f64],
+        iterations: usize,
+        r0: f64,
+        r: f64,
+    ) -> Result<StepReport, SolveError> {
+        self.asm
+            .check_state(x)
+            .map_err(|l| locate(l, self.asm.mat.jm))?;
+        Ok(StepReport {
+            newton_iterations: iterations,
+            initial_residual: r0,
+            final_residual: r,
         })
     }
 }
