@@ -487,6 +487,26 @@ impl Assembler {
         Ok(())
     }
 
+    /// R(x; q_old′) from R(x; q_old) (as [`Assembler::assemble`] writes it): q_old enters R only
+    /// through the term ∫ (c − c_old)/τ δη, so the η rows change by Σ_b M_ab (c_old − c_old′)_b/τ,
+    /// M the exact P1 mass matrix. A no-op without a solvent.
+    pub fn change_old_state(&self, res: &mut [f64], x_old: &[f64], x_old_new: &[f64], dt: f64) {
+        let (Some(c_off), Some(eta_off)) = (self.dofs.c, self.dofs.eta) else {
+            return;
+        };
+        for (e, tri) in self.mesh.triangles.iter().enumerate() {
+            let area = self.mesh.area[e];
+            for a in 0..3 {
+                let mut s = 0.0;
+                for bb in 0..3 {
+                    let m = area / 12.0 * if a == bb { 2.0 } else { 1.0 };
+                    s += m * (x_old[c_off + tri[bb]] - x_old_new[c_off + tri[bb]]);
+                }
+                res[eta_off + tri[a]] += s / dt;
+            }
+        }
+    }
+
     /// det F > 0 at every quadrature point (checked on converged states).
     pub fn check_state(&self, x: &[f64]) -> Result<(), Located> {
         for e in 0..self.mesh.triangles.len() {
@@ -670,5 +690,65 @@ mod tests {
         };
         assert!(close(&r1, &r2) && close(&v1, &v2));
         assert!(r1.iter().any(|v| *v != 0.0) && v1.iter().any(|v| *v != 0.0));
+    }
+
+    /// Changing q_old in a residual by the mass-matrix term equals assembling it anew at the
+    /// other q_old (to roundoff), for a hydrogel; elastic residuals do not depend on q_old.
+    #[test]
+    fn old_state_enters_the_residual_linearly() {
+        for solvent in [true, false] {
+            let mut scene = Scene::default();
+            if solvent {
+                scene.solvent = Some(crate::config::SolventCfg::default());
+            }
+            let a = Assembler::new(Mesh::unit_square(5), Material::from_scene(&scene));
+            let wig = |k: usize, s: f64| 1e-2 * ((k as f64) * s).sin();
+            let base = a.reference_state();
+            let x: Vec<f64> = base
+                .iter()
+                .enumerate()
+                .map(|(k, v)| v + wig(k, 0.37))
+                .collect();
+            let o1: Vec<f64> = base
+                .iter()
+                .enumerate()
+                .map(|(k, v)| v + wig(k, 1.1))
+                .collect();
+            let o2: Vec<f64> = base
+                .iter()
+                .enumerate()
+                .map(|(k, v)| v + wig(k, 2.3))
+                .collect();
+            let dt = 1e-3;
+            let mut r1 = vec![0.0; a.dofs.ndof];
+            a.assemble(
+                &EvalInput {
+                    x: &x,
+                    x_old: &o1,
+                    dt,
+                },
+                &mut r1,
+                None,
+            )
+            .unwrap();
+            let mut r2 = vec![0.0; a.dofs.ndof];
+            a.assemble(
+                &EvalInput {
+                    x: &x,
+                    x_old: &o2,
+                    dt,
+                },
+                &mut r2,
+                None,
+            )
+            .unwrap();
+            let changed = r1 != r2;
+            assert_eq!(changed, solvent);
+            a.change_old_state(&mut r1, &o1, &o2, dt);
+            let scale = r2.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (p, q) in r1.iter().zip(&r2) {
+                assert!((p - q).abs() <= 1e-13 * scale, "{p} {q}");
+            }
+        }
     }
 }

@@ -10,10 +10,11 @@
 //! starts where the previous one ended (the second substep; the next step when nothing is
 //! stretched). So the solver remembers the residual and Jacobian of its last assembly and of the
 //! starting points of its two latest solves, keyed by the exact state: R(x) (without loads) is
-//! reused when x, and with a solvent q_old and τ, are bitwise the same; J(x) when x (and τ) are,
-//! since J does not depend on q_old. With the kept factorizations of [`super::linsolve`] the
-//! first iteration of a final solve costs one triangular solve. The iterates are the same as
-//! without the reuse.
+//! reused when x, and with a solvent q_old and τ, are bitwise the same (and when only q_old
+//! differs, R is updated by the term linear in q_old); J(x) when x (and τ) are, since J does not
+//! depend on q_old. With the kept factorizations of [`super::linsolve`] the
+//! first iteration of a final solve costs one triangular solve. The iterates are those without the
+//! reuse, to roundoff.
 
 use super::assembly::{Assembler, EvalInput, Located};
 use super::linsolve::{Eliminated, FactorRef, LinearSolver, Reuse};
@@ -268,9 +269,17 @@ impl Newton {
         // J unless that is held).
         let held_r = (0..2).find(|&i| self.starts[i].holds_r(x, x_old, dt, solvent));
         if held_r.is_none() && !self.work.holds_r(x, x_old, dt, solvent) {
-            let j_held = self.work.holds_j(x, dt, solvent)
-                || self.starts.iter().any(|s| s.holds_j(x, dt, solvent));
-            self.assemble(x, x_old, dt, !j_held)?;
+            let w = &mut self.work;
+            if w.has_r && w.dt == dt && w.x == x {
+                // Only q_old differs (the second substep): it enters R linearly.
+                self.asm.change_old_state(&mut w.r, &w.x_old, x_old, dt);
+                w.x_old.clear();
+                w.x_old.extend_from_slice(x_old);
+            } else {
+                let j_held = self.work.holds_j(x, dt, solvent)
+                    || self.starts.iter().any(|s| s.holds_j(x, dt, solvent));
+                self.assemble(x, x_old, dt, !j_held)?;
+            }
         }
         let r0 = self.load_residual(held_r, x, loads, top)?;
         let done = |r: f64| r < p.atol || r / r0 < p.rtol;
