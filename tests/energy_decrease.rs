@@ -38,12 +38,12 @@ fn run(mut s: Scene, loaded: bool) {
     // Start away from equilibrium: interior u and c perturbed, boundary data u = 0 met.
     let mut x = b.save();
     let asm = b.asm();
-    for k in 0..x.len() {
+    for (k, xk) in x.iter_mut().enumerate() {
         let interior_u = k < asm.dofs.n_u && !asm.is_dirichlet[k];
         if interior_u {
-            x[k] += 0.01 * wiggle(k);
+            *xk += 0.01 * wiggle(k);
         } else if asm.dofs.c.is_some_and(|o| k >= o) {
-            x[k] += 0.004 * wiggle(k);
+            *xk += 0.004 * wiggle(k);
         }
     }
     let loads = b.loads().to_vec();

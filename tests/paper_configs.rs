@@ -145,7 +145,6 @@ fn stem(p: &Path) -> String {
 fn load(file: &str) -> (String, Scene) {
     let path = config_dir().join(format!("{file}.toml"));
     let text = std::fs::read_to_string(&path).unwrap();
-    // TODO: Scene::load once src/config.rs has it.
     (text, common::scene_file::load_scene(&path))
 }
 

@@ -85,7 +85,6 @@ fn u_diff(ours: &[[f64; 2]], reference: &[[f64; 2]]) -> UDiff {
 }
 
 fn scene() -> abm_fenicsx::config::Scene {
-    // TODO: Scene::load once src/config.rs has it.
     let sc = common::scene_file::load_scene(&common::reference_dir().join("scene.toml"));
     assert_eq!(sc.mesh.n, N);
     assert_eq!(sc.cells.count, 500);

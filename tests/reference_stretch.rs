@@ -60,7 +60,6 @@ fn read_stress_strain(path: &Path) -> Vec<RefRow> {
 
 fn check_folder(dir: &Path) {
     let name = dir.file_name().unwrap().to_string_lossy().into_owned();
-    // TODO: Scene::load once src/config.rs has it.
     let scene = common::scene_file::load_scene(&dir.join("scene.toml"));
     assert_eq!(
         scene.cells.count, 0,
