@@ -28,7 +28,7 @@ use crate::abm::{
     accept, point_loads, propose, recorded_reverts, revert, AbmError, Cell, Decision, DefMap,
     OrientationCounts, Population, PyRandom,
 };
-use crate::backend::{Backend, SolveError};
+use crate::backend::{Backend, SolveError, VertexLoad};
 use crate::config::Scene;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -173,6 +173,28 @@ fn solve(
     Ok(its)
 }
 
+/// The final solve of MODEL.md §6 step 4: back to q_k, the loads of the accepted cells, then
+/// [`solve`].
+fn solve_from(
+    backend: &mut dyn Backend,
+    q_k: &[f64],
+    loads: &[VertexLoad],
+    substeps: usize,
+    strain: f64,
+    dt: f64,
+    step: usize,
+) -> Result<usize, CouplingError> {
+    backend
+        .restore(q_k)
+        .map_err(|source| CouplingError::Solve {
+            step,
+            strain,
+            source,
+        })?;
+    backend.set_loads(loads);
+    solve(backend, substeps, strain, dt, step)
+}
+
 fn check_mesh(scene: &Scene, backend: &dyn Backend) -> Result<(), CouplingError> {
     if backend.n() != scene.mesh.n {
         return Err(CouplingError::MeshMismatch {
@@ -261,15 +283,8 @@ fn run_cells(
         let decisions = accept(&mut pop, &moves, &u_star, &def_k)?;
         let reverted = decisions.iter().filter(|d| d.reverted).count();
         let u = if reverted > 0 {
-            backend
-                .restore(&q_k)
-                .map_err(|source| CouplingError::Solve {
-                    step,
-                    strain,
-                    source,
-                })?;
-            backend.set_loads(&point_loads(pop.cells(), n, traction));
-            its += solve(backend, substeps, strain, dt, step)?;
+            let loads = point_loads(pop.cells(), n, traction);
+            its += solve_from(backend, &q_k, &loads, substeps, strain, dt, step)?;
             backend.vertex_u()
         } else {
             u_star
@@ -508,15 +523,8 @@ pub fn replay(
             }
         }
         let u = if rec.iter().any(|&r| r) {
-            backend
-                .restore(&q_k)
-                .map_err(|source| CouplingError::Solve {
-                    step,
-                    strain,
-                    source,
-                })?;
-            backend.set_loads(&point_loads(next.cells(), n, traction));
-            solve(backend, substeps, strain, dt, step)?;
+            let loads = point_loads(next.cells(), n, traction);
+            solve_from(backend, &q_k, &loads, substeps, strain, dt, step)?;
             backend.vertex_u()
         } else {
             u_star

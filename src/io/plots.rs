@@ -13,6 +13,7 @@
 use super::timeseries::TimeseriesRow;
 use super::vtu::Snapshot;
 use super::IoError;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -163,37 +164,63 @@ fn draw_stress_strain(path: &Path, curves: &[Series], text: bool) -> Result<(), 
         mesh.x_labels(0).y_labels(0);
     }
     mesh.draw().map_err(&e)?;
-    for (k, c) in curves.iter().enumerate() {
-        let color = PALETTE[k % PALETTE.len()];
-        let pts = c
-            .points
+    let lines = curves
+        .iter()
+        .enumerate()
+        .map(|(k, c)| (c.label.as_str(), PALETTE[k % PALETTE.len()], &c.points[..]));
+    draw_lines(
+        &mut chart,
+        lines,
+        text,
+        SeriesLabelPosition::UpperLeft,
+        16,
+        path,
+    )?;
+    root.present().map_err(&e)?;
+    Ok(())
+}
+
+/// Orientation counts (top) and N_dipole (bottom) against t.
+/// Line series (label, colour, points; non-finite points skipped) and, with `text`, a legend of
+/// the labelled ones at `position` in a font of `size`.
+fn draw_lines<'a, 'c, 'b: 'c>(
+    chart: &mut ChartContext<'c, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    lines: impl Iterator<Item = (&'a str, RGBColor, &'a [(f64, f64)])>,
+    text: bool,
+    position: SeriesLabelPosition,
+    size: u32,
+    path: &Path,
+) -> Result<(), IoError> {
+    let e = plot_err(path);
+    let mut labelled = false;
+    for (label, color, pts) in lines {
+        let pts = pts
             .iter()
             .copied()
             .filter(|p| p.0.is_finite() && p.1.is_finite());
         let s = chart
             .draw_series(LineSeries::new(pts, color.stroke_width(2)))
             .map_err(&e)?;
-        if text && !c.label.is_empty() {
-            s.label(c.label.clone()).legend(move |(x, y)| {
+        if text && !label.is_empty() {
+            labelled = true;
+            s.label(label.to_string()).legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
             });
         }
     }
-    if text && curves.iter().any(|c| !c.label.is_empty()) {
+    if labelled {
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
+            .position(position)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .label_font((FONT, 16))
+            .label_font((FONT, size))
             .draw()
             .map_err(&e)?;
     }
-    root.present().map_err(&e)?;
     Ok(())
 }
 
-/// Orientation counts (top) and N_dipole (bottom) against t.
 pub fn plot_orientation(path: impl AsRef<Path>, rows: &[TimeseriesRow]) -> Result<(), IoError> {
     let path = path.as_ref();
     draw_orientation(path, rows, font_available())
@@ -233,31 +260,15 @@ fn panel(
         mesh.x_labels(0).y_labels(0);
     }
     mesh.draw().map_err(&e)?;
-    for (label, color, pts) in curves {
-        let color = *color;
-        let pts = pts
-            .iter()
-            .copied()
-            .filter(|p| p.0.is_finite() && p.1.is_finite());
-        let s = chart
-            .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-            .map_err(&e)?;
-        if text {
-            s.label(label.to_string()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-        }
-    }
-    if text {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 15))
-            .draw()
-            .map_err(&e)?;
-    }
+    let lines = curves.iter().map(|(l, c, p)| (*l, *c, &p[..]));
+    draw_lines(
+        &mut chart,
+        lines,
+        text,
+        SeriesLabelPosition::UpperRight,
+        15,
+        path,
+    )?;
     Ok(())
 }
 
