@@ -2,7 +2,10 @@
 //! - a Gent sheet stretched past its network limit stops with one line naming the step, the
 //!   strain and the cause, exits non-zero, and leaves timeseries.csv (every finished step) and
 //!   the last good fields on disk;
-//! - a scene with a bad value stops before any work with one line naming the key.
+//! - a scene with a bad value stops before any work with one line naming the key;
+//! - the fenicsx backend without a usable dolfinx (an import that fails, or another version,
+//!   simulated by a stand-in `dolfinx` package first on PYTHONPATH) stops with one line that
+//!   says what to install, before any output is written.
 //!
 //! Expected values come from the model: with J_m = 2 a plane-stress Gent strip cannot reach a
 //! strain of 1 (tr(C̄ − I) ≥ J_m near the clamped corners well before), and from INTERFACE.md.
@@ -122,5 +125,61 @@ fn bad_scene_values_name_the_key_before_any_work() {
         assert_eq!(stderr.lines().count(), 1, "{stderr}");
         assert!(stderr.contains(key), "{key} not named in: {stderr}");
         assert!(!out.exists(), "no work may start on a bad scene");
+    }
+}
+
+#[cfg(feature = "fenicsx")]
+#[test]
+fn fenicsx_without_dolfinx_0_5_says_what_to_install() {
+    for (tag, init, expected) in [
+        (
+            "nodolfinx",
+            "raise ImportError(\"hidden by the abm-fenicsx test\")\n",
+            "ImportError: hidden by the abm-fenicsx test",
+        ),
+        (
+            "olddolfinx",
+            "__version__ = \"0.9.0\"\n",
+            "found dolfinx 0.9.0",
+        ),
+    ] {
+        let d = tmp(tag);
+        let fake = d.join("py").join("dolfinx");
+        std::fs::create_dir_all(&fake).unwrap();
+        std::fs::write(fake.join("__init__.py"), init).unwrap();
+        let scene = d.join("s.toml");
+        std::fs::write(
+            &scene,
+            "[run]\nsteps = 1\n[mesh]\nn = 4\n[cells]\ncount = 0\n",
+        )
+        .unwrap();
+        let out = d.join("out");
+        let o = bin()
+            .args([
+                "run",
+                scene.to_str().unwrap(),
+                "--backend",
+                "fenicsx",
+                "--output",
+                out.to_str().unwrap(),
+                "--quiet",
+            ])
+            .env("PYTHONPATH", d.join("py"))
+            .output()
+            .unwrap();
+        assert!(!o.status.success(), "{tag}: the run should fail");
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+        assert_eq!(lines.len(), 1, "{tag}: one line expected, got: {stderr}");
+        assert!(lines[0].starts_with("error: "), "{stderr}");
+        assert!(
+            lines[0].contains("apt-get install python3-dolfinx"),
+            "{stderr}"
+        );
+        assert!(lines[0].contains(expected), "{tag}: {stderr}");
+        assert!(
+            !out.join("timeseries.csv").exists(),
+            "{tag}: no output expected"
+        );
     }
 }
