@@ -64,6 +64,14 @@ impl Assembled {
         self.has_r && self.x == x && (!solvent || (self.dt == dt && self.x_old == x_old))
     }
 
+    /// The held J (valid when `has_j`).
+    fn jacobian(&self) -> Eliminated<'_> {
+        Eliminated {
+            vals: &self.vals,
+            dcol: &self.dcol,
+        }
+    }
+
     /// J(x; τ) is held (an elastic J depends on x alone; no J depends on q_old).
     fn holds_j(&self, x: &[f64], dt: f64, solvent: bool) -> bool {
         self.has_j && self.x == x && (!solvent || self.dt == dt)
@@ -220,13 +228,9 @@ impl Newton {
             jac.push(t.elapsed().as_secs_f64());
             let before = self.timings;
             let t = Instant::now();
-            let jacobian = Eliminated {
-                vals: &self.work.vals,
-                dcol: &self.work.dcol,
-            };
             let (delta, _) = self.lin.solve(
                 &self.asm,
-                jacobian,
+                self.work.jacobian(),
                 &self.res,
                 None,
                 Reuse::Never,
@@ -308,13 +312,9 @@ impl Newton {
         self.clock += 1;
         self.starts[si].last_used = self.clock;
         let entry = &self.starts[si];
-        let jacobian = Eliminated {
-            vals: &entry.vals,
-            dcol: &entry.dcol,
-        };
         let (delta, used) = self.lin.solve(
             &self.asm,
-            jacobian,
+            entry.jacobian(),
             &self.res,
             entry.factor,
             Reuse::First,
@@ -339,15 +339,11 @@ impl Newton {
             if !more {
                 break;
             }
-            let jacobian = Eliminated {
-                vals: &self.work.vals,
-                dcol: &self.work.dcol,
-            };
             delta = self
                 .lin
                 .solve(
                     &self.asm,
-                    jacobian,
+                    self.work.jacobian(),
                     &self.res,
                     None,
                     Reuse::Never,
