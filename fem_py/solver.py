@@ -246,21 +246,57 @@ class Hydrogel:
         self._b = fpetsc.create_vector(self._R)
         self._dx = self._b.duplicate()
         self._f = np.zeros(self.q.x.array.size)
+        pkg = linear_solver
+        if pkg == "mumps" and not PETSc.Sys.hasExternalPackage("mumps"):
+            pkg = None
+        self.linear_solver = pkg or "petsc"
+        self._ksp = self._lu(comm, self._A)
+        # The Jacobians at the starting points of the two latest steps with a Newton iteration,
+        # each with its own LU factorization: the final solve of an ABM step starts from the same
+        # state as the tentative one (MODEL.md §6), and J depends only on the state and τ (not on
+        # the loads, the boundary value or q_old), so its first iteration reuses the factors.
+        self._starts = []
+        self.reused_factorizations = 0
+
+        self.reset_timings()
+        self.reset()
+
+    def _lu(self, comm, A) -> PETSc.KSP:
+        """A direct-solve KSP (LU with the chosen package) for the matrix A."""
         ksp = PETSc.KSP().create(comm)
         ksp.setType("preonly")
         pc = ksp.getPC()
         pc.setType("lu")
-        pkg = linear_solver
-        if pkg == "mumps" and not PETSc.Sys.hasExternalPackage("mumps"):
-            pkg = None
-        if pkg is not None:
-            pc.setFactorSolverType(pkg)
-        ksp.setOperators(self._A)
-        self._ksp = ksp
-        self.linear_solver = pkg or "petsc"
+        if self.linear_solver != "petsc":
+            pc.setFactorSolverType(self.linear_solver)
+        ksp.setOperators(A)
+        return ksp
 
-        self.reset_timings()
-        self.reset()
+    def _start_ksp(self) -> PETSc.KSP:
+        """The KSP for the first Newton iteration at the current state: a kept one whose J was
+        assembled at bitwise the same state and τ (its factorization is reused), or the least
+        recently used of two, with J assembled now (factorized at its solve)."""
+        dt = float(self.dt.value)
+        q = self.q.x.array
+        for entry in self._starts:
+            if entry["dt"] == dt and np.array_equal(entry["q"], q):
+                self._starts.remove(entry)
+                self._starts.append(entry)
+                self.reused_factorizations += 1
+                return entry["ksp"]
+        if len(self._starts) < 2:
+            A = fpetsc.create_matrix(self._J)
+            entry = {"A": A, "ksp": self._lu(self.q.function_space.mesh.comm, A)}
+        else:
+            entry = self._starts.pop(0)
+        t0 = time.perf_counter()
+        self._assemble_jacobian(True, entry["A"])
+        self._timing["jacobian"] += time.perf_counter() - t0
+        entry["ksp"].setOperators(entry["A"])
+        entry["q"] = q.copy()
+        entry["dt"] = dt
+        self._starts.append(entry)
+        return entry["ksp"]
 
     # ------------------------------------------------------------------------------------------
     # timing counters (wall time inside step(); diagnostics only, results are unaffected)
@@ -358,8 +394,8 @@ class Hydrogel:
             fpetsc.set_bc(b, self.bcs, self.q.vector, -1.0)
         return b
 
-    def _assemble_jacobian(self, bcs: bool = True) -> PETSc.Mat:
-        A = self._A
+    def _assemble_jacobian(self, bcs: bool = True, A: Optional[PETSc.Mat] = None) -> PETSc.Mat:
+        A = self._A if A is None else A
         A.zeroEntries()
         fpetsc.assemble_matrix(A, self._J, bcs=self.bcs if bcs else [])
         A.assemble()
@@ -490,14 +526,18 @@ class Hydrogel:
         while not self._converged(r, r0):
             if it >= self.max_iterations:
                 raise NewtonDivergence(it, r, r0)
-            t0 = clock()
-            A = self._assemble_jacobian(True)
+            if it == 0:
+                ksp = self._start_ksp()
+            else:
+                t0 = clock()
+                A = self._assemble_jacobian(True)
+                self._timing["jacobian"] += clock() - t0
+                ksp = self._ksp
+                ksp.setOperators(A)
             t1 = clock()
-            self._timing["jacobian"] += t1 - t0
-            self._ksp.setOperators(A)
-            self._ksp.solve(self._b, self._dx)
+            ksp.solve(self._b, self._dx)
             self._timing["solve"] += clock() - t1
-            reason = self._ksp.getConvergedReason()
+            reason = ksp.getConvergedReason()
             if reason < 0:
                 raise LinearSolverError(f"LU solve failed (KSP reason {reason})")
             if not np.all(np.isfinite(self._dx.array)):

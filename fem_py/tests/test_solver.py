@@ -242,3 +242,32 @@ def test_timings_count_step_phases_without_changing_results():
     h.step(0.01, 1e-3)
     assert np.array_equal(h.save(), first)
     assert h.timings()["steps"] == 1
+
+
+@pytest.mark.parametrize("v", [VARIANTS[0], VARIANTS[4]], ids=variant_id)
+def test_repeated_start_reuses_the_factorization(v):
+    """The final solve of an ABM step starts from the tentative one's state (MODEL.md §6): its
+    first Newton iteration reuses the LU factors of J there (J depends on the state and τ, not
+    on the loads), and the step gives what a fresh Hydrogel computes from that state with those
+    loads. Another τ is another J."""
+    n = 6
+    kw = dict(solvent=solvent(v[2]), atol=1e-10, rtol=1e-12, max_iterations=25)
+    i, j, fx, fy = dipole(n)
+    h = Hydrogel(n, v[0], v[1], **kw)
+    x0 = h.save()
+    h.set_loads(i, j, fx, fy)
+    assert h.step(0.0, 1e-3)[0] >= 1
+    assert h.reused_factorizations == 0
+    h.restore(x0)
+    h.set_loads(i, j, [0.5 * f for f in fx], fy)
+    assert h.step(0.0, 1e-3)[0] >= 1
+    assert h.reused_factorizations == 1
+    fresh = Hydrogel(n, v[0], v[1], **kw)
+    fresh.restore(x0)
+    fresh.set_loads(i, j, [0.5 * f for f in fx], fy)
+    fresh.step(0.0, 1e-3)
+    scale = max(1.0, np.abs(fresh.save()).max())
+    assert np.abs(h.save() - fresh.save()).max() <= 1e-13 * scale
+    h.restore(x0)
+    h.step(0.0, 2e-3)
+    assert h.reused_factorizations == 1
