@@ -257,6 +257,8 @@ fn main() -> std::process::ExitCode {
 }
 
 fn real_main() -> Result<()> {
+    #[cfg(feature = "fenicsx")]
+    abm_fenicsx::backend::fenicsx::pin_python_home();
     let cli = Cli::parse();
     match cli.command {
         Command::Run {

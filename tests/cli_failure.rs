@@ -5,7 +5,11 @@
 //! - a scene with a bad value stops before any work with one line naming the key;
 //! - the fenicsx backend without a usable dolfinx (an import that fails, or another version,
 //!   simulated by a stand-in `dolfinx` package first on PYTHONPATH) stops with one line that
-//!   says what to install, before any output is written.
+//!   says what to install, before any output is written;
+//! - another Python first on PATH (a copy of the interpreter in a prefix without Debian's
+//!   dist-packages, as a pyenv or virtualenv one is) does not hide dolfinx from the embedded
+//!   interpreter, which is pinned to the Python the crate was built against; a PYTHONHOME the
+//!   user sets wins (and, pointing at that prefix, shows that it hides dolfinx).
 //!
 //! Expected values come from the model: with J_m = 2 a plane-stress Gent strip cannot reach a
 //! strain of 1 (tr(C̄ − I) ≥ J_m near the clamped corners well before), and from INTERFACE.md.
@@ -182,4 +186,60 @@ fn fenicsx_without_dolfinx_0_5_says_what_to_install() {
             "{tag}: no output expected"
         );
     }
+}
+
+#[cfg(all(unix, feature = "fenicsx"))]
+#[test]
+fn another_python_first_on_path_does_not_hide_dolfinx() {
+    let home = abm_fenicsx::backend::fenicsx::built_python_home().expect("PYO3_PYTHON at build");
+    let exe = home.join("bin").join("python3").canonicalize().unwrap();
+    let version = exe.file_name().unwrap().to_string_lossy().to_string(); // python3.11
+    let d = tmp("otherpython");
+    let prefix = d.join("prefix");
+    std::fs::create_dir_all(prefix.join("bin")).unwrap();
+    std::fs::create_dir_all(prefix.join("lib")).unwrap();
+    std::fs::copy(&exe, prefix.join("bin").join("python3")).unwrap();
+    std::os::unix::fs::symlink(
+        home.join("lib").join(&version),
+        prefix.join("lib").join(&version),
+    )
+    .unwrap();
+    let scene = d.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[run]\nsteps = 1\n[mesh]\nn = 4\n[cells]\ncount = 0\n",
+    )
+    .unwrap();
+    let path = format!(
+        "{}:{}",
+        prefix.join("bin").display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let run = |out: &str, pythonhome: Option<&std::path::Path>| {
+        let mut c = bin();
+        c.args([
+            "run",
+            scene.to_str().unwrap(),
+            "--backend",
+            "fenicsx",
+            "--quiet",
+        ])
+        .args(["--output", d.join(out).to_str().unwrap()])
+        .env("PATH", &path)
+        .env_remove("PYTHONHOME");
+        if let Some(h) = pythonhome {
+            c.env("PYTHONHOME", h);
+        }
+        c.output().unwrap()
+    };
+    let o = run("pinned", None);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(d.join("pinned").join("timeseries.csv").exists());
+    let o = run("user_home", Some(&prefix));
+    assert!(!o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("apt-get install python3-dolfinx"),
+        "{stderr}"
+    );
 }

@@ -62,6 +62,27 @@ fn has_fem_py(dir: &Path) -> bool {
     dir.join("fem_py").join("__init__.py").is_file()
 }
 
+/// The prefix of the Python this crate was built against (`PYO3_PYTHON`, set to
+/// `/usr/bin/python3` in `.cargo/config.toml`): `/usr`.
+pub fn built_python_home() -> Option<PathBuf> {
+    let exe = PathBuf::from(option_env!("PYO3_PYTHON")?);
+    let exe = exe.canonicalize().unwrap_or(exe);
+    Some(exe.parent()?.parent()?.to_path_buf())
+}
+
+/// Pin the embedded interpreter to the Python this crate was built against. Without it, an
+/// embedded interpreter takes its prefix from the first `python3` on PATH, so with a pyenv or
+/// virtualenv Python first on PATH it looks for dolfinx in the wrong site-packages. Sets
+/// `PYTHONHOME` unless the user set it; call it at program start, before any thread exists and
+/// before the interpreter starts.
+pub fn pin_python_home() {
+    if std::env::var_os("PYTHONHOME").is_none() {
+        if let Some(home) = built_python_home() {
+            std::env::set_var("PYTHONHOME", home);
+        }
+    }
+}
+
 /// The directory holding `fem_py/`, by the rules of the module documentation.
 pub fn locate_fem_py() -> Option<PathBuf> {
     if let Some(v) = std::env::var_os(PYTHONPATH_ENV) {
