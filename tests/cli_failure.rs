@@ -20,6 +20,19 @@ fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_abm-fenicsx"))
 }
 
+/// `abm-fenicsx run SCENE --output OUT EXTRA...`.
+fn run_scene(scene: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> Command {
+    let mut c = bin();
+    c.args([
+        "run",
+        scene.to_str().unwrap(),
+        "--output",
+        out.to_str().unwrap(),
+    ])
+    .args(extra);
+    c
+}
+
 fn tmp(tag: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("abm-fenicsx-cli-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -58,16 +71,7 @@ fields_every = 100
     )
     .unwrap();
     let out = d.join("out");
-    let o = bin()
-        .args([
-            "run",
-            scene.to_str().unwrap(),
-            "--output",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .output()
-        .unwrap();
+    let o = run_scene(&scene, &out, &["--quiet"]).output().unwrap();
     assert!(!o.status.success(), "the run should fail");
     let stderr = String::from_utf8_lossy(&o.stderr);
     let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
@@ -115,15 +119,7 @@ fn bad_scene_values_name_the_key_before_any_work() {
         let scene = d.join("bad.toml");
         std::fs::write(&scene, text).unwrap();
         let out = d.join("never");
-        let o = bin()
-            .args([
-                "run",
-                scene.to_str().unwrap(),
-                "--output",
-                out.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
+        let o = run_scene(&scene, &out, &[]).output().unwrap();
         assert!(!o.status.success());
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert_eq!(stderr.lines().count(), 1, "{stderr}");
@@ -158,16 +154,7 @@ fn fenicsx_without_dolfinx_0_5_says_what_to_install() {
         )
         .unwrap();
         let out = d.join("out");
-        let o = bin()
-            .args([
-                "run",
-                scene.to_str().unwrap(),
-                "--backend",
-                "fenicsx",
-                "--output",
-                out.to_str().unwrap(),
-                "--quiet",
-            ])
+        let o = run_scene(&scene, &out, &["--backend", "fenicsx", "--quiet"])
             .env("PYTHONPATH", d.join("py"))
             .output()
             .unwrap();
@@ -216,17 +203,8 @@ fn another_python_first_on_path_does_not_hide_dolfinx() {
         std::env::var("PATH").unwrap_or_default()
     );
     let run = |out: &str, pythonhome: Option<&std::path::Path>| {
-        let mut c = bin();
-        c.args([
-            "run",
-            scene.to_str().unwrap(),
-            "--backend",
-            "fenicsx",
-            "--quiet",
-        ])
-        .args(["--output", d.join(out).to_str().unwrap()])
-        .env("PATH", &path)
-        .env_remove("PYTHONHOME");
+        let mut c = run_scene(&scene, &d.join(out), &["--backend", "fenicsx", "--quiet"]);
+        c.env("PATH", &path).env_remove("PYTHONHOME");
         if let Some(h) = pythonhome {
             c.env("PYTHONHOME", h);
         }

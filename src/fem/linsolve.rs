@@ -23,7 +23,7 @@
 //! The solution is accepted only when ‖b − J x‖ ≤ 1e-11 ‖b‖ (a fresh LDLᵀ of the hydrogel
 //! systems gives 4e-12), so the Newton iterates are those of fresh factorizations to roundoff. A
 //! refinement whose first sweep predicts more sweeps than a new factorization costs (fixed
-//! per-kind budgets, so that every run makes the same choices) is abandoned for a new one.
+//! budget, so that every run makes the same choices) is abandoned for a new one.
 
 use super::assembly::Assembler;
 use crate::backend::SolveError;
@@ -53,15 +53,11 @@ const EXACT: f64 = 1e-11;
 /// 2e-12): far below what Newton's iterates feel.
 const FLOOR: f64 = 1e-9;
 
-/// Refinement sweeps (a triangular solve and a product with J) that cost about as much as a new
-/// numeric factorization and its solve, measured at n = 100 (docs/performance.md). Fixed
-/// numbers rather than timings keep every run's sequence of solves, hence its output, identical.
-fn sweep_budget(kind: Factorization) -> usize {
-    match kind {
-        Factorization::Cholesky | Factorization::Ldlt => 5,
-        Factorization::Lu => 0,
-    }
-}
+/// Refinement sweeps (a triangular solve and a product with J) a kept factorization may spend:
+/// about what a new Cholesky factorization and its solve cost at n = 100 (0.13 s against 0.023 s
+/// per sweep, docs/performance.md; a hydrogel LDLᵀ costs more, about 10 sweeps). A fixed number
+/// rather than timings keeps every run's sequence of solves, hence its output, identical.
+const KEPT_SWEEPS: usize = 5;
 
 /// Whether a linear solve may try kept factorizations before a new one.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -251,7 +247,6 @@ impl LinearSolver {
                 rhs[r] -= v * dd;
             }
         }
-        let budget = sweep_budget(self.kind);
         if at == Reuse::First {
             let mut tried = [usize::MAX; 2];
             let hinted = hint
@@ -263,7 +258,7 @@ impl LinearSolver {
                 }
                 tried[t] = s;
                 let t0 = Instant::now();
-                let x = self.refine(asm, s, jac.vals, &rhs, Some(budget))?;
+                let x = self.refine(asm, s, jac.vals, &rhs, Some(KEPT_SWEEPS))?;
                 timings.solve += t0.elapsed();
                 if let Some(x) = x {
                     timings.reused += 1;

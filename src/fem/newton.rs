@@ -13,8 +13,8 @@
 //! reused when x, and with a solvent q_old and τ, are bitwise the same (and when only q_old
 //! differs, R is updated by the term linear in q_old); J(x) when x (and τ) are, since J does not
 //! depend on q_old. With the kept factorizations of [`super::linsolve`] the
-//! first iteration of a final solve costs one triangular solve. The iterates are those without the
-//! reuse, to roundoff.
+//! first iteration of a final solve costs one to three triangular solves (refinement), no
+//! assembly and no factorization. The iterates are those without the reuse, to roundoff.
 
 use super::assembly::{Assembler, EvalInput, Located};
 use super::linsolve::{Eliminated, FactorRef, LinearSolver, Reuse};
