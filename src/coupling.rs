@@ -20,6 +20,10 @@
 //! ε(t) = ε_max · min(t, t_ramp)/t_ramp with t_k = k·τ (not accumulated). Energy and stress of a
 //! row are evaluated on the solved state, before the predictor.
 //!
+//! Resume ([`resume`]): from the solved state of a recorded row (before the predictor), its cells
+//! and the random stream after it, the loop continues exactly as after that row: def_k from the
+//! state, then the predictor (or, after row 0 of a cell run, the reset to q_0).
+//!
 //! Every finished row goes to a [`StepSink`] before the next step starts, so on an error (a
 //! [`CouplingError::Solve`] naming the step, the strain and the cause) every earlier row has been
 //! delivered. A stop flag (Ctrl-C) is checked after each step.
@@ -48,6 +52,8 @@ pub enum CouplingError {
     MeshMismatch { scene: usize, backend: usize },
     #[error("cells: {0}")]
     Abm(#[from] AbmError),
+    #[error("checkpoint at step {step}: {reason}")]
+    Checkpoint { step: usize, reason: String },
     #[error("recorded trajectory, step {step}: {reason}")]
     Recording { step: usize, reason: String },
     #[error("output: {0}")]
@@ -80,6 +86,9 @@ pub struct StepRecord {
     pub wall_seconds: f64,
     /// Cells in list order (empty without cells).
     pub cells: Vec<Cell>,
+    /// The random stream after this row (None without cells): with the row's solved state and
+    /// cells, all a run needs to continue from here ([`resume`]).
+    pub rng: Option<PyRandom>,
 }
 
 /// Receives every row as soon as it is finished; the backend holds the row's solved state.
@@ -237,21 +246,17 @@ fn run_cells(
     stop: &AtomicBool,
 ) -> Result<RunSummary, CouplingError> {
     let n = scene.mesh.n;
-    let dt = scene.run.dt;
-    let substeps = scene.run.substeps;
-    let traction = scene.cells.traction;
-    let ramp = Ramp::of(scene);
     let started = Instant::now();
     let mut summary = RunSummary::default();
 
     // Seeding and the initial solve that defines def_0.
     let t_row = Instant::now();
     let mut rng = PyRandom::new(scene.run.seed);
-    let mut pop = Population::seed(n, scene.cells.count, &mut rng)?;
+    let pop = Population::seed(n, scene.cells.count, &mut rng)?;
     backend.reset();
-    backend.set_loads(&point_loads(pop.cells(), n, traction));
-    let its = solve(backend, 1, 0.0, dt, 0)?;
-    let mut def_k = DefMap::compute(&pop, &backend.vertex_u());
+    backend.set_loads(&point_loads(pop.cells(), n, scene.cells.traction));
+    let its = solve(backend, 1, 0.0, scene.run.dt, 0)?;
+    let def_k = DefMap::compute(&pop, &backend.vertex_u());
     let row0 = StepRecord {
         step: 0,
         t: 0.0,
@@ -265,12 +270,37 @@ fn run_cells(
         newton_iterations: its,
         wall_seconds: t_row.elapsed().as_secs_f64(),
         cells: pop.cells().to_vec(),
+        rng: Some(rng.clone()),
     };
     summary.newton_iterations += its;
     sink.record(&row0, backend)?;
     backend.reset();
+    cells_loop(
+        scene, backend, sink, stop, 0, pop, rng, def_k, summary, started,
+    )
+}
 
-    for k in 0..scene.run.steps {
+/// Steps `from + 1 ..= scene.run.steps` of MODEL.md §6, from q_from (the backend's state, the
+/// predictor already applied), the cells, the stream and def_from.
+#[allow(clippy::too_many_arguments)]
+fn cells_loop(
+    scene: &Scene,
+    backend: &mut dyn Backend,
+    sink: &mut dyn StepSink,
+    stop: &AtomicBool,
+    from: usize,
+    mut pop: Population,
+    mut rng: PyRandom,
+    mut def_k: DefMap,
+    mut summary: RunSummary,
+    started: Instant,
+) -> Result<RunSummary, CouplingError> {
+    let n = scene.mesh.n;
+    let dt = scene.run.dt;
+    let substeps = scene.run.substeps;
+    let traction = scene.cells.traction;
+    let ramp = Ramp::of(scene);
+    for k in from..scene.run.steps {
         let t_row = Instant::now();
         let step = k + 1;
         let strain = ramp.strain(ramp.time(k));
@@ -304,6 +334,7 @@ fn run_cells(
             newton_iterations: its,
             wall_seconds: t_row.elapsed().as_secs_f64(),
             cells: pop.cells().to_vec(),
+            rng: Some(rng.clone()),
         };
         summary.steps = step;
         summary.proposed += rec.proposed;
@@ -320,40 +351,63 @@ fn run_cells(
     Ok(summary)
 }
 
+/// A row of a run without cells.
+fn load_step_record(
+    step: usize,
+    t: f64,
+    strain: f64,
+    b: &dyn Backend,
+    its: usize,
+    wall: f64,
+) -> StepRecord {
+    StepRecord {
+        step,
+        t,
+        strain,
+        counts: OrientationCounts::default(),
+        proposed: 0,
+        moved: 0,
+        reverted: 0,
+        energy: b.energy(),
+        stress: b.stress(),
+        newton_iterations: its,
+        wall_seconds: wall,
+        cells: Vec::new(),
+        rng: None,
+    }
+}
+
 fn run_stretch(
     scene: &Scene,
     backend: &mut dyn Backend,
     sink: &mut dyn StepSink,
     stop: &AtomicBool,
 ) -> Result<RunSummary, CouplingError> {
-    let dt = scene.run.dt;
-    let ramp = Ramp::of(scene);
     let started = Instant::now();
-    let mut summary = RunSummary::default();
     backend.reset();
     backend.set_loads(&[]);
-    let empty =
-        |step: usize, t: f64, strain: f64, b: &dyn Backend, its: usize, wall: f64| StepRecord {
-            step,
-            t,
-            strain,
-            counts: OrientationCounts::default(),
-            proposed: 0,
-            moved: 0,
-            reverted: 0,
-            energy: b.energy(),
-            stress: b.stress(),
-            newton_iterations: its,
-            wall_seconds: wall,
-            cells: Vec::new(),
-        };
-    sink.record(&empty(0, 0.0, 0.0, backend, 0, 0.0), backend)?;
-    for step in 1..=scene.run.steps {
+    sink.record(&load_step_record(0, 0.0, 0.0, backend, 0, 0.0), backend)?;
+    stretch_loop(scene, backend, sink, stop, 0, started)
+}
+
+/// Load steps `from + 1 ..= scene.run.steps` from the backend's state (predictor applied).
+fn stretch_loop(
+    scene: &Scene,
+    backend: &mut dyn Backend,
+    sink: &mut dyn StepSink,
+    stop: &AtomicBool,
+    from: usize,
+    started: Instant,
+) -> Result<RunSummary, CouplingError> {
+    let dt = scene.run.dt;
+    let ramp = Ramp::of(scene);
+    let mut summary = RunSummary::default();
+    for step in from + 1..=scene.run.steps {
         let t_row = Instant::now();
         let t = ramp.time(step - 1);
         let strain = ramp.strain(t);
         let its = solve(backend, scene.run.substeps, strain, dt, step)?;
-        let rec = empty(step, t, strain, backend, its, t_row.elapsed().as_secs_f64());
+        let rec = load_step_record(step, t, strain, backend, its, t_row.elapsed().as_secs_f64());
         summary.steps = step;
         summary.newton_iterations += its;
         sink.record(&rec, backend)?;
@@ -364,6 +418,84 @@ fn run_stretch(
     }
     summary.wall_seconds = started.elapsed().as_secs_f64();
     Ok(summary)
+}
+
+/// Where a stopped run continues: the solved state of row `step` (before the predictor, as the
+/// sink saw it), its cells and the random stream after it (see [`StepRecord::rng`]).
+#[derive(Debug, Clone)]
+pub struct ResumePoint {
+    pub step: usize,
+    pub state: Vec<f64>,
+    pub cells: Vec<(usize, usize, u8)>,
+    pub rng: Option<PyRandom>,
+}
+
+/// Continue a run from a [`ResumePoint`] through `scene.run.steps`, as if it had not stopped:
+/// def from the state and the cells, then what followed the row (the predictor after a step,
+/// the reset after row 0 of a cell run). The rows after `at.step` go to `sink`; the summary
+/// counts only them. The backend's linear-solver history is not part of the state, so a
+/// resumed run agrees with an uninterrupted one to roundoff, not bit for bit.
+pub fn resume(
+    scene: &Scene,
+    backend: &mut dyn Backend,
+    sink: &mut dyn StepSink,
+    stop: &AtomicBool,
+    at: &ResumePoint,
+) -> Result<RunSummary, CouplingError> {
+    check_mesh(scene, backend)?;
+    let started = Instant::now();
+    let bad = |reason: String| CouplingError::Checkpoint {
+        step: at.step,
+        reason,
+    };
+    if at.step > scene.run.steps {
+        return Err(bad(format!(
+            "the run is already at step {} of the {} asked for",
+            at.step, scene.run.steps
+        )));
+    }
+    backend
+        .restore(&at.state)
+        .map_err(|source| CouplingError::Solve {
+            step: at.step,
+            strain: f64::NAN,
+            source,
+        })?;
+    let ramp = Ramp::of(scene);
+    let predictor = |backend: &mut dyn Backend| {
+        if let Some(slope) = at.step.checked_sub(1).and_then(|k| ramp.predictor_after(k)) {
+            backend.add_predictor(slope);
+        }
+    };
+    if scene.cells.count == 0 {
+        if !at.cells.is_empty() || at.rng.is_some() {
+            return Err(bad("cells in the checkpoint of a run without cells".into()));
+        }
+        predictor(backend);
+        return stretch_loop(scene, backend, sink, stop, at.step, started);
+    }
+    let rng = at
+        .rng
+        .clone()
+        .ok_or_else(|| bad("no random stream in the checkpoint of a cell run".into()))?;
+    let pop = Population::from_triples(scene.mesh.n, &at.cells)?;
+    if pop.len() != scene.cells.count {
+        return Err(bad(format!(
+            "{} cells, the scene has cells.count = {}",
+            pop.len(),
+            scene.cells.count
+        )));
+    }
+    let def_k = DefMap::compute(&pop, &backend.vertex_u());
+    if at.step == 0 {
+        backend.reset();
+    } else {
+        predictor(backend);
+    }
+    let summary = RunSummary::default();
+    cells_loop(
+        scene, backend, sink, stop, at.step, pop, rng, def_k, summary, started,
+    )
 }
 
 /// Replay results of one recorded step (a row of `replay.csv`).

@@ -1,9 +1,11 @@
-//! The `abm-fenicsx` command line (INTERFACE.md): `run`, `crosscheck`, `replay`.
+//! The `abm-fenicsx` command line (INTERFACE.md): `run`, `resume`, `crosscheck`, `replay`.
 
+use abm_fenicsx::abm::PyRandom;
 use abm_fenicsx::backend::{native::Native, Backend};
 use abm_fenicsx::config::{BackendKind, Scene};
-use abm_fenicsx::coupling::{self, CouplingError, StepRecord, StepSink};
+use abm_fenicsx::coupling::{self, CouplingError, ResumePoint, StepRecord, StepSink};
 use abm_fenicsx::io::sink::OutputSink;
+use abm_fenicsx::io::Checkpoint;
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -38,6 +40,16 @@ enum Command {
         output: Option<PathBuf>,
         #[arg(long, value_enum)]
         backend: Option<BackendArg>,
+        #[arg(long)]
+        steps: Option<usize>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Continue a stopped run in its output directory from its checkpoint (the last row).
+    Resume {
+        dir: PathBuf,
+        /// Total steps to reach (default: the run's `run.steps`); more extends a finished run.
         #[arg(long)]
         steps: Option<usize>,
         /// No progress bar.
@@ -143,9 +155,16 @@ impl StepSink for Progress<'_> {
     }
 }
 
-fn run(scene: Scene, quiet: bool) -> Result<()> {
+/// `run` (from the start) or `resume` (from `from`): the coupled loop into the output directory,
+/// progress bar, notes and the summary line.
+fn run(scene: Scene, quiet: bool, from: Option<ResumePoint>) -> Result<()> {
     let mut backend = make_backend(&scene)?;
-    let mut sink = OutputSink::create(&scene).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut sink = match &from {
+        None => OutputSink::create(&scene),
+        Some(at) => OutputSink::resume(&scene, at.step),
+    }
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let first = from.as_ref().map_or(0, |at| at.step);
     let bar = if quiet || !std::io::stderr().is_terminal() {
         ProgressBar::with_draw_target(Some(scene.run.steps as u64), ProgressDrawTarget::hidden())
     } else {
@@ -156,6 +175,7 @@ fn run(scene: Scene, quiet: bool) -> Result<()> {
         );
         b
     };
+    bar.set_position(first as u64);
     let stop = stop_flag();
     let result = {
         let mut progress = Progress {
@@ -164,7 +184,10 @@ fn run(scene: Scene, quiet: bool) -> Result<()> {
             proposed: 0,
             moved: 0,
         };
-        coupling::run(&scene, backend.as_mut(), &mut progress, &stop)
+        match &from {
+            None => coupling::run(&scene, backend.as_mut(), &mut progress, &stop),
+            Some(at) => coupling::resume(&scene, backend.as_mut(), &mut progress, &stop, at),
+        }
     };
     bar.finish_and_clear();
     for note in backend.notes() {
@@ -180,10 +203,18 @@ fn run(scene: Scene, quiet: bool) -> Result<()> {
             } else {
                 String::new()
             };
+            let resumed = if from.is_some() {
+                format!(
+                    " (resumed after step {first}, now at {})",
+                    s.steps.max(first)
+                )
+            } else {
+                String::new()
+            };
             println!(
-                "{}: {} steps{} in {:.1} s ({} Newton iterations{kept}); output in {dir}",
+                "{}: {} steps{resumed}{} in {:.1} s ({} Newton iterations{kept}); output in {dir}",
                 scene.name,
-                s.steps,
+                s.steps.saturating_sub(first),
                 if s.stopped {
                     " (stopped by Ctrl-C)"
                 } else {
@@ -201,6 +232,92 @@ fn run(scene: Scene, quiet: bool) -> Result<()> {
             bail!("{e} (outputs up to the last good step are in {dir})")
         }
     }
+}
+
+/// The scene and the resume point of `resume DIR`: `DIR/scene.toml` (the scene as run) must be
+/// the scene stored in `DIR/checkpoint.bin` up to `run.steps`, and the checkpoint's backend the
+/// scene's.
+fn resume_point(dir: &std::path::Path, steps: Option<usize>) -> Result<(Scene, ResumePoint)> {
+    let scene_path = dir.join("scene.toml");
+    let mut scene = load(&scene_path, Some(dir.to_path_buf()), None, steps)?;
+    let ck_path = dir.join("checkpoint.bin");
+    if !ck_path.exists() {
+        bail!(
+            "{}: no checkpoint (is {} the output directory of a run?)",
+            ck_path.display(),
+            dir.display()
+        );
+    }
+    let ck = Checkpoint::read(&ck_path).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut stored = Scene::from_toml_str(&ck.scene_toml, &scene.name)
+        .map_err(|e| anyhow::anyhow!("{}: stored scene: {e}", ck_path.display()))?;
+    stored.output_dir = scene.output_dir.clone();
+    stored.run.steps = scene.run.steps;
+    if stored != scene {
+        let key = first_difference(&stored, &scene).unwrap_or_else(|| "?".into());
+        bail!(
+            "{}: `{key}` differs from the scene the run was started with (only run.steps may change on resume)",
+            scene_path.display()
+        );
+    }
+    if ck.step > scene.run.steps {
+        bail!(
+            "{}: the run is already at step {}; --steps must be at least that",
+            dir.display(),
+            ck.step
+        );
+    }
+    let backend = match scene.run.backend {
+        BackendKind::Native => "native",
+        BackendKind::Fenicsx => "fenicsx",
+    };
+    if ck.backend != backend || ck.n != scene.mesh.n {
+        bail!(
+            "{}: written by the {} backend at n = {}, the scene asks for {backend} at n = {}",
+            ck_path.display(),
+            ck.backend,
+            ck.n,
+            scene.mesh.n
+        );
+    }
+    if steps.is_none() && ck.step >= scene.run.steps {
+        scene.run.steps = ck.step;
+    }
+    let rng = match &ck.rng {
+        Some((words, index)) => Some(PyRandom::from_state(words, *index).ok_or_else(|| {
+            anyhow::anyhow!("{}: malformed random-stream state", ck_path.display())
+        })?),
+        None => None,
+    };
+    let at = ResumePoint {
+        step: ck.step,
+        state: ck.state,
+        cells: ck.cells,
+        rng,
+    };
+    Ok((scene, at))
+}
+
+/// The dotted key of the first value that differs between two scenes (as TOML tables).
+fn first_difference(a: &Scene, b: &Scene) -> Option<String> {
+    fn walk(a: &toml::Table, b: &toml::Table, prefix: &str) -> Option<String> {
+        let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+        for k in keys {
+            let path = format!("{prefix}{k}");
+            match (a.get(k), b.get(k)) {
+                (Some(toml::Value::Table(x)), Some(toml::Value::Table(y))) => {
+                    if let Some(p) = walk(x, y, &format!("{path}.")) {
+                        return Some(p);
+                    }
+                }
+                (x, y) if x != y => return Some(path),
+                _ => {}
+            }
+        }
+        None
+    }
+    let table = |s: &Scene| s.to_toml().ok()?.parse::<toml::Table>().ok();
+    walk(&table(a)?, &table(b)?, "")
 }
 
 fn replay(scene: Scene, trajectory: PathBuf) -> Result<()> {
@@ -267,7 +384,20 @@ fn real_main() -> Result<()> {
             backend,
             steps,
             quiet,
-        } => run(load(&scene, output, backend, steps)?, quiet),
+        } => run(load(&scene, output, backend, steps)?, quiet, None),
+        Command::Resume { dir, steps, quiet } => {
+            let (scene, at) = resume_point(&dir, steps)?;
+            if at.step == scene.run.steps {
+                println!(
+                    "{}: the run in {} is complete at step {}; `--steps N` extends it",
+                    scene.name,
+                    dir.display(),
+                    at.step
+                );
+                return Ok(());
+            }
+            run(scene, quiet, Some(at))
+        }
         Command::Replay {
             scene,
             trajectory,

@@ -24,6 +24,10 @@
 //! - `published_ac_stretch_rows`: like `published_gent_stretch_rows`, the first 10 rows of
 //!   `/work/shared/reference/stretch_gent_plane_stress_ac_c1/stress_strain.csv` (Gent hydrogel,
 //!   Allen–Cahn, plane stress) through `Fenicsx` (E and σ_eng within 1e-5 relative).
+//! - `resume_on_fenicsx`: a Gent Allen–Cahn cell run (n = 8, 12 cells, 4 steps) stopped after
+//!   step 2 and resumed from its `checkpoint.bin` on a new `Fenicsx`: the same cell lists as the
+//!   uninterrupted fenicsx run, energy and stress to 1e-10 relative (the fenicsx state vector
+//!   through the checkpoint's exact f64 bits).
 //! - `python_errors_are_typed`: a Gent sheet stretched past its limit in one step arrives as
 //!   `SolveError::GentLimit` or `NotConverged` (not a string), with the state unchanged.
 //!
@@ -360,6 +364,86 @@ fn python_errors_are_typed(failures: &mut Vec<String>) {
     }
 }
 
+fn resume_on_fenicsx(failures: &mut Vec<String>) {
+    use abm_fenicsx::io::{read_timeseries, sink::OutputSink, Checkpoint};
+    let mut s = scene(
+        8,
+        Law::Gent,
+        Kinematics::PlaneStress,
+        Some(Dynamics::AllenCahn),
+        12,
+        4,
+    );
+    let root = std::env::temp_dir().join(format!("abm-fenicsx-fx-resume-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let stop = AtomicBool::new(false);
+    let mut go = || -> Result<(), String> {
+        let e = |e: &dyn std::fmt::Display| e.to_string();
+        s.output_dir = root.join("whole");
+        let mut whole = VecSink::default();
+        coupling::run(
+            &s,
+            &mut Fenicsx::new(&s).map_err(|x| e(&x))?,
+            &mut whole,
+            &stop,
+        )
+        .map_err(|x| e(&x))?;
+        s.output_dir = root.join("part");
+        s.run.steps = 2;
+        let mut sink = OutputSink::create(&s).map_err(|x| e(&x))?;
+        let mut fx = Fenicsx::new(&s).map_err(|x| e(&x))?;
+        coupling::run(&s, &mut fx, &mut sink, &stop).map_err(|x| e(&x))?;
+        sink.finish(&mut fx).map_err(|x| e(&x))?;
+        let ck = Checkpoint::read(&s.output_dir.join("checkpoint.bin")).map_err(|x| e(&x))?;
+        s.run.steps = 4;
+        let at = coupling::ResumePoint {
+            step: ck.step,
+            state: ck.state,
+            cells: ck.cells,
+            rng: ck
+                .rng
+                .and_then(|(w, i)| abm_fenicsx::abm::PyRandom::from_state(&w, i)),
+        };
+        let mut sink = OutputSink::resume(&s, at.step).map_err(|x| e(&x))?;
+        let mut fresh = Fenicsx::new(&s).map_err(|x| e(&x))?;
+        coupling::resume(&s, &mut fresh, &mut sink, &stop, &at).map_err(|x| e(&x))?;
+        let rows = read_timeseries(s.output_dir.join("timeseries.csv")).map_err(|x| e(&x))?;
+        if rows.len() != whole.rows.len() {
+            return Err(format!(
+                "{} rows, expected {}",
+                rows.len(),
+                whole.rows.len()
+            ));
+        }
+        let mut worst = 0.0f64;
+        for (r, w) in rows.iter().zip(&whole.rows) {
+            let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
+            worst = worst
+                .max(rel(r.energy, w.energy))
+                .max(rel(r.stress, w.stress));
+            if (r.moved, r.reverted) != (w.moved, w.reverted) {
+                return Err(format!("step {}: other decisions", r.step));
+            }
+        }
+        let last = abm_fenicsx::io::read_trajectory(s.output_dir.join("trajectory.jsonl"))
+            .map_err(|x| e(&x))?;
+        let want: Vec<(usize, usize, u8)> =
+            whole.rows[4].cells.iter().map(|c| c.to_triple()).collect();
+        if last.last().map(|l| &l.1) != Some(&want) {
+            return Err("other cells at step 4".into());
+        }
+        println!("resume on fenicsx: energy/stress agree to {worst:.1e}");
+        if worst > 1e-10 {
+            return Err(format!("energy/stress differ by {worst:.1e}"));
+        }
+        Ok(())
+    };
+    if let Err(m) = go() {
+        failures.push(format!("resume on fenicsx: {m}"));
+    }
+    let _ = std::fs::remove_dir_all(&root);
+}
+
 /// Opt-in (`FENICSX_TEST_ONLY=timing`): per-step wall time of both backends on a hydrogel scene
 /// at the published mesh size (for the record, no assertion beyond the crosscheck).
 fn timing_hydrogel_n100(failures: &mut Vec<String>) {
@@ -386,8 +470,9 @@ fn timing_hydrogel_n100(failures: &mut Vec<String>) {
 fn fenicsx_backend() {
     let mut failures = Vec::new();
     type Part = fn(&mut Vec<String>);
-    let parts: [(&str, Part); 7] = [
+    let parts: [(&str, Part); 8] = [
         ("python_errors_are_typed", python_errors_are_typed),
+        ("resume_on_fenicsx", resume_on_fenicsx),
         ("variants_agree_n16", variants_agree_n16),
         ("elastic_plane_stress_n100", elastic_plane_stress_n100),
         ("cell_trajectories_agree_n40", cell_trajectories_agree_n40),

@@ -24,7 +24,7 @@ const UPPER_MASK: u32 = 0x8000_0000;
 const LOWER_MASK: u32 = 0x7fff_ffff;
 
 /// MT19937 with CPython's seeding and sampling helpers.
-#[derive(Clone)]
+#[derive(Clone, PartialEq, Eq)]
 pub struct PyRandom {
     mt: [u32; N],
     mti: usize,
@@ -84,6 +84,19 @@ impl PyRandom {
         r.mt[0] = 0x8000_0000;
         r.mti = N;
         r
+    }
+
+    /// The generator state (624 words and the position in them), as `random.getstate()` holds
+    /// it; [`PyRandom::from_state`] continues the stream from there (checkpoints).
+    pub fn state(&self) -> (Vec<u32>, usize) {
+        (self.mt.to_vec(), self.mti)
+    }
+
+    /// The stream continued from a [`PyRandom::state`]; `None` unless there are 624 words and
+    /// the position is at most 624.
+    pub fn from_state(mt: &[u32], mti: usize) -> Option<Self> {
+        let mt: [u32; N] = mt.try_into().ok()?;
+        (mti <= N).then_some(PyRandom { mt, mti })
     }
 
     fn init_genrand(&mut self, s: u32) {
@@ -201,6 +214,23 @@ impl TryRng for PyRandom {
 mod tests {
     use super::*;
     use rand_core::Rng;
+
+    /// A stream rebuilt from its saved state continues exactly where the original is, also
+    /// across a regeneration of the 624 words; malformed states are refused.
+    #[test]
+    fn state_round_trip_continues_the_stream() {
+        let mut a = PyRandom::new(30);
+        for _ in 0..620 {
+            a.next_u32_raw();
+        }
+        let (mt, mti) = a.state();
+        let mut b = PyRandom::from_state(&mt, mti).unwrap();
+        for _ in 0..1000 {
+            assert_eq!(a.next_u32_raw(), b.next_u32_raw());
+        }
+        assert!(PyRandom::from_state(&mt[1..], mti).is_none());
+        assert!(PyRandom::from_state(&mt, 625).is_none());
+    }
 
     /// First outputs of the reference mt19937ar.c `init_by_array({0x123, 0x234, 0x345, 0x456})`
     /// (from mt19937ar.out, the authors' published test vector).

@@ -9,16 +9,19 @@
 //! <dir>/cells.pvd            ParaView collection of fields/cells_NNNNNN.vtu (vtu)
 //! <dir>/fields/              VTU snapshots
 //! <dir>/plots/*.png          stress_strain.png, orientation.png, final.png (plots)
+//! <dir>/checkpoint.bin       the state after the last row, for `resume` (checkpoint)
 //! ```
 //! Every writer flushes (or renames into place) after each record, so the files stay valid if a
 //! run stops early.
 
+pub mod checkpoint;
 pub mod plots;
 pub mod sink;
 pub mod timeseries;
 pub mod trajectory;
 pub mod vtu;
 
+pub use checkpoint::Checkpoint;
 pub use plots::{plot_final, plot_orientation, plot_stress_strain, Series};
 pub use timeseries::{read_timeseries, TimeseriesRow, TimeseriesWriter, TIMESERIES_HEADER};
 pub use trajectory::{
@@ -130,6 +133,9 @@ impl OutputDir {
     }
     pub fn trajectory_path(&self) -> PathBuf {
         self.path("trajectory.jsonl")
+    }
+    pub fn checkpoint_path(&self) -> PathBuf {
+        self.path("checkpoint.bin")
     }
     /// Write `scene.toml`: the scene as run, every default filled in.
     pub fn write_scene(&self, scene: &crate::config::Scene) -> Result<(), IoError> {

@@ -1,11 +1,18 @@
 //! The run's output directory as a [`StepSink`] (INTERFACE.md, "Output directory"): every row
 //! goes to `timeseries.csv` (with N_dipole, MODEL.md §8) and, every `trajectory_every` steps, to
 //! `trajectory.jsonl`; VTU snapshots every `fields_every` steps and at the first and last rows;
-//! the plots when the run ends, also when it ends in an error (then on the last good state).
+//! the plots when the run ends, also when it ends in an error (then on the last good state);
+//! after every row, `checkpoint.bin` ([`super::checkpoint`]) for `resume`.
+//! [`OutputSink::resume`] reopens a directory at its checkpoint: the files keep their rows up to
+//! the checkpoint's step (a row written after it, by a run killed between the two writes, is
+//! dropped, as are snapshots of later steps) and the run goes on appending.
 
 use super::plots::{plot_final, plot_orientation, plot_stress_strain, Series};
-use super::vtu::{lattice_segments, FieldsWriter, Snapshot};
-use super::{IoError, OutputDir, TimeseriesRow, TimeseriesWriter, TrajectoryWriter};
+use super::vtu::{lattice_segments, Snapshot};
+use super::{
+    read_timeseries, read_trajectory, Checkpoint, FieldsWriter as Fields, IoError, OutputDir,
+    TimeseriesRow, TimeseriesWriter, TrajectoryWriter,
+};
 use crate::backend::Backend;
 use crate::config::Scene;
 use crate::coupling::{CouplingError, StepRecord, StepSink};
@@ -21,7 +28,9 @@ pub struct OutputSink {
     triangles: Vec<[usize; 3]>,
     timeseries: TimeseriesWriter,
     trajectory: Option<TrajectoryWriter>,
-    fields: FieldsWriter,
+    fields: Fields,
+    /// The scene's TOML text, stored in every checkpoint.
+    scene_toml: String,
     dipoles: Option<DipoleCounter>,
     pub rows: Vec<TimeseriesRow>,
     /// The last row's state and cells (for the last snapshot and the final picture).
@@ -39,15 +48,70 @@ impl OutputSink {
         let dir = OutputDir::create(&scene.output_dir)?;
         dir.write_scene(scene)?;
         let has_cells = scene.cells.count > 0;
+        let timeseries = dir.timeseries_writer()?;
+        let trajectory = if has_cells {
+            Some(dir.trajectory_writer()?)
+        } else {
+            None
+        };
+        let fields = dir.fields_writer()?;
+        Self::assemble(scene, dir, timeseries, trajectory, fields, Vec::new(), None)
+    }
+
+    /// Reopen the output directory of a run stopped after row `step` (its checkpoint): keep
+    /// the rows, trajectory lines and snapshots up to `step`, drop later ones, rewrite
+    /// `scene.toml` (e.g. with more steps) and append from there.
+    pub fn resume(scene: &Scene, step: usize) -> Result<OutputSink, IoError> {
+        let dir = OutputDir::create(&scene.output_dir)?;
+        let mut rows = read_timeseries(dir.timeseries_path())?;
+        rows.retain(|r| r.step <= step);
+        if rows.last().map(|r| r.step) != Some(step) {
+            return Err(IoError::Data(format!(
+                "{} has no row for step {step}, the checkpoint's",
+                dir.timeseries_path().display()
+            )));
+        }
+        dir.write_scene(scene)?;
+        let mut timeseries = dir.timeseries_writer()?;
+        for r in &rows {
+            timeseries.write_row(r)?;
+        }
+        let trajectory = if scene.cells.count > 0 {
+            let mut kept = read_trajectory(dir.trajectory_path())?;
+            kept.retain(|(s, _)| *s <= step);
+            let mut w = dir.trajectory_writer()?;
+            for (s, cells) in &kept {
+                w.write_step(*s, cells)?;
+            }
+            Some(w)
+        } else {
+            None
+        };
+        let snapshots: Vec<(usize, f64)> = rows
+            .iter()
+            .filter(|r| dir.path(&Fields::mesh_file(r.step)).exists())
+            .map(|r| (r.step, r.t))
+            .collect();
+        let fields = Fields::reopen(dir.root(), &snapshots, step)?;
+        let last = snapshots.last().map(|s| s.0).filter(|&s| s == step);
+        Self::assemble(scene, dir, timeseries, trajectory, fields, rows, last)
+    }
+
+    fn assemble(
+        scene: &Scene,
+        dir: OutputDir,
+        timeseries: TimeseriesWriter,
+        trajectory: Option<TrajectoryWriter>,
+        fields: Fields,
+        rows: Vec<TimeseriesRow>,
+        last_snapshot: Option<usize>,
+    ) -> Result<OutputSink, IoError> {
         Ok(OutputSink {
-            timeseries: dir.timeseries_writer()?,
-            trajectory: if has_cells {
-                Some(dir.trajectory_writer()?)
-            } else {
-                None
-            },
-            fields: dir.fields_writer()?,
-            dipoles: if has_cells {
+            timeseries,
+            trajectory,
+            fields,
+            scene_toml: scene.to_toml()?,
+            dipoles: if scene.cells.count > 0 {
                 DipoleCounter::new(scene.mesh.n, scene.cells.traction)
             } else {
                 None
@@ -55,9 +119,9 @@ impl OutputSink {
             triangles: Mesh::unit_square(scene.mesh.n).triangles,
             scene: scene.clone(),
             dir,
-            rows: Vec::new(),
+            rows,
             last_state: None,
-            last_snapshot: None,
+            last_snapshot,
         })
     }
 
@@ -152,7 +216,19 @@ impl StepSink for OutputSink {
             self.snapshot(rec.step, rec.t, &cells, backend, false)
                 .map_err(out)?;
         }
-        self.last_state = Some((rec.step, rec.t, backend.save(), cells));
+        let state = backend.save();
+        Checkpoint {
+            step: rec.step,
+            backend: backend.name().to_string(),
+            n,
+            scene_toml: self.scene_toml.clone(),
+            state: state.clone(),
+            cells: cells.clone(),
+            rng: rec.rng.as_ref().map(|r| r.state()),
+        }
+        .write(&self.dir.checkpoint_path())
+        .map_err(out)?;
+        self.last_state = Some((rec.step, rec.t, state, cells));
         Ok(())
     }
 }

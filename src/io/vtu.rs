@@ -360,6 +360,33 @@ impl FieldsWriter {
         })
     }
 
+    /// The writer of a resumed run: `snapshots` are the (step, t) already on disk, up to
+    /// `step`; files of later steps are removed and both collections rewritten.
+    pub fn reopen(
+        root: impl AsRef<Path>,
+        snapshots: &[(usize, f64)],
+        step: usize,
+    ) -> Result<FieldsWriter, IoError> {
+        let mut w = FieldsWriter::new(root)?;
+        let fields = w.root.join("fields");
+        let entries = std::fs::read_dir(&fields).map_err(|e| IoError::io(&fields, e))?;
+        for entry in entries {
+            let path = entry.map_err(|e| IoError::io(&fields, e))?.path();
+            let later = path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .and_then(|s| s.strip_prefix("step_").or_else(|| s.strip_prefix("cells_")))
+                .and_then(|k| k.parse::<usize>().ok())
+                .is_some_and(|k| k > step);
+            if later && path.extension().is_some_and(|e| e == "vtu") {
+                std::fs::remove_file(&path).map_err(|e| IoError::io(&path, e))?;
+            }
+        }
+        w.written = snapshots.iter().copied().filter(|s| s.0 <= step).collect();
+        w.write_collections()?;
+        Ok(w)
+    }
+
     pub fn mesh_file(step: usize) -> String {
         format!("fields/step_{step:06}.vtu")
     }
@@ -381,6 +408,10 @@ impl FieldsWriter {
             Some(w) => w.1 = snap.t,
             None => self.written.push((snap.step, snap.t)),
         }
+        self.write_collections()
+    }
+
+    fn write_collections(&self) -> Result<(), IoError> {
         let entries = |f: fn(usize) -> String| -> Vec<(f64, String)> {
             self.written.iter().map(|&(s, t)| (t, f(s))).collect()
         };

@@ -1,0 +1,372 @@
+//! `resume`: a run stopped after row k (killed, Ctrl-C, a failure after the checkpoint) and
+//! continued from its output directory gives the run that was never stopped.
+//!
+//! Expected values come from the uninterrupted run of the same scene, made side by side here:
+//! - on the deterministic fake backend (`tests/common/fake.rs`, no solver history) every row,
+//!   every trajectory line and every predictor call is bit for bit the same, which checks the
+//!   restored random stream, def_k, the predictor and the reset after row 0;
+//! - on the native solver (a hydrogel cell scene with a stretch ramp, and a load-free Gent
+//!   stretching run) the decisions and cell lists are identical and energy and stress agree to
+//!   1e-10 relative: the kept factorizations are not part of the checkpoint, so the first solves
+//!   after a resume make other roundoff (the solves are accepted at 1e-11 relative residual);
+//! - the output directory is consistent afterwards: rows 0..=steps once each, a row that was
+//!   written after the checkpoint (a kill between the two writes) dropped, snapshots of later
+//!   steps removed from disk and from `fields.pvd`.
+
+use abm_fenicsx::abm::PyRandom;
+use abm_fenicsx::backend::native::Native;
+use abm_fenicsx::backend::Backend;
+use abm_fenicsx::config::{Dynamics, Kinematics, Law, Scene, SolventCfg};
+use abm_fenicsx::coupling::{self, CouplingError, ResumePoint, StepRecord, StepSink};
+use abm_fenicsx::io::sink::OutputSink;
+use abm_fenicsx::io::{read_timeseries, read_trajectory, Checkpoint, TimeseriesRow};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+mod common;
+use common::fake::FakeBackend;
+
+fn tmp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("abm-fenicsx-resume-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Forwards rows to the output directory until `kill_after`, then fails like a killed run.
+struct Killed<'a> {
+    inner: &'a mut OutputSink,
+    kill_after: usize,
+}
+
+impl StepSink for Killed<'_> {
+    fn record(&mut self, rec: &StepRecord, b: &dyn Backend) -> Result<(), CouplingError> {
+        if rec.step > self.kill_after {
+            return Err(CouplingError::Output("killed".into()));
+        }
+        self.inner.record(rec, b)
+    }
+}
+
+/// The whole run into `dir`.
+fn run_whole(scene: &Scene, b: &mut dyn Backend, dir: &Path) {
+    let mut s = scene.clone();
+    s.output_dir = dir.to_path_buf();
+    let mut sink = OutputSink::create(&s).unwrap();
+    coupling::run(&s, b, &mut sink, &AtomicBool::new(false)).unwrap();
+    sink.finish(b).unwrap();
+}
+
+/// The run killed after row `k` into `dir`, then continued from `dir/checkpoint.bin` on
+/// `fresh` (a new backend, as in a new process).
+fn run_killed_then_resumed(
+    scene: &Scene,
+    b: &mut dyn Backend,
+    fresh: &mut dyn Backend,
+    dir: &Path,
+    k: usize,
+    after_kill: impl FnOnce(&Path),
+) {
+    let mut s = scene.clone();
+    s.output_dir = dir.to_path_buf();
+    let mut sink = OutputSink::create(&s).unwrap();
+    let mut killed = Killed {
+        inner: &mut sink,
+        kill_after: k,
+    };
+    let err = coupling::run(&s, b, &mut killed, &AtomicBool::new(false)).unwrap_err();
+    assert!(err.to_string().contains("killed"), "{err}");
+    after_kill(dir);
+
+    let ck = Checkpoint::read(&dir.join("checkpoint.bin")).unwrap();
+    assert_eq!(ck.step, k);
+    assert_eq!(ck.backend, fresh.name());
+    let at = ResumePoint {
+        step: ck.step,
+        state: ck.state,
+        cells: ck.cells,
+        rng: ck
+            .rng
+            .map(|(w, i)| PyRandom::from_state(&w, i).expect("stream state")),
+    };
+    let mut sink = OutputSink::resume(&s, k).unwrap();
+    let summary = coupling::resume(&s, fresh, &mut sink, &AtomicBool::new(false), &at).unwrap();
+    assert_eq!(summary.steps, s.run.steps);
+    sink.finish(fresh).unwrap();
+}
+
+fn rows(dir: &Path) -> Vec<TimeseriesRow> {
+    read_timeseries(dir.join("timeseries.csv")).unwrap()
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1e-300)
+}
+
+/// Same rows (steps, counts, decisions, iterations) and, within `tol` relative, energy/stress.
+fn assert_same_rows(whole: &Path, resumed: &Path, tol: f64) {
+    let (a, b) = (rows(whole), rows(resumed));
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        let key = |r: &TimeseriesRow| {
+            (
+                r.step,
+                r.vertical,
+                r.horizontal,
+                r.diagonal,
+                r.moved,
+                r.reverted,
+                r.newton_iterations,
+                r.t.to_bits(),
+                r.strain.to_bits(),
+            )
+        };
+        assert_eq!(key(x), key(y), "row {}", x.step);
+        assert!(
+            rel(y.energy, x.energy) <= tol,
+            "row {}: energy {} vs {}",
+            x.step,
+            y.energy,
+            x.energy
+        );
+        assert!(
+            rel(y.stress, x.stress) <= tol,
+            "row {}: stress {} vs {}",
+            x.step,
+            y.stress,
+            x.stress
+        );
+        assert!(
+            rel(y.n_dipole, x.n_dipole) <= tol.max(1e-12),
+            "row {}: n_dipole",
+            x.step
+        );
+    }
+}
+
+fn fake_scene() -> Scene {
+    let mut s = Scene::default();
+    s.mesh.n = 12;
+    s.cells.count = 40;
+    s.run.steps = 8;
+    s.stretch.strain_max = 0.05;
+    s.stretch.ramp_time = 0.005;
+    s.output.fields_every = 3;
+    s
+}
+
+/// Fake backend: killed after row 0 and after row 4, resumed — bit for bit the uninterrupted
+/// run (rows, trajectory, predictor slopes and the top values of every solve).
+#[test]
+fn fake_backend_resume_is_bit_exact() {
+    let scene = fake_scene();
+    let whole = tmp("fake-whole");
+    let mut b = FakeBackend::new(12);
+    run_whole(&scene, &mut b, &whole);
+    for k in [0, 4] {
+        let dir = tmp(&format!("fake-{k}"));
+        let mut first = FakeBackend::new(12);
+        let mut fresh = FakeBackend::new(12);
+        run_killed_then_resumed(&scene, &mut first, &mut fresh, &dir, k, |_| {});
+        assert_same_rows(&whole, &dir, 0.0);
+        assert_eq!(
+            read_trajectory(whole.join("trajectory.jsonl")).unwrap(),
+            read_trajectory(dir.join("trajectory.jsonl")).unwrap()
+        );
+        // the killed run did the solves of step k + 1 before it failed; the resumed run redoes
+        // them and every later one
+        let tail = &b.tops[b.tops.len() - fresh.tops.len()..];
+        assert_eq!(fresh.tops, tail, "k = {k}: the top value of every solve");
+        assert!(first.tops.len() + fresh.tops.len() > b.tops.len());
+        // the ramp ends at t = 0.005: predictors after steps 1..=5; a resume after row 4
+        // applies again the one after step 4 (the checkpoint holds the state before it)
+        let tail = &b.predictors[b.predictors.len() - fresh.predictors.len()..];
+        assert_eq!(fresh.predictors, tail, "k = {k}: predictor calls");
+        assert_eq!(fresh.predictors.len(), if k == 0 { 5 } else { 2 });
+        let _ = std::fs::remove_dir_all(dir);
+    }
+    let _ = std::fs::remove_dir_all(whole);
+}
+
+/// A row and a trajectory line written after the checkpoint (the process killed between the
+/// writes) and a later snapshot are dropped on resume; the files hold each step once.
+#[test]
+fn rows_after_the_checkpoint_are_dropped() {
+    let scene = fake_scene();
+    let whole = tmp("drop-whole");
+    run_whole(&scene, &mut FakeBackend::new(12), &whole);
+    let dir = tmp("drop");
+    let stray = |dir: &Path| {
+        let ts = dir.join("timeseries.csv");
+        let mut text = std::fs::read_to_string(&ts).unwrap();
+        let last = text.lines().last().unwrap().to_string();
+        text.push_str(&last.replacen("4,", "5,", 1));
+        text.push('\n');
+        std::fs::write(&ts, text).unwrap();
+        let tr = dir.join("trajectory.jsonl");
+        let mut text = std::fs::read_to_string(&tr).unwrap();
+        text.push_str("{\"step\": 5, \"cells\": [[1, 1, 1]]}\n");
+        std::fs::write(&tr, text).unwrap();
+        for f in ["fields/step_000007.vtu", "fields/cells_000007.vtu"] {
+            std::fs::write(dir.join(f), "stale").unwrap();
+        }
+    };
+    run_killed_then_resumed(
+        &scene,
+        &mut FakeBackend::new(12),
+        &mut FakeBackend::new(12),
+        &dir,
+        4,
+        stray,
+    );
+    assert_same_rows(&whole, &dir, 0.0);
+    let steps: Vec<usize> = rows(&dir).iter().map(|r| r.step).collect();
+    assert_eq!(steps, (0..=8).collect::<Vec<_>>());
+    assert_eq!(
+        read_trajectory(whole.join("trajectory.jsonl")).unwrap(),
+        read_trajectory(dir.join("trajectory.jsonl")).unwrap()
+    );
+    assert!(!dir.join("fields/step_000007.vtu").exists());
+    assert!(!dir.join("fields/cells_000007.vtu").exists());
+    let pvd = std::fs::read_to_string(dir.join("fields.pvd")).unwrap();
+    let listed: Vec<&str> = pvd.lines().filter(|l| l.contains("DataSet")).collect();
+    let whole_pvd = std::fs::read_to_string(whole.join("fields.pvd")).unwrap();
+    let whole_listed: Vec<&str> = whole_pvd
+        .lines()
+        .filter(|l| l.contains("DataSet"))
+        .collect();
+    // the resumed run also keeps the snapshot of row 4, the last row before it stopped
+    // (`finish` is not reached by a killed run, so here it is the same list)
+    assert_eq!(listed, whole_listed);
+    let _ = std::fs::remove_dir_all(dir);
+    let _ = std::fs::remove_dir_all(whole);
+}
+
+/// Native solver, hydrogel (neo-Hooke, Allen–Cahn) with cells on a stretch ramp: the resumed
+/// run makes the same decisions; energy and stress to 1e-10.
+#[test]
+fn native_hydrogel_cell_run_resumes() {
+    let mut s = Scene::default();
+    s.mesh.n = 10;
+    s.cells.count = 24;
+    s.run.steps = 5;
+    s.stretch.strain_max = 0.05;
+    s.stretch.ramp_time = 0.003;
+    s.solvent = Some(SolventCfg {
+        dynamics: Dynamics::AllenCahn,
+        ..SolventCfg::default()
+    });
+    s.validate().unwrap();
+    let whole = tmp("native-whole");
+    run_whole(&s, &mut Native::new(&s), &whole);
+    let dir = tmp("native");
+    run_killed_then_resumed(
+        &s,
+        &mut Native::new(&s),
+        &mut Native::new(&s),
+        &dir,
+        2,
+        |_| {},
+    );
+    assert_same_rows(&whole, &dir, 1e-10);
+    assert_eq!(
+        read_trajectory(whole.join("trajectory.jsonl")).unwrap(),
+        read_trajectory(dir.join("trajectory.jsonl")).unwrap()
+    );
+    let _ = std::fs::remove_dir_all(dir);
+    let _ = std::fs::remove_dir_all(whole);
+}
+
+/// Native solver, load-free Gent plane-strain stretching (predictor, pressure field): resumed
+/// after load step 3 of 6, the stress–strain rows agree to 1e-10.
+#[test]
+fn native_stretching_run_resumes() {
+    let mut s = Scene::default();
+    s.mesh.n = 8;
+    s.cells.count = 0;
+    s.run.steps = 6;
+    s.run.dt = 0.01;
+    s.run.substeps = 1;
+    s.material.law = Law::Gent;
+    s.material.kinematics = Kinematics::PlaneStrain;
+    s.stretch.strain_max = 0.3;
+    s.stretch.ramp_time = 0.06;
+    s.validate().unwrap();
+    let whole = tmp("stretch-whole");
+    run_whole(&s, &mut Native::new(&s), &whole);
+    let dir = tmp("stretch");
+    run_killed_then_resumed(
+        &s,
+        &mut Native::new(&s),
+        &mut Native::new(&s),
+        &dir,
+        3,
+        |_| {},
+    );
+    assert_same_rows(&whole, &dir, 1e-10);
+    assert!(rows(&dir).last().unwrap().stress > 0.0);
+    let _ = std::fs::remove_dir_all(dir);
+    let _ = std::fs::remove_dir_all(whole);
+}
+
+/// The command line: `run --steps 3` then `resume DIR --steps 6` writes what `run` with 6 steps
+/// writes (same cell lists); a directory without a checkpoint, an edited scene and too few
+/// steps each end in one line naming the file, the key or the step.
+#[test]
+fn command_line_resume() {
+    let d = tmp("cli");
+    std::fs::create_dir_all(&d).unwrap();
+    let scene = d.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[run]\nsteps = 6\n[mesh]\nn = 10\n[cells]\ncount = 30\n[output]\nfields_every = 2\n",
+    )
+    .unwrap();
+    let bin = || std::process::Command::new(env!("CARGO_BIN_EXE_abm-fenicsx"));
+    let ok = |c: &mut std::process::Command| {
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    let fails = |c: &mut std::process::Command| {
+        let o = c.output().unwrap();
+        assert!(!o.status.success());
+        let e = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+        e
+    };
+    let (whole, part) = (d.join("whole"), d.join("part"));
+    let s = scene.to_str().unwrap();
+    ok(bin().args(["run", s, "--quiet", "--output", whole.to_str().unwrap()]));
+    let p = part.to_str().unwrap();
+    ok(bin().args(["run", s, "--quiet", "--steps", "3", "--output", p]));
+    let out = ok(bin().args(["resume", p, "--quiet", "--steps", "6"]));
+    assert!(out.contains("resumed after step 3, now at 6"), "{out}");
+    assert_eq!(
+        read_trajectory(whole.join("trajectory.jsonl")).unwrap(),
+        read_trajectory(part.join("trajectory.jsonl")).unwrap()
+    );
+    assert_same_rows(&whole, &part, 1e-10);
+    let scene_toml = std::fs::read_to_string(part.join("scene.toml")).unwrap();
+    assert!(
+        scene_toml.contains("steps = 6"),
+        "scene.toml records the new total"
+    );
+    let out = ok(bin().args(["resume", p]));
+    assert!(out.contains("complete at step 6"), "{out}");
+
+    let e = fails(bin().args(["resume", p, "--steps", "4"]));
+    assert!(e.contains("already at step 6"), "{e}");
+    std::fs::write(
+        part.join("scene.toml"),
+        scene_toml.replace("count = 30", "count = 31"),
+    )
+    .unwrap();
+    let e = fails(bin().args(["resume", p, "--steps", "8"]));
+    assert!(e.contains("`cells.count` differs"), "{e}");
+    let e = fails(bin().args(["resume", d.to_str().unwrap()]));
+    assert!(e.contains("scene.toml"), "{e}");
+    std::fs::copy(part.join("scene.toml"), d.join("scene.toml")).unwrap();
+    let e = fails(bin().args(["resume", d.to_str().unwrap()]));
+    assert!(e.contains("no checkpoint"), "{e}");
+    let _ = std::fs::remove_dir_all(d);
+}
