@@ -188,7 +188,8 @@ fn fake_backend_resume_is_bit_exact() {
 }
 
 /// A row and a trajectory line written after the checkpoint (the process killed between the
-/// writes) and a later snapshot are dropped on resume; the files hold each step once.
+/// writes), a trajectory line cut in the middle and a later snapshot are dropped on resume; the
+/// files hold each step once.
 #[test]
 fn rows_after_the_checkpoint_are_dropped() {
     let scene = fake_scene();
@@ -204,7 +205,8 @@ fn rows_after_the_checkpoint_are_dropped() {
         std::fs::write(&ts, text).unwrap();
         let tr = dir.join("trajectory.jsonl");
         let mut text = std::fs::read_to_string(&tr).unwrap();
-        text.push_str("{\"step\": 5, \"cells\": [[1, 1, 1]]}\n");
+        // a complete line for step 5 and one cut short while it was written
+        text.push_str("{\"step\": 5, \"cells\": [[1, 1, 1]]}\n{\"step\": 6, \"cells\": [[1,");
         std::fs::write(&tr, text).unwrap();
         for f in ["fields/step_000007.vtu", "fields/cells_000007.vtu"] {
             std::fs::write(dir.join(f), "stale").unwrap();

@@ -38,6 +38,16 @@ pub struct OutputSink {
     last_snapshot: Option<usize>,
 }
 
+/// A file cut in the middle of its last line (a run killed while writing it) loses that line.
+fn drop_partial_line(path: &std::path::Path) -> Result<(), IoError> {
+    let text = std::fs::read(path).map_err(|e| IoError::io(path, e))?;
+    if text.is_empty() || text.ends_with(b"\n") {
+        return Ok(());
+    }
+    let keep = text.iter().rposition(|&b| b == b'\n').map_or(0, |k| k + 1);
+    super::write_atomically(path, &text[..keep])
+}
+
 fn out(e: IoError) -> CouplingError {
     CouplingError::Output(e.to_string())
 }
@@ -63,6 +73,10 @@ impl OutputSink {
     /// `scene.toml` (e.g. with more steps) and append from there.
     pub fn resume(scene: &Scene, step: usize) -> Result<OutputSink, IoError> {
         let dir = OutputDir::create(&scene.output_dir)?;
+        drop_partial_line(&dir.timeseries_path())?;
+        if scene.cells.count > 0 {
+            drop_partial_line(&dir.trajectory_path())?;
+        }
         let mut rows = read_timeseries(dir.timeseries_path())?;
         rows.retain(|r| r.step <= step);
         if rows.last().map(|r| r.step) != Some(step) {
