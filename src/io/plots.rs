@@ -243,7 +243,8 @@ fn panel(
     let (x0, x1) = padded_range(all().map(|p| p.0), 0.0);
     let (y0, y1) = padded_range(all().map(|p| p.1), 0.05);
     let mut b = ChartBuilder::on(area);
-    b.margin(15);
+    // room on the right for the half of the last t label that sticks out
+    b.margin(15).margin_right(30);
     if text {
         b.caption(title, (FONT, 20))
             .x_label_area_size(45)
