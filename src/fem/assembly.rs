@@ -1,9 +1,10 @@
 //! Global assembly (MODEL.md §3–4, §8): energy E, the residual R and its Jacobian, the
 //! engineering stress, all by the 7-point rule, with a local/global split.
 //!
-//! Per element, the energy part comes from [`Material::density`] over [`Dual2`] in the variables
-//! z = (F₁₁, F₁₂, F₂₁, F₂₂ [, c, ∂ₓc, ∂ᵧc] [, p]): r_e = Σ_q w_q Bᵀ ∂W/∂z, K_e = Σ_q w_q Bᵀ ∂²W/∂z² B,
-//! with B = ∂z/∂(local dofs). The solvent evolution adds the bilinear terms
+//! Per element, the energy part comes from the derivatives of [`Material::density`] in the
+//! variables z = (F₁₁, F₁₂, F₂₁, F₂₂ [, c, ∂ₓc, ∂ᵧc] [, p]) ([`Material::derivs`], hand-derived and
+//! tested against the density over [`Dual2`]): r_e = Σ_q w_q Bᵀ ∂W/∂z,
+//! K_e = Σ_q w_q Bᵀ ∂²W/∂z² B, with B = ∂z/∂(local dofs). E and σ_eng use the density itself. The solvent evolution adds the bilinear terms
 //! −∫ η δc + ∫ (c − c_old)/τ δη + ∫ m ∇η·∇δη + ∫ n η δη with exact P1 mass and stiffness.
 //! Point loads and Dirichlet rows are the Newton solver's business ([`super::newton`]).
 //!
@@ -12,7 +13,7 @@
 use super::dofs::{DofMap, MAX_LOCAL};
 use super::dual::Dual2;
 use super::element::{p2_grads, p2_values};
-use super::material::{Material, PointError, PointState};
+use super::material::{Material, PointError, PointState, Z_P};
 use super::mesh::Mesh;
 use super::quadrature::{line3, triangle7};
 
@@ -320,45 +321,76 @@ impl Assembler {
         Ok(())
     }
 
-    /// Field values of element `e` at barycentric point `l`, as `Dual2` variables (F: 0–3, then
-    /// c, ∇c, then p, as the scene has them; variables past `N` are constants).
-    fn point_state<const N: usize>(&self, e: usize, xl: &Local, l: &[f64; 3]) -> PointState<N> {
+    /// Field values of element `e` at barycentric point `l` in the fixed variables of
+    /// [`super::material::Derivs`]: F, c, ∇c, p (0 where the scene has no such field).
+    fn point_values(&self, e: usize, xl: &Local, l: &[f64; 3]) -> [f64; 8] {
         let gl = &self.mesh.grad_lambda[e];
         let g2 = p2_grads(l, gl);
-        let mut f = [1.0, 0.0, 0.0, 1.0];
+        let mut z = [1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0];
         for a in 0..6 {
             for i in 0..2 {
                 for j in 0..2 {
-                    f[2 * i + j] += xl[2 * a + i] * g2[a][j];
+                    z[2 * i + j] += xl[2 * a + i] * g2[a][j];
                 }
             }
         }
+        if let Some(o) = self.dofs.local_c() {
+            for a in 0..3 {
+                z[4] += l[a] * xl[o + a];
+                z[5] += gl[a][0] * xl[o + a];
+                z[6] += gl[a][1] * xl[o + a];
+            }
+        }
+        if let Some(o) = self.dofs.local_p() {
+            for a in 0..3 {
+                z[Z_P] += l[a] * xl[o + a];
+            }
+        }
+        z
+    }
+
+    /// Which variable of [`super::material::Derivs`] each of the element's N point variables is (F: 0–3, then
+    /// c, ∇c, then p, as the scene has them).
+    fn z_map<const N: usize>(&self) -> [usize; N] {
+        let mut map = [0; N];
+        let mut k = 0;
         let hyd = self.mat.solvent.is_some();
-        let ic = 4;
-        let ip = if hyd { 7 } else { 4 };
-        let p1 = |off: Option<usize>| {
-            off.map_or((0.0, [0.0; 2]), |o| {
-                let mut v = 0.0;
-                let mut g = [0.0; 2];
-                for a in 0..3 {
-                    v += l[a] * xl[o + a];
-                    g[0] += gl[a][0] * xl[o + a];
-                    g[1] += gl[a][1] * xl[o + a];
-                }
-                (v, g)
-            })
+        for (z, present) in [
+            (0, true),
+            (1, true),
+            (2, true),
+            (3, true),
+            (4, hyd),
+            (5, hyd),
+            (6, hyd),
+            (Z_P, self.mat.plane_strain),
+        ] {
+            if present && k < N {
+                map[k] = z;
+                k += 1;
+            }
+        }
+        map
+    }
+
+    /// The point values as `Dual2` variables (the first `N` of the scene's variables, in the
+    /// order of [`Assembler::z_map`]; the others constants).
+    fn point_state<const N: usize>(&self, e: usize, xl: &Local, l: &[f64; 3]) -> PointState<N> {
+        let z = self.point_values(e, xl, l);
+        let map = self.z_map::<8>();
+        let n_vars =
+            4 + if self.mat.solvent.is_some() { 3 } else { 0 } + usize::from(self.mat.plane_strain);
+        // variable number of fixed variable zi (usize::MAX: a constant)
+        let var = |zi: usize| {
+            (0..n_vars.min(N))
+                .find(|&k| map[k] == zi)
+                .unwrap_or(usize::MAX)
         };
-        let (c, gc) = p1(self.dofs.local_c());
-        let (p, _) = p1(self.dofs.local_p());
-        let big = usize::MAX;
         PointState {
-            f: [0, 1, 2, 3].map(|k| Dual2::var(f[k], k)),
-            c: Dual2::var(c, if hyd { ic } else { big }),
-            grad_c: [
-                Dual2::var(gc[0], if hyd { ic + 1 } else { big }),
-                Dual2::var(gc[1], if hyd { ic + 2 } else { big }),
-            ],
-            p: Dual2::var(p, if self.mat.plane_strain { ip } else { big }),
+            f: [0, 1, 2, 3].map(|k| Dual2::var(z[k], var(k))),
+            c: Dual2::var(z[4], var(4)),
+            grad_c: [Dual2::var(z[5], var(5)), Dual2::var(z[6], var(6))],
+            p: Dual2::var(z[Z_P], var(Z_P)),
         }
     }
 
@@ -392,9 +424,10 @@ impl Assembler {
         let lc = self.dofs.local_c();
         let lp = self.dofs.local_p();
         let hyd = lc.is_some();
+        let zmap = self.z_map::<N>();
         for (l, w) in triangle7() {
-            let q = self.point_state::<N>(e, &xl, &l);
-            let dens = self.mat.density(&q).map_err(|err| Located {
+            let z = self.point_values(e, &xl, &l);
+            let dens = self.mat.derivs(&z).map_err(|err| Located {
                 err,
                 x: self.mesh.point(e, &l),
             })?;
@@ -429,8 +462,9 @@ impl Assembler {
                 p1_row(if hyd { 7 } else { 4 }, o, l);
             }
             for (z, (cols, vals, len)) in b.iter().enumerate() {
+                let gz = dens.g[zmap[z]];
                 for k in 0..*len {
-                    rl[cols[k]] += wq * dens.g[z] * vals[k];
+                    rl[cols[k]] += wq * gz * vals[k];
                 }
             }
             if want_k {
@@ -438,7 +472,7 @@ impl Assembler {
                 let mut hb = [[0.0; MAX_LOCAL]; N];
                 for (z, hbz) in hb.iter_mut().enumerate() {
                     for (z2, (cols, vals, len)) in b.iter().enumerate() {
-                        let h = dens.hess(z, z2);
+                        let h = dens.h[zmap[z]][zmap[z2]];
                         if h != 0.0 {
                             for k in 0..*len {
                                 hbz[cols[k]] += h * vals[k];

@@ -1,5 +1,9 @@
-//! Energy densities of MODEL.md §3, written once over [`Dual2`] so that the residual (gradient)
-//! and tangent (Hessian) integrands follow from the same expression.
+//! Energy densities of MODEL.md §3, written once over [`Dual2`] ([`Material::density`]: E,
+//! σ_eng and the reference for the derivatives), and their gradient and Hessian hand-derived
+//! from it by the chain rule through the scalar intermediates det F, J̄, I₁ and φ
+//! ([`Material::derivs`]: the residual and tangent integrands of the assembly, 2.6–5.8× faster
+//! than the dual numbers at n = 100, docs/performance.md). Tests check the hand derivatives
+//! against the dual numbers and those against finite differences.
 //!
 //! F = I + ∇u, J̄ = 1 + α(c − c̄) (hydrogel) or 1 (elastic), F₃₃ = J̄ / det F,
 //! I₁ = tr(C̄ − I₃) = |F|² + F₃₃² − 3, and
@@ -146,6 +150,143 @@ impl Material {
     }
 }
 
+/// W with its gradient and (full, symmetric) Hessian in the fixed variables
+/// z = (F₁₁, F₁₂, F₂₁, F₂₂, c, ∂ₓc, ∂ᵧc, p) at one point; the variables a scene lacks have zero
+/// entries. See [`Material::derivs`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Derivs {
+    pub v: f64,
+    pub g: [f64; 8],
+    pub h: [[f64; 8]; 8],
+}
+
+/// Index of p in the fixed variables of [`Derivs`].
+pub const Z_P: usize = 7;
+
+impl Material {
+    /// [`Material::density`] and its first and second derivatives at plain values `z` (layout of
+    /// [`Derivs`]), hand-derived by the chain rule through the scalar intermediates of the
+    /// density: det F (∇det = (F₂₂, −F₂₁, −F₁₂, F₁₁)), J̄ (∂J̄/∂c = α), I₁ = |F|² + J̄²/det² − 3,
+    /// φ = αc/J̄ (∂φ/∂c = α(1 − αc̄)/J̄²):
+    /// - W_el = G(I₁) − μ ln J̄ with G = μ/2 I₁ (neo-Hooke) or −μ/2 J_m ln(1 − I₁/J_m) (Gent);
+    /// - W_ch = C₀/2 m(φ) J̄ + γ/2 |∇c|² J̄, m(φ) = φ/N ln φ + (1−φ) ln(1−φ) − ln(αc̄);
+    /// - plane strain: + p (det F − J̄).
+    ///
+    /// The same errors, in the same order, as `density`. This is the assembly's fast path; the
+    /// tests check it against `density` over dual numbers and against finite differences.
+    pub fn derivs(&self, z: &[f64; 8]) -> Result<Derivs, PointError> {
+        let mu = self.mu;
+        let det = z[0] * z[3] - z[1] * z[2];
+        let gdet = [z[3], -z[2], -z[1], z[0]];
+        let (jb, al) = match &self.solvent {
+            Some(s) => (1.0 + s.alpha * (z[4] - s.c_bar), s.alpha),
+            None => (1.0, 0.0),
+        };
+        let f33 = jb / det;
+        let i1 = z[0] * z[0] + z[1] * z[1] + z[2] * z[2] + z[3] * z[3] + f33 * f33 - 3.0;
+        // ∇ and ∇² of I₁ over (F, c).
+        let k = f33 * f33 / det;
+        let mut gi = [0.0; 5];
+        for a in 0..4 {
+            gi[a] = 2.0 * z[a] - 2.0 * k * gdet[a];
+        }
+        gi[4] = 2.0 * f33 * al / det;
+        let mut hi = [[0.0; 5]; 5];
+        let k2 = 6.0 * f33 * f33 / (det * det);
+        let kc = -4.0 * f33 * al / (det * det);
+        for a in 0..4 {
+            for b in 0..4 {
+                hi[a][b] = k2 * gdet[a] * gdet[b];
+            }
+            hi[a][a] += 2.0;
+            hi[a][4] = kc * gdet[a];
+            hi[4][a] = hi[a][4];
+        }
+        // −2 J̄²/det³ ∂²det: ∂²det/∂F₁₁∂F₂₂ = 1, ∂²det/∂F₁₂∂F₂₁ = −1.
+        hi[0][3] -= 2.0 * k;
+        hi[3][0] -= 2.0 * k;
+        hi[1][2] += 2.0 * k;
+        hi[2][1] += 2.0 * k;
+        hi[4][4] = 2.0 * al * al / (det * det);
+        let (mut v, g1, g2) = match self.law {
+            Law::NeoHooke => (0.5 * mu * i1, 0.5 * mu, 0.0),
+            Law::Gent => {
+                let a = 1.0 - i1 / self.jm;
+                if !(a > 0.0) {
+                    return Err(PointError::Gent(i1));
+                }
+                (
+                    -0.5 * mu * self.jm * a.ln(),
+                    0.5 * mu / a,
+                    0.5 * mu / (self.jm * a * a),
+                )
+            }
+        };
+        let mut d = Derivs {
+            v: 0.0,
+            g: [0.0; 8],
+            h: [[0.0; 8]; 8],
+        };
+        for a in 0..5 {
+            d.g[a] = g1 * gi[a];
+            for b in 0..5 {
+                d.h[a][b] = g1 * hi[a][b] + g2 * gi[a] * gi[b];
+            }
+        }
+        if let Some(s) = &self.solvent {
+            if !(jb > 0.0) {
+                return Err(PointError::Phi(f64::NAN));
+            }
+            // −μ ln J̄
+            v -= mu * jb.ln();
+            d.g[4] -= mu * al / jb;
+            d.h[4][4] += mu * al * al / (jb * jb);
+            let phi = z[4] * al / jb;
+            if !(phi > 0.0 && phi < 1.0) {
+                return Err(PointError::Phi(phi));
+            }
+            let nm = s.n_mono;
+            let m = phi / nm * phi.ln() + (1.0 - phi) * (1.0 - phi).ln() - (al * s.c_bar).ln();
+            let m1 = (phi.ln() + 1.0) / nm - (1.0 - phi).ln() - 1.0;
+            let m2 = 1.0 / (nm * phi) + 1.0 / (1.0 - phi);
+            let dphi = al * (1.0 - al * s.c_bar) / (jb * jb);
+            let ddphi = -2.0 * al * dphi / jb;
+            let hc = 0.5 * s.c0;
+            v += hc * m * jb;
+            d.g[4] += hc * (m1 * dphi * jb + m * al);
+            d.h[4][4] += hc * (m2 * dphi * dphi * jb + m1 * ddphi * jb + 2.0 * m1 * dphi * al);
+            let grad2 = z[5] * z[5] + z[6] * z[6];
+            v += 0.5 * s.gamma * grad2 * jb;
+            d.g[4] += 0.5 * s.gamma * grad2 * al;
+            for i in 5..7 {
+                d.g[i] = s.gamma * z[i] * jb;
+                d.h[i][i] = s.gamma * jb;
+                d.h[4][i] = s.gamma * z[i] * al;
+                d.h[i][4] = d.h[4][i];
+            }
+        }
+        if self.plane_strain {
+            let p = z[Z_P];
+            v += p * (det - jb);
+            for a in 0..4 {
+                d.g[a] += p * gdet[a];
+                d.h[a][Z_P] = gdet[a];
+                d.h[Z_P][a] = gdet[a];
+            }
+            d.g[4] -= p * al;
+            d.g[Z_P] = det - jb;
+            d.h[4][Z_P] = -al;
+            d.h[Z_P][4] = -al;
+            d.h[0][3] += p;
+            d.h[3][0] += p;
+            d.h[1][2] -= p;
+            d.h[2][1] -= p;
+        }
+        d.v = v;
+        Ok(d)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -212,6 +353,68 @@ mod tests {
                         d.hess(j, i)
                     );
                 }
+            }
+        }
+    }
+
+    /// The hand-derived [`Material::derivs`] against the density over dual numbers: value,
+    /// gradient and Hessian of every variant at several states (c inside (0, 1/α) so that φ is
+    /// defined), and the same errors beyond the Gent limit and for φ outside (0, 1).
+    #[test]
+    fn hand_derivatives_match_dual_numbers() {
+        let states = [
+            [1.05, 0.1, -0.07, 0.93, 0.21, 0.3, -0.2, 0.4],
+            [0.8, -0.25, 0.3, 1.2, 0.12, -1.5, 2.0, -0.7],
+            [1.0, 0.0, 0.0, 1.0, 0.2, 0.0, 0.0, 0.0],
+            [1.3, 0.4, 0.05, 0.7, 0.24, 0.01, 0.02, 3.0],
+        ];
+        for m in materials() {
+            for x in &states {
+                let dual = m.density(&state(x, 0)).unwrap();
+                let hand = m.derivs(x).unwrap();
+                let scale = 1.0 + dual.v.abs();
+                assert!((hand.v - dual.v).abs() < 1e-13 * scale, "{m:?} v");
+                // variables the scene lacks: the dual version sees them as variables too, but
+                // the density does not depend on them there
+                for i in 0..8 {
+                    assert!(
+                        (hand.g[i] - dual.g[i]).abs() < 1e-12 * (1.0 + dual.g[i].abs()),
+                        "{m:?} {x:?} g[{i}] {} {}",
+                        hand.g[i],
+                        dual.g[i]
+                    );
+                    for j in 0..8 {
+                        let h = dual.hess(i, j);
+                        assert!(
+                            (hand.h[i][j] - h).abs() < 1e-11 * (1.0 + h.abs()),
+                            "{m:?} {x:?} h[{i}][{j}] {} {h}",
+                            hand.h[i][j]
+                        );
+                    }
+                }
+            }
+            // tr(C̄ − I) = 4.4 > J_m; φ < 0 (c < 0); J̄ < 0
+            let gent_beyond = [2.5, 0.0, 0.0, 1.0, 0.2, 0.0, 0.0, 0.0];
+            let phi_negative = [1.0, 0.0, 0.0, 1.0, -0.01, 0.0, 0.0, 0.0];
+            let jb_negative = [1.0, 0.0, 0.0, 1.0, -0.1, 0.0, 0.0, 0.0];
+            for (x, fails) in [
+                (gent_beyond, m.law == Law::Gent),
+                (phi_negative, m.solvent.is_some()),
+                (jb_negative, m.solvent.is_some()),
+            ] {
+                let dual = m.density(&state(&x, 0)).err();
+                let hand = m.derivs(&x).err();
+                assert_eq!(hand.is_some(), fails, "{m:?} at {x:?}: {hand:?}");
+                let close = |a: f64, b: f64| {
+                    (a.is_nan() && b.is_nan()) || (a - b).abs() <= 1e-12 * (1.0 + a.abs())
+                };
+                let same = match (dual, hand) {
+                    (None, None) => true,
+                    (Some(PointError::Gent(a)), Some(PointError::Gent(b)))
+                    | (Some(PointError::Phi(a)), Some(PointError::Phi(b))) => close(a, b),
+                    _ => false,
+                };
+                assert!(same, "{m:?} at {x:?}: {dual:?} vs {hand:?}");
             }
         }
     }
