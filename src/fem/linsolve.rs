@@ -144,6 +144,9 @@ pub struct LinearSolver {
     fixed_entries: Vec<(usize, f64)>,
     /// Why the factorization changed during the run (Cholesky → LDLᵀ → LU), for the user.
     pub fallbacks: Vec<String>,
+    /// Scratch memory of the numeric factorizations, allocated once per mesh (a new buffer per
+    /// factorization cost page faults on every call).
+    scratch: Option<MemBuffer>,
 }
 
 fn lin(e: String) -> SolveError {
@@ -195,6 +198,7 @@ impl LinearSolver {
             dirichlet_entries,
             fixed_entries,
             fallbacks: Vec::new(),
+            scratch: None,
         }
     }
 
@@ -398,19 +402,24 @@ impl LinearSolver {
             .ok_or_else(|| lin("no symbolic factorization".into()))?;
         values.resize(sym.len_val(), 0.0);
         let par = FACTOR_PARALLELISM;
+        if self.scratch.is_none() {
+            let req = sym
+                .factorize_numeric_llt_scratch::<f64>(par, Default::default())
+                .or(sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()));
+            self.scratch = Some(MemBuffer::try_new(req).map_err(|e| lin(format!("{e:?}")))?);
+        }
+        let Some(mem) = self.scratch.as_mut() else {
+            return Err(lin("no factorization scratch".into()));
+        };
         let result = if kind == Factorization::Cholesky {
             let mat = SparseColMatRef::new(Self::pattern(asm), vals);
-            let mut mem = MemBuffer::try_new(
-                sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
-            )
-            .map_err(|e| lin(format!("{e:?}")))?;
             sym.factorize_numeric_llt(
                 &mut values,
                 mat,
                 Side::Lower,
                 LltRegularization::default(),
                 par,
-                MemStack::new(&mut mem),
+                MemStack::new(mem),
                 Default::default(),
             )
             .map(|_| ())
@@ -430,17 +439,13 @@ impl LinearSolver {
                 dynamic_regularization_epsilon: 1e-14 * scale,
             };
             let mat = SparseColMatRef::new(Self::pattern(asm), &a);
-            let mut mem = MemBuffer::try_new(
-                sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),
-            )
-            .map_err(|e| lin(format!("{e:?}")))?;
             sym.factorize_numeric_ldlt(
                 &mut values,
                 mat,
                 Side::Lower,
                 reg,
                 par,
-                MemStack::new(&mut mem),
+                MemStack::new(mem),
                 Default::default(),
             )
             .map(|_| ())
