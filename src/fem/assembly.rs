@@ -2,10 +2,11 @@
 //! engineering stress, all by the 7-point rule, with a local/global split.
 //!
 //! Per element, the energy part comes from the derivatives of [`Material::density`] in the
-//! variables z = (F₁₁, F₁₂, F₂₁, F₂₂ [, c, ∂ₓc, ∂ᵧc] [, p]) ([`Material::derivs`], hand-derived and
-//! tested against the density over [`Dual2`]): r_e = Σ_q w_q Bᵀ ∂W/∂z,
-//! K_e = Σ_q w_q Bᵀ ∂²W/∂z² B, with B = ∂z/∂(local dofs). E and σ_eng use the density itself. The solvent evolution adds the bilinear terms
-//! −∫ η δc + ∫ (c − c_old)/τ δη + ∫ m ∇η·∇δη + ∫ n η δη with exact P1 mass and stiffness.
+//! variables z = (F₁₁, F₁₂, F₂₁, F₂₂ [, c, ∂ₓc, ∂ᵧc] [, p]) ([`Material::derivs`], hand-derived
+//! and tested against the density over [`Dual2`]): r_e = Σ_q w_q Bᵀ ∂W/∂z,
+//! K_e = Σ_q w_q Bᵀ ∂²W/∂z² B, with B = ∂z/∂(local dofs). E and σ_eng use the density itself.
+//! The solvent evolution adds the bilinear terms −∫ η δc + ∫ (c − c_old)/τ δη + ∫ m ∇η·∇δη
+//! + ∫ n η δη with exact P1 mass and stiffness.
 //! Point loads and Dirichlet rows are the Newton solver's business ([`super::newton`]).
 //!
 //! The sparsity pattern and the element-to-CSC map are computed once per mesh.
@@ -349,8 +350,8 @@ impl Assembler {
         z
     }
 
-    /// Which variable of [`super::material::Derivs`] each of the element's N point variables is (F: 0–3, then
-    /// c, ∇c, then p, as the scene has them).
+    /// Which variable of [`super::material::Derivs`] each of the element's N point variables is
+    /// (F: 0–3, then c, ∇c, then p, as the scene has them).
     fn z_map<const N: usize>(&self) -> [usize; N] {
         let mut map = [0; N];
         let mut k = 0;
@@ -373,24 +374,16 @@ impl Assembler {
         map
     }
 
-    /// The point values as `Dual2` variables (the first `N` of the scene's variables, in the
-    /// order of [`Assembler::z_map`]; the others constants).
+    /// The point values as `Dual2` variables for E (N = 0: all constants) and σ_eng (N = 4: the
+    /// F entries are the variables, the other fields constants).
     fn point_state<const N: usize>(&self, e: usize, xl: &Local, l: &[f64; 3]) -> PointState<N> {
         let z = self.point_values(e, xl, l);
-        let map = self.z_map::<8>();
-        let n_vars =
-            4 + if self.mat.solvent.is_some() { 3 } else { 0 } + usize::from(self.mat.plane_strain);
-        // variable number of fixed variable zi (usize::MAX: a constant)
-        let var = |zi: usize| {
-            (0..n_vars.min(N))
-                .find(|&k| map[k] == zi)
-                .unwrap_or(usize::MAX)
-        };
+        let cst = |k: usize| Dual2::cst(z[k]);
         PointState {
-            f: [0, 1, 2, 3].map(|k| Dual2::var(z[k], var(k))),
-            c: Dual2::var(z[4], var(4)),
-            grad_c: [Dual2::var(z[5], var(5)), Dual2::var(z[6], var(6))],
-            p: Dual2::var(z[Z_P], var(Z_P)),
+            f: [0, 1, 2, 3].map(|k| Dual2::var(z[k], k)),
+            c: cst(4),
+            grad_c: [cst(5), cst(6)],
+            p: cst(Z_P),
         }
     }
 
@@ -547,9 +540,9 @@ impl Assembler {
             let (d, _) = self.dofs.element_dofs(&self.mesh, e);
             let xl = self.gather(&d, x);
             for (l, _) in triangle7() {
-                let q = self.point_state::<0>(e, &xl, &l);
+                let z = self.point_values(e, &xl, &l);
                 self.mat
-                    .check_det(q.f.map(|v| v.v))
+                    .check_det([z[0], z[1], z[2], z[3]])
                     .map_err(|err| Located {
                         err,
                         x: self.mesh.point(e, &l),
@@ -610,10 +603,9 @@ impl Assembler {
             for a in 0..3 {
                 let mut l = [0.0; 3];
                 l[a] = 1.0;
-                let q = self.point_state::<0>(e, &xl, &l);
-                let f = q.f.map(|v| v.v);
+                let z = self.point_values(e, &xl, &l);
                 let k = self.mesh.triangles[e][a];
-                sum[k] += self.mat.trace_c(f, q.c.v);
+                sum[k] += self.mat.trace_c([z[0], z[1], z[2], z[3]], z[4]);
                 count[k] += 1;
             }
         }
