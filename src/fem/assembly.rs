@@ -5,8 +5,8 @@
 //! variables z = (F₁₁, F₁₂, F₂₁, F₂₂ [, c, ∂ₓc, ∂ᵧc] [, p]) ([`Material::derivs`], hand-derived
 //! and tested against the density over [`Dual2`]): r_e = Σ_q w_q Bᵀ ∂W/∂z,
 //! K_e = Σ_q w_q Bᵀ ∂²W/∂z² B, with B = ∂z/∂(local dofs). E and σ_eng use the density itself.
-//! The solvent evolution adds the bilinear terms −∫ η δc + ∫ (c − c_old)/τ δη + ∫ m ∇η·∇δη
-//! + ∫ n η δη with exact P1 mass and stiffness.
+//! The solvent evolution adds the bilinear terms −∫ η δc, ∫ (c − c_old)/τ δη, ∫ m ∇η·∇δη and
+//! ∫ n η δη with exact P1 mass and stiffness.
 //! Point loads and Dirichlet rows are the Newton solver's business ([`super::newton`]).
 //!
 //! The sparsity pattern and the element-to-CSC map are computed once per mesh.
