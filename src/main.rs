@@ -235,8 +235,8 @@ fn run(scene: Scene, quiet: bool, from: Option<ResumePoint>) -> Result<()> {
 }
 
 /// The scene and the resume point of `resume DIR`: `DIR/scene.toml` (the scene as run) must be
-/// the scene stored in `DIR/checkpoint.bin` up to `run.steps`, and the checkpoint's backend the
-/// scene's.
+/// the scene stored in `DIR/checkpoint.bin` up to `run.steps`, `[solver]` and `[output]`, and
+/// the checkpoint's backend the scene's.
 fn resume_point(dir: &std::path::Path, steps: Option<usize>) -> Result<(Scene, ResumePoint)> {
     let scene_path = dir.join("scene.toml");
     let mut scene = load(&scene_path, Some(dir.to_path_buf()), None, steps)?;
@@ -251,12 +251,16 @@ fn resume_point(dir: &std::path::Path, steps: Option<usize>) -> Result<(Scene, R
     let ck = Checkpoint::read(&ck_path).map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut stored = Scene::from_toml_str(&ck.scene_toml, &scene.name)
         .map_err(|e| anyhow::anyhow!("{}: stored scene: {e}", ck_path.display()))?;
+    // What may change on resume: how long, what is written, and the Newton settings (e.g. more
+    // iterations after a solve that did not converge). The model itself may not.
     stored.output_dir = scene.output_dir.clone();
     stored.run.steps = scene.run.steps;
+    stored.output = scene.output.clone();
+    stored.solver = scene.solver.clone();
     if stored != scene {
         let key = first_difference(&stored, &scene).unwrap_or_else(|| "?".into());
         bail!(
-            "{}: `{key}` differs from the scene the run was started with (only run.steps may change on resume)",
+            "{}: `{key}` differs from the scene the run was started with (on resume only run.steps, [solver] and [output] may change)",
             scene_path.display()
         );
     }

@@ -311,8 +311,9 @@ fn native_stretching_run_resumes() {
 }
 
 /// The command line: `run --steps 3` then `resume DIR --steps 6` writes what `run` with 6 steps
-/// writes (same cell lists); a directory without a checkpoint, an edited scene and too few
-/// steps each end in one line naming the file, the key or the step.
+/// writes (same cell lists); edited `[solver]` and `[output]` values are taken; a directory
+/// without a checkpoint, an edited model and too few steps each end in one line naming the file,
+/// the key or the step.
 #[test]
 fn command_line_resume() {
     let d = tmp("cli");
@@ -358,6 +359,15 @@ fn command_line_resume() {
 
     let e = fails(bin().args(["resume", p, "--steps", "4"]));
     assert!(e.contains("already at step 6"), "{e}");
+    // [solver] and [output] may change (here: more iterations allowed, other snapshot spacing)
+    let edited = scene_toml
+        .replace("max_iterations = 25", "max_iterations = 30")
+        .replace("fields_every = 2", "fields_every = 3");
+    assert_ne!(edited, scene_toml);
+    std::fs::write(part.join("scene.toml"), &edited).unwrap();
+    let out = ok(bin().args(["resume", p, "--quiet", "--steps", "7"]));
+    assert!(out.contains("now at 7"), "{out}");
+    let scene_toml = std::fs::read_to_string(part.join("scene.toml")).unwrap();
     std::fs::write(
         part.join("scene.toml"),
         scene_toml.replace("count = 30", "count = 31"),
@@ -365,6 +375,13 @@ fn command_line_resume() {
     .unwrap();
     let e = fails(bin().args(["resume", p, "--steps", "8"]));
     assert!(e.contains("`cells.count` differs"), "{e}");
+    std::fs::write(
+        part.join("scene.toml"),
+        scene_toml.replace("mu = 1.0", "mu = 2.0"),
+    )
+    .unwrap();
+    let e = fails(bin().args(["resume", p, "--steps", "8"]));
+    assert!(e.contains("`material.mu` differs"), "{e}");
     let e = fails(bin().args(["resume", d.to_str().unwrap()]));
     assert!(e.contains("scene.toml"), "{e}");
     std::fs::copy(part.join("scene.toml"), d.join("scene.toml")).unwrap();
