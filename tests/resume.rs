@@ -143,6 +143,32 @@ fn assert_same_rows(whole: &Path, resumed: &Path, tol: f64) {
     }
 }
 
+fn assert_same_trajectory(whole: &Path, resumed: &Path) {
+    assert_eq!(
+        read_trajectory(whole.join("trajectory.jsonl")).unwrap(),
+        read_trajectory(resumed.join("trajectory.jsonl")).unwrap()
+    );
+}
+
+/// The native solver: the whole run against one killed after row `k` and resumed (same rows,
+/// energy and stress to 1e-10, same cell lists).
+fn native_resume_agrees(s: &Scene, k: usize, tag: &str) {
+    s.validate().unwrap();
+    let whole = tmp(&format!("{tag}-whole"));
+    run_whole(s, &mut Native::new(s), &whole);
+    let dir = tmp(tag);
+    run_killed_then_resumed(s, &mut Native::new(s), &mut Native::new(s), &dir, k, |_| {});
+    assert_same_rows(&whole, &dir, 1e-10);
+    if s.cells.count > 0 {
+        assert_same_trajectory(&whole, &dir);
+    }
+    // the scenes are loaded (ramp, cells): the compared numbers are not trivially 0
+    let last = *rows(&dir).last().unwrap();
+    assert!(last.energy.is_finite() && last.stress.abs() > 0.0, "{last:?}");
+    let _ = std::fs::remove_dir_all(dir);
+    let _ = std::fs::remove_dir_all(whole);
+}
+
 fn fake_scene() -> Scene {
     let mut s = Scene::default();
     s.mesh.n = 12;
@@ -168,10 +194,7 @@ fn fake_backend_resume_is_bit_exact() {
         let mut fresh = FakeBackend::new(12);
         run_killed_then_resumed(&scene, &mut first, &mut fresh, &dir, k, |_| {});
         assert_same_rows(&whole, &dir, 0.0);
-        assert_eq!(
-            read_trajectory(whole.join("trajectory.jsonl")).unwrap(),
-            read_trajectory(dir.join("trajectory.jsonl")).unwrap()
-        );
+        assert_same_trajectory(&whole, &dir);
         // the killed run did the solves of step k + 1 before it failed; the resumed run redoes
         // them and every later one
         let tail = &b.tops[b.tops.len() - fresh.tops.len()..];
@@ -223,10 +246,7 @@ fn rows_after_the_checkpoint_are_dropped() {
     assert_same_rows(&whole, &dir, 0.0);
     let steps: Vec<usize> = rows(&dir).iter().map(|r| r.step).collect();
     assert_eq!(steps, (0..=8).collect::<Vec<_>>());
-    assert_eq!(
-        read_trajectory(whole.join("trajectory.jsonl")).unwrap(),
-        read_trajectory(dir.join("trajectory.jsonl")).unwrap()
-    );
+    assert_same_trajectory(&whole, &dir);
     assert!(!dir.join("fields/step_000007.vtu").exists());
     assert!(!dir.join("fields/cells_000007.vtu").exists());
     let pvd = std::fs::read_to_string(dir.join("fields.pvd")).unwrap();
@@ -257,25 +277,7 @@ fn native_hydrogel_cell_run_resumes() {
         dynamics: Dynamics::AllenCahn,
         ..SolventCfg::default()
     });
-    s.validate().unwrap();
-    let whole = tmp("native-whole");
-    run_whole(&s, &mut Native::new(&s), &whole);
-    let dir = tmp("native");
-    run_killed_then_resumed(
-        &s,
-        &mut Native::new(&s),
-        &mut Native::new(&s),
-        &dir,
-        2,
-        |_| {},
-    );
-    assert_same_rows(&whole, &dir, 1e-10);
-    assert_eq!(
-        read_trajectory(whole.join("trajectory.jsonl")).unwrap(),
-        read_trajectory(dir.join("trajectory.jsonl")).unwrap()
-    );
-    let _ = std::fs::remove_dir_all(dir);
-    let _ = std::fs::remove_dir_all(whole);
+    native_resume_agrees(&s, 2, "native");
 }
 
 /// Native solver, load-free Gent plane-strain stretching (predictor, pressure field): resumed
@@ -292,22 +294,7 @@ fn native_stretching_run_resumes() {
     s.material.kinematics = Kinematics::PlaneStrain;
     s.stretch.strain_max = 0.3;
     s.stretch.ramp_time = 0.06;
-    s.validate().unwrap();
-    let whole = tmp("stretch-whole");
-    run_whole(&s, &mut Native::new(&s), &whole);
-    let dir = tmp("stretch");
-    run_killed_then_resumed(
-        &s,
-        &mut Native::new(&s),
-        &mut Native::new(&s),
-        &dir,
-        3,
-        |_| {},
-    );
-    assert_same_rows(&whole, &dir, 1e-10);
-    assert!(rows(&dir).last().unwrap().stress > 0.0);
-    let _ = std::fs::remove_dir_all(dir);
-    let _ = std::fs::remove_dir_all(whole);
+    native_resume_agrees(&s, 3, "stretch");
 }
 
 /// The command line: `run --steps 3` then `resume DIR --steps 6` writes what `run` with 6 steps
@@ -344,10 +331,7 @@ fn command_line_resume() {
     ok(bin().args(["run", s, "--quiet", "--steps", "3", "--output", p]));
     let out = ok(bin().args(["resume", p, "--quiet", "--steps", "6"]));
     assert!(out.contains("resumed after step 3, now at 6"), "{out}");
-    assert_eq!(
-        read_trajectory(whole.join("trajectory.jsonl")).unwrap(),
-        read_trajectory(part.join("trajectory.jsonl")).unwrap()
-    );
+    assert_same_trajectory(&whole, &part);
     assert_same_rows(&whole, &part, 1e-10);
     let scene_toml = std::fs::read_to_string(part.join("scene.toml")).unwrap();
     assert!(
