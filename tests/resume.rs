@@ -164,7 +164,10 @@ fn native_resume_agrees(s: &Scene, k: usize, tag: &str) {
     }
     // the scenes are loaded (ramp, cells): the compared numbers are not trivially 0
     let last = *rows(&dir).last().unwrap();
-    assert!(last.energy.is_finite() && last.stress.abs() > 0.0, "{last:?}");
+    assert!(
+        last.energy.is_finite() && last.stress.abs() > 0.0,
+        "{last:?}"
+    );
     let _ = std::fs::remove_dir_all(dir);
     let _ = std::fs::remove_dir_all(whole);
 }

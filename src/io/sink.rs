@@ -5,7 +5,8 @@
 //! after every row, `checkpoint.bin` ([`super::checkpoint`]) for `resume`.
 //! [`OutputSink::resume`] reopens a directory at its checkpoint: the files keep their rows up to
 //! the checkpoint's step (a row written after it, by a run killed between the two writes, is
-//! dropped, as are snapshots of later steps) and the run goes on appending.
+//! dropped, as are snapshots of later steps; each file is replaced through a rename, so a kill
+//! during the resume loses nothing) and the run goes on appending.
 
 use super::plots::{plot_final, plot_orientation, plot_stress_strain, Series};
 use super::vtu::{lattice_segments, Snapshot};
@@ -86,18 +87,11 @@ impl OutputSink {
             )));
         }
         dir.write_scene(scene)?;
-        let mut timeseries = dir.timeseries_writer()?;
-        for r in &rows {
-            timeseries.write_row(r)?;
-        }
+        let timeseries = TimeseriesWriter::rewrite(dir.timeseries_path(), &rows)?;
         let trajectory = if scene.cells.count > 0 {
             let mut kept = read_trajectory(dir.trajectory_path())?;
             kept.retain(|(s, _)| *s <= step);
-            let mut w = dir.trajectory_writer()?;
-            for (s, cells) in &kept {
-                w.write_step(*s, cells)?;
-            }
-            Some(w)
+            Some(TrajectoryWriter::rewrite(dir.trajectory_path(), &kept)?)
         } else {
             None
         };

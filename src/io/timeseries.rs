@@ -112,6 +112,29 @@ impl TimeseriesWriter {
         Ok(w)
     }
 
+    /// Replace the file with the header and `rows` (through a rename: a kill leaves either the
+    /// old file or the new one), then append from there.
+    pub fn rewrite(
+        path: impl AsRef<Path>,
+        rows: &[TimeseriesRow],
+    ) -> Result<TimeseriesWriter, IoError> {
+        let path = path.as_ref().to_path_buf();
+        let mut text = format!("{TIMESERIES_HEADER}\n");
+        for r in rows {
+            text.push_str(&r.to_csv());
+            text.push('\n');
+        }
+        super::write_atomically(&path, text.as_bytes())?;
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .map_err(|e| IoError::io(&path, e))?;
+        Ok(TimeseriesWriter {
+            path,
+            out: BufWriter::new(file),
+        })
+    }
+
     fn line(&mut self, text: &str) -> Result<(), IoError> {
         writeln!(self.out, "{text}")
             .and_then(|_| self.out.flush())

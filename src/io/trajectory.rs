@@ -66,6 +66,29 @@ impl TrajectoryWriter {
         })
     }
 
+    /// Replace the file with `records` (through a rename: a kill leaves either the old file or
+    /// the new one), then append from there.
+    pub fn rewrite(
+        path: impl AsRef<Path>,
+        records: &[TrajectoryRecord],
+    ) -> Result<TrajectoryWriter, IoError> {
+        let path = path.as_ref().to_path_buf();
+        let mut text = String::new();
+        for (step, cells) in records {
+            text.push_str(&trajectory_line(*step, cells));
+            text.push('\n');
+        }
+        super::write_atomically(&path, text.as_bytes())?;
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .map_err(|e| IoError::io(&path, e))?;
+        Ok(TrajectoryWriter {
+            path,
+            out: BufWriter::new(file),
+        })
+    }
+
     /// Append the cell list of one step and flush.
     pub fn write_step(&mut self, step: usize, cells: &[LatticeCell]) -> Result<(), IoError> {
         if let Some((i, j, o)) = cells.iter().find(|c| !(1..=4).contains(&c.2)) {
