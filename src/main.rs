@@ -176,6 +176,7 @@ fn run(scene: Scene, quiet: bool, from: Option<ResumePoint>) -> Result<()> {
         b
     };
     bar.set_position(first as u64);
+    bar.reset_eta(); // steps before a resume are not this run's speed
     let stop = stop_flag();
     let result = {
         let mut progress = Progress {
