@@ -91,6 +91,20 @@ pub(crate) fn write_atomically(path: &Path, contents: &[u8]) -> Result<(), IoErr
     std::fs::rename(&tmp, path).map_err(|e| IoError::io(path, e))
 }
 
+/// Replace `path` with `contents` ([`write_atomically`]) and open it for appending (a resumed
+/// run's timeseries and trajectory).
+pub(crate) fn rewrite_for_append(
+    path: &Path,
+    contents: &[u8],
+) -> Result<std::io::BufWriter<std::fs::File>, IoError> {
+    write_atomically(path, contents)?;
+    let file = std::fs::OpenOptions::new()
+        .append(true)
+        .open(path)
+        .map_err(|e| IoError::io(path, e))?;
+    Ok(std::io::BufWriter::new(file))
+}
+
 /// The output directory of one run and the paths inside it.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct OutputDir {

@@ -124,15 +124,8 @@ impl TimeseriesWriter {
             text.push_str(&r.to_csv());
             text.push('\n');
         }
-        super::write_atomically(&path, text.as_bytes())?;
-        let file = std::fs::OpenOptions::new()
-            .append(true)
-            .open(&path)
-            .map_err(|e| IoError::io(&path, e))?;
-        Ok(TimeseriesWriter {
-            path,
-            out: BufWriter::new(file),
-        })
+        let out = super::rewrite_for_append(&path, text.as_bytes())?;
+        Ok(TimeseriesWriter { path, out })
     }
 
     fn line(&mut self, text: &str) -> Result<(), IoError> {

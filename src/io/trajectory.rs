@@ -78,15 +78,8 @@ impl TrajectoryWriter {
             text.push_str(&trajectory_line(*step, cells));
             text.push('\n');
         }
-        super::write_atomically(&path, text.as_bytes())?;
-        let file = std::fs::OpenOptions::new()
-            .append(true)
-            .open(&path)
-            .map_err(|e| IoError::io(&path, e))?;
-        Ok(TrajectoryWriter {
-            path,
-            out: BufWriter::new(file),
-        })
+        let out = super::rewrite_for_append(&path, text.as_bytes())?;
+        Ok(TrajectoryWriter { path, out })
     }
 
     /// Append the cell list of one step and flush.
