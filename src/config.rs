@@ -46,6 +46,16 @@ pub enum BackendKind {
     Fenicsx,
 }
 
+impl BackendKind {
+    /// The name in scene files (and `Backend::name()` of the backend it selects).
+    pub fn name(self) -> &'static str {
+        match self {
+            BackendKind::Native => "native",
+            BackendKind::Fenicsx => "fenicsx",
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RunCfg {

@@ -232,11 +232,14 @@ pub fn run(
     stop: &AtomicBool,
 ) -> Result<RunSummary, CouplingError> {
     check_mesh(scene, backend)?;
-    if scene.cells.count == 0 {
+    let started = Instant::now();
+    let mut summary = if scene.cells.count == 0 {
         run_stretch(scene, backend, sink, stop)
     } else {
         run_cells(scene, backend, sink, stop)
-    }
+    }?;
+    summary.wall_seconds = started.elapsed().as_secs_f64();
+    Ok(summary)
 }
 
 fn run_cells(
@@ -246,8 +249,6 @@ fn run_cells(
     stop: &AtomicBool,
 ) -> Result<RunSummary, CouplingError> {
     let n = scene.mesh.n;
-    let started = Instant::now();
-    let mut summary = RunSummary::default();
 
     // Seeding and the initial solve that defines def_0.
     let t_row = Instant::now();
@@ -272,29 +273,44 @@ fn run_cells(
         cells: pop.cells().to_vec(),
         rng: Some(rng.clone()),
     };
-    summary.newton_iterations += its;
     sink.record(&row0, backend)?;
     backend.reset();
-    cells_loop(
-        scene, backend, sink, stop, 0, pop, rng, def_k, summary, started,
-    )
+    let at = CellsAt {
+        step: 0,
+        pop,
+        rng,
+        def_k,
+    };
+    let mut summary = cells_loop(scene, backend, sink, stop, at)?;
+    summary.newton_iterations += its;
+    Ok(summary)
 }
 
-/// Steps `from + 1 ..= scene.run.steps` of MODEL.md §6, from q_from (the backend's state, the
-/// predictor already applied), the cells, the stream and def_from.
-#[allow(clippy::too_many_arguments)]
+/// What a cell run carries from one step to the next besides the backend's state: after row
+/// `step`, the cells, the random stream and def_step.
+struct CellsAt {
+    step: usize,
+    pop: Population,
+    rng: PyRandom,
+    def_k: DefMap,
+}
+
+/// Steps `at.step + 1 ..= scene.run.steps` of MODEL.md §6 from q_{at.step} (the backend's
+/// state, the predictor already applied). The summary counts these steps (no wall time).
 fn cells_loop(
     scene: &Scene,
     backend: &mut dyn Backend,
     sink: &mut dyn StepSink,
     stop: &AtomicBool,
-    from: usize,
-    mut pop: Population,
-    mut rng: PyRandom,
-    mut def_k: DefMap,
-    mut summary: RunSummary,
-    started: Instant,
+    at: CellsAt,
 ) -> Result<RunSummary, CouplingError> {
+    let CellsAt {
+        step: from,
+        mut pop,
+        mut rng,
+        mut def_k,
+    } = at;
+    let mut summary = RunSummary::default();
     let n = scene.mesh.n;
     let dt = scene.run.dt;
     let substeps = scene.run.substeps;
@@ -347,7 +363,6 @@ fn cells_loop(
             break;
         }
     }
-    summary.wall_seconds = started.elapsed().as_secs_f64();
     Ok(summary)
 }
 
@@ -383,21 +398,20 @@ fn run_stretch(
     sink: &mut dyn StepSink,
     stop: &AtomicBool,
 ) -> Result<RunSummary, CouplingError> {
-    let started = Instant::now();
     backend.reset();
     backend.set_loads(&[]);
     sink.record(&load_step_record(0, 0.0, 0.0, backend, 0, 0.0), backend)?;
-    stretch_loop(scene, backend, sink, stop, 0, started)
+    stretch_loop(scene, backend, sink, stop, 0)
 }
 
-/// Load steps `from + 1 ..= scene.run.steps` from the backend's state (predictor applied).
+/// Load steps `from + 1 ..= scene.run.steps` from the backend's state (predictor applied). The
+/// summary counts these steps (no wall time).
 fn stretch_loop(
     scene: &Scene,
     backend: &mut dyn Backend,
     sink: &mut dyn StepSink,
     stop: &AtomicBool,
     from: usize,
-    started: Instant,
 ) -> Result<RunSummary, CouplingError> {
     let dt = scene.run.dt;
     let ramp = Ramp::of(scene);
@@ -416,7 +430,6 @@ fn stretch_loop(
             break;
         }
     }
-    summary.wall_seconds = started.elapsed().as_secs_f64();
     Ok(summary)
 }
 
@@ -444,6 +457,18 @@ pub fn resume(
 ) -> Result<RunSummary, CouplingError> {
     check_mesh(scene, backend)?;
     let started = Instant::now();
+    let mut summary = resume_loop(scene, backend, sink, stop, at)?;
+    summary.wall_seconds = started.elapsed().as_secs_f64();
+    Ok(summary)
+}
+
+fn resume_loop(
+    scene: &Scene,
+    backend: &mut dyn Backend,
+    sink: &mut dyn StepSink,
+    stop: &AtomicBool,
+    at: &ResumePoint,
+) -> Result<RunSummary, CouplingError> {
     let bad = |reason: String| CouplingError::Checkpoint {
         step: at.step,
         reason,
@@ -456,11 +481,7 @@ pub fn resume(
     }
     backend
         .restore(&at.state)
-        .map_err(|source| CouplingError::Solve {
-            step: at.step,
-            strain: f64::NAN,
-            source,
-        })?;
+        .map_err(|e| bad(format!("the state does not fit the backend: {e}")))?;
     let ramp = Ramp::of(scene);
     let predictor = |backend: &mut dyn Backend| {
         if let Some(slope) = at.step.checked_sub(1).and_then(|k| ramp.predictor_after(k)) {
@@ -472,7 +493,7 @@ pub fn resume(
             return Err(bad("cells in the checkpoint of a run without cells".into()));
         }
         predictor(backend);
-        return stretch_loop(scene, backend, sink, stop, at.step, started);
+        return stretch_loop(scene, backend, sink, stop, at.step);
     }
     let rng = at
         .rng
@@ -492,10 +513,13 @@ pub fn resume(
     } else {
         predictor(backend);
     }
-    let summary = RunSummary::default();
-    cells_loop(
-        scene, backend, sink, stop, at.step, pop, rng, def_k, summary, started,
-    )
+    let at = CellsAt {
+        step: at.step,
+        pop,
+        rng,
+        def_k,
+    };
+    cells_loop(scene, backend, sink, stop, at)
 }
 
 /// Replay results of one recorded step (a row of `replay.csv`).

@@ -240,7 +240,7 @@ fn run(scene: Scene, quiet: bool, from: Option<ResumePoint>) -> Result<()> {
 /// the checkpoint's backend the scene's.
 fn resume_point(dir: &std::path::Path, steps: Option<usize>) -> Result<(Scene, ResumePoint)> {
     let scene_path = dir.join("scene.toml");
-    let mut scene = load(&scene_path, Some(dir.to_path_buf()), None, steps)?;
+    let scene = load(&scene_path, Some(dir.to_path_buf()), None, steps)?;
     let ck_path = dir.join("checkpoint.bin");
     if !ck_path.exists() {
         bail!(
@@ -272,10 +272,7 @@ fn resume_point(dir: &std::path::Path, steps: Option<usize>) -> Result<(Scene, R
             ck.step
         );
     }
-    let backend = match scene.run.backend {
-        BackendKind::Native => "native",
-        BackendKind::Fenicsx => "fenicsx",
-    };
+    let backend = scene.run.backend.name();
     if ck.backend != backend || ck.n != scene.mesh.n {
         bail!(
             "{}: written by the {} backend at n = {}, the scene asks for {backend} at n = {}",
@@ -284,9 +281,6 @@ fn resume_point(dir: &std::path::Path, steps: Option<usize>) -> Result<(Scene, R
             ck.n,
             scene.mesh.n
         );
-    }
-    if steps.is_none() && ck.step >= scene.run.steps {
-        scene.run.steps = ck.step;
     }
     let rng = match &ck.rng {
         Some((words, index)) => Some(PyRandom::from_state(words, *index).ok_or_else(|| {

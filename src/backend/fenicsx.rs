@@ -426,7 +426,7 @@ impl Fenicsx {
 
 impl Backend for Fenicsx {
     fn name(&self) -> &'static str {
-        "fenicsx"
+        crate::config::BackendKind::Fenicsx.name()
     }
 
     fn n(&self) -> usize {

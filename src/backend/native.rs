@@ -57,7 +57,7 @@ impl Native {
 
 impl Backend for Native {
     fn name(&self) -> &'static str {
-        "native"
+        crate::config::BackendKind::Native.name()
     }
     fn n(&self) -> usize {
         self.asm().mesh.n

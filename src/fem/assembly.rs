@@ -47,6 +47,9 @@ pub struct Assembler {
     /// g = top · factor (1 for u_y on Γ_top, 0 otherwise).
     pub dirichlet: Vec<(usize, f64)>,
     pub is_dirichlet: Vec<bool>,
+    /// Which variable of [`super::material::Derivs`] each element point variable is (F: 0–3,
+    /// then c, ∇c, then p, as the scene has them; unused entries 0).
+    zmap: [usize; 8],
 }
 
 /// Nested dissection of the grid-point rectangle [a0, a1) × [b0, b1) (see
@@ -197,6 +200,7 @@ impl Assembler {
                 }
             }
         }
+        let zmap = Self::point_variables(&mat);
         Assembler {
             mesh,
             mat,
@@ -206,7 +210,20 @@ impl Assembler {
             elem_map,
             dirichlet,
             is_dirichlet,
+            zmap,
         }
+    }
+
+    /// The variables of [`super::material::Derivs`] a material's point state has, in element
+    /// order: F, then c and ∇c with a solvent, then p in plane strain.
+    fn point_variables(mat: &Material) -> [usize; 8] {
+        let hyd = mat.solvent.is_some();
+        let present = [true, true, true, true, hyd, hyd, hyd, mat.plane_strain];
+        let mut map = [0; 8];
+        for (k, z) in (0..8).filter(|&z| present[z]).enumerate() {
+            map[k] = z;
+        }
+        map
     }
 
     /// A nested-dissection elimination order of the dofs (old indices in elimination order),
@@ -350,30 +367,6 @@ impl Assembler {
         z
     }
 
-    /// Which variable of [`super::material::Derivs`] each of the element's N point variables is
-    /// (F: 0–3, then c, ∇c, then p, as the scene has them).
-    fn z_map<const N: usize>(&self) -> [usize; N] {
-        let mut map = [0; N];
-        let mut k = 0;
-        let hyd = self.mat.solvent.is_some();
-        for (z, present) in [
-            (0, true),
-            (1, true),
-            (2, true),
-            (3, true),
-            (4, hyd),
-            (5, hyd),
-            (6, hyd),
-            (Z_P, self.mat.plane_strain),
-        ] {
-            if present && k < N {
-                map[k] = z;
-                k += 1;
-            }
-        }
-        map
-    }
-
     /// The point values as `Dual2` variables for E (N = 0: all constants) and σ_eng (N = 4: the
     /// F entries are the variables, the other fields constants).
     fn point_state<const N: usize>(&self, e: usize, xl: &Local, l: &[f64; 3]) -> PointState<N> {
@@ -417,7 +410,7 @@ impl Assembler {
         let lc = self.dofs.local_c();
         let lp = self.dofs.local_p();
         let hyd = lc.is_some();
-        let zmap = self.z_map::<N>();
+        let zmap = &self.zmap;
         for (l, w) in triangle7() {
             let z = self.point_values(e, &xl, &l);
             let dens = self.mat.derivs(&z).map_err(|err| Located {

@@ -228,14 +228,7 @@ impl Newton {
             jac.push(t.elapsed().as_secs_f64());
             let before = self.timings;
             let t = Instant::now();
-            let (delta, _) = self.lin.solve(
-                &self.asm,
-                self.work.jacobian(),
-                &self.res,
-                None,
-                Reuse::Never,
-                &mut self.timings,
-            )?;
+            let delta = self.solve_fresh()?;
             let lin = t.elapsed().as_secs_f64();
             fac.push((self.timings.factorization - before.factorization).as_secs_f64());
             sol.push((self.timings.solve - before.solve).as_secs_f64());
@@ -339,23 +332,27 @@ impl Newton {
             if !more {
                 break;
             }
-            delta = self
-                .lin
-                .solve(
-                    &self.asm,
-                    self.work.jacobian(),
-                    &self.res,
-                    None,
-                    Reuse::Never,
-                    &mut self.timings,
-                )?
-                .0;
+            delta = self.solve_fresh()?;
         }
         Err(SolveError::NotConverged {
             iterations: p.max_iterations,
             residual: r,
             initial: r0,
         })
+    }
+
+    /// δ for the Jacobian and residual just assembled, with a new factorization (a later Newton
+    /// iteration: no kept factorization fits, see [`Reuse::Never`]).
+    fn solve_fresh(&mut self) -> Result<Vec<f64>, SolveError> {
+        let (delta, _) = self.lin.solve(
+            &self.asm,
+            self.work.jacobian(),
+            &self.res,
+            None,
+            Reuse::Never,
+            &mut self.timings,
+        )?;
+        Ok(delta)
     }
 
     /// det F > 0 at every quadrature point of the solution, then the report.

@@ -224,19 +224,18 @@ impl StepSink for OutputSink {
             self.snapshot(rec.step, rec.t, &cells, backend, false)
                 .map_err(out)?;
         }
-        let state = backend.save();
-        Checkpoint {
+        let ck = Checkpoint {
             step: rec.step,
             backend: backend.name().to_string(),
             n,
             scene_toml: self.scene_toml.clone(),
-            state: state.clone(),
-            cells: cells.clone(),
+            state: backend.save(),
+            cells,
             rng: rec.rng.as_ref().map(|r| r.state()),
-        }
-        .write(&self.dir.checkpoint_path())
-        .map_err(out)?;
-        self.last_state = Some((rec.step, rec.t, state, cells));
+        };
+        ck.write(&self.dir.checkpoint_path()).map_err(out)?;
+        // the checkpoint's state and cells are also the last row's, for `finish`
+        self.last_state = Some((rec.step, rec.t, ck.state, ck.cells));
         Ok(())
     }
 }
