@@ -121,25 +121,13 @@ fn assert_same_rows(whole: &Path, resumed: &Path, tol: f64) {
             )
         };
         assert_eq!(key(x), key(y), "row {}", x.step);
-        assert!(
-            rel(y.energy, x.energy) <= tol,
-            "row {}: energy {} vs {}",
-            x.step,
-            y.energy,
-            x.energy
-        );
-        assert!(
-            rel(y.stress, x.stress) <= tol,
-            "row {}: stress {} vs {}",
-            x.step,
-            y.stress,
-            x.stress
-        );
-        assert!(
-            rel(y.n_dipole, x.n_dipole) <= tol.max(1e-12),
-            "row {}: n_dipole",
-            x.step
-        );
+        for (what, a, b, tol) in [
+            ("energy", x.energy, y.energy, tol),
+            ("stress", x.stress, y.stress, tol),
+            ("n_dipole", x.n_dipole, y.n_dipole, tol.max(1e-12)),
+        ] {
+            assert!(rel(b, a) <= tol, "row {}: {what} {b} vs {a}", x.step);
+        }
     }
 }
 

@@ -623,44 +623,29 @@ mod tests {
         let mut lin = LinearSolver::new(&asm);
         let mut t = Timings::default();
         let res = rhs(&asm, |k| ((k * 7 % 11) as f64 - 5.0) * 1e-3);
-        let jac = Eliminated {
-            vals: &vals,
-            dcol: &dcol,
-        };
-        let (x0, f0) = lin
-            .solve(&asm, jac, &res, None, Reuse::First, &mut t)
-            .unwrap();
-        assert_eq!((t.factorizations, t.reused), (1, 0));
         let b: Vec<f64> = res.iter().map(|r| -r).collect();
-        assert!(residual_of(&asm, &vals, &x0, &b) < 1e-12);
+        // J δ = −R with `vals` (hint: a kept factorization), checked by an independent product
+        let mut solve = |vals: &[f64], hint: Option<FactorRef>, t: &mut Timings| {
+            let jac = Eliminated { vals, dcol: &dcol };
+            let (x, f) = lin.solve(&asm, jac, &res, hint, Reuse::First, t).unwrap();
+            assert!(residual_of(&asm, vals, &x, &b) < 1e-12);
+            f
+        };
+        let f0 = solve(&vals, None, &mut t);
+        assert_eq!((t.factorizations, t.reused), (1, 0));
         // J(1 + 1e-6 noise): refinement with the kept factorization.
         let near: Vec<f64> = vals
             .iter()
             .enumerate()
             .map(|(k, v)| v * (1.0 + 1e-6 * ((k % 5) as f64 - 2.0)))
             .collect();
-        let near_sym = symmetrize(&asm, &near);
-        let jac = Eliminated {
-            vals: &near_sym,
-            dcol: &dcol,
-        };
-        let (x1, f1) = lin
-            .solve(&asm, jac, &res, f0, Reuse::First, &mut t)
-            .unwrap();
+        let f1 = solve(&symmetrize(&asm, &near), f0, &mut t);
         assert_eq!((t.factorizations, t.reused), (1, 1));
         assert_eq!(f0, f1);
-        assert!(residual_of(&asm, &near_sym, &x1, &b) < 1e-12);
         // 2 J: the kept factorization is off by a factor 2, a new one is computed.
         let far: Vec<f64> = vals.iter().map(|v| 2.0 * v).collect();
-        let jac = Eliminated {
-            vals: &far,
-            dcol: &dcol,
-        };
-        let (x2, _) = lin
-            .solve(&asm, jac, &res, f0, Reuse::First, &mut t)
-            .unwrap();
+        solve(&far, f0, &mut t);
         assert_eq!((t.factorizations, t.reused), (2, 1));
-        assert!(residual_of(&asm, &far, &x2, &b) < 1e-12);
     }
 
     /// (A + Aᵀ)/2 in the symmetric pattern.
