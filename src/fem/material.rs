@@ -1,9 +1,10 @@
 //! Energy densities of MODEL.md §3, written once over [`Dual2`] ([`Material::density`]: E,
 //! σ_eng and the reference for the derivatives), and their gradient and Hessian hand-derived
 //! from it by the chain rule through the scalar intermediates det F, J̄, I₁ and φ
-//! ([`Material::derivs`]: the residual and tangent integrands of the assembly, 2.6–5.8× faster
-//! than the dual numbers at n = 100, docs/performance.md). Tests check the hand derivatives
-//! against the dual numbers and those against finite differences.
+//! ([`Material::derivs`]: the residual and tangent integrands of the assembly; with them an
+//! assembly at n = 100 is 1.4–2.7× faster and a residual 2.0–6.2×, docs/performance.md).
+//! Tests check the hand derivatives against the dual numbers and those against finite
+//! differences.
 //!
 //! F = I + ∇u, J̄ = 1 + α(c − c̄) (hydrogel) or 1 (elastic), F₃₃ = J̄ / det F,
 //! I₁ = tr(C̄ − I₃) = |F|² + F₃₃² − 3, and
