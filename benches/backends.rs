@@ -2,7 +2,7 @@
 //! process on the same scenes at n = 100 — elastic neo-Hooke plane stress with 500 cells
 //! (`configs/paper/elastic_nh_plane_stress.toml`, 3 ABM steps), hydrogel Gent Allen–Cahn with
 //! 500 cells (`configs/paper/hydrogel_gent_ac.toml`, 2 ABM steps) and 5 load steps of the
-//! published Gent stretching run (`../shared/reference/stretch_gent_plane_stress_elastic`).
+//! published Gent stretching run (`tests/data/stretch_gent_plane_stress_elastic`).
 //!
 //! Prints the median wall seconds per step (rows ≥ 1 of `coupling::run`; row 0, the initial
 //! solve, is left out) of each backend, the ratio fenicsx / native, the Newton iterations per
@@ -90,7 +90,7 @@ fn main() {
         ),
         (
             "Gent stretch, load steps",
-            format!("{ROOT}/../shared/reference/stretch_gent_plane_stress_elastic/scene.toml"),
+            format!("{ROOT}/tests/data/stretch_gent_plane_stress_elastic/scene.toml"),
             5,
         ),
     ];

@@ -3,7 +3,7 @@
 //! iteration at n = 100 (residual, residual + Jacobian assembly, numeric factorization,
 //! triangular solves, whole iteration) for an elastic plane-stress, an elastic plane-strain and
 //! a hydrogel Allen–Cahn scene, side by side in one run, and the whole 100-step Gent stretching
-//! curve of `../shared/reference/stretch_gent_plane_stress_elastic`. Figures: docs/performance.md.
+//! curve of `tests/data/stretch_gent_plane_stress_elastic`. Figures: docs/performance.md.
 
 use abm_fenicsx::backend::{native::Native, Backend, VertexLoad};
 use abm_fenicsx::config::{Dynamics, Kinematics, Law, Scene, SolventCfg};
@@ -135,7 +135,7 @@ fn main() {
     if !quick && !abm_only {
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/../shared/reference/stretch_gent_plane_stress_elastic/scene.toml"
+            "/tests/data/stretch_gent_plane_stress_elastic/scene.toml"
         );
         match Scene::load(path) {
             Ok(s) => {

@@ -558,8 +558,8 @@ fn scene_files_under(dir: &Path) -> Vec<PathBuf> {
 
 #[test]
 fn reference_scenes_load_and_validate() {
-    // shared/ sits beside the checkout (INTERFACE.md); missing data is a failure, not a skip.
-    let dir = &Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference");
+    // The published reference data is in the repository (tests/data/README.md); missing data fails.
+    let dir = &Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
     assert!(dir.is_dir(), "{} missing", dir.display());
     let files = scene_files_under(dir);
     assert!(!files.is_empty(), "no scene.toml under {}", dir.display());

@@ -3,7 +3,7 @@
 //! order of backend solves (one initial solve, `substeps` tentative steps, a final solve only when
 //! something was reverted), rows 0..=steps delivered to the sink, typed solve errors naming the
 //! step with all earlier rows delivered, the stop flag, the load-free ramp (strain column as in the
-//! published `/work/shared/reference/stretch_*/stress_strain.csv`: step 1 strain 0, step 2 0.01
+//! published `tests/data/stretch_*/stress_strain.csv`: step 1 strain 0, step 2 0.01
 //! with dt = 0.01), and replay of our own recording (every decision agrees or ties, u identical).
 
 use abm_fenicsx::backend::Backend;

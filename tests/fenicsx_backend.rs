@@ -13,8 +13,8 @@
 //! - `cell_trajectories_agree_n40`: identical ordered cell lists over 10 steps, n = 40, 60 cells,
 //!   elastic plane stress and Gent Allen–Cahn.
 //! - `published_gent_stretch_rows`: the first 10 rows of
-//!   `/work/shared/reference/stretch_gent_plane_stress_elastic/stress_strain.csv` (written by the
-//!   authors' legacy FEniCS code, see `/work/shared/reference/README.md`) reproduced through
+//!   `tests/data/stretch_gent_plane_stress_elastic/stress_strain.csv` (written by the
+//!   authors' legacy FEniCS code, see `tests/data/README.md`) reproduced through
 //!   `Fenicsx` + `coupling::run` (E and σ_eng within 1e-5 relative).
 //! - `replay_native_recording_with_fenicsx`: a 200-step native run (n = 40, 60 cells, elastic
 //!   neo-Hooke plane stress, substeps 2, atol = rtol = 1e-6, at most 50 Newton iterations, as in
@@ -22,7 +22,7 @@
 //!   `coupling::replay` on `Fenicsx`: no acceptance decision may differ (ties allowed). The full
 //!   200 steps take ~90 s on a 2-core machine (45 s native recording, 46 s fenicsx replay).
 //! - `published_ac_stretch_rows`: like `published_gent_stretch_rows`, the first 10 rows of
-//!   `/work/shared/reference/stretch_gent_plane_stress_ac_c1/stress_strain.csv` (Gent hydrogel,
+//!   `tests/data/stretch_gent_plane_stress_ac_c1/stress_strain.csv` (Gent hydrogel,
 //!   Allen–Cahn, plane stress) through `Fenicsx` (E and σ_eng within 1e-5 relative).
 //! - `resume_on_fenicsx`: a Gent Allen–Cahn cell run (n = 8, 12 cells, 4 steps) stopped after
 //!   step 2 and resumed from its `checkpoint.bin` on a new `Fenicsx`: the same cell lists as the
@@ -190,11 +190,11 @@ fn timings(label: &str, r: &CrosscheckReport) {
 
 const PUBLISHED: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../shared/reference/stretch_gent_plane_stress_elastic"
+    "/tests/data/stretch_gent_plane_stress_elastic"
 );
 const PUBLISHED_AC: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../shared/reference/stretch_gent_plane_stress_ac_c1"
+    "/tests/data/stretch_gent_plane_stress_ac_c1"
 );
 
 fn published_gent_stretch_rows(failures: &mut Vec<String>) {

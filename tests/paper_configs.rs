@@ -302,7 +302,7 @@ fn files_carry_the_published_values() {
 
 #[test]
 fn the_reference_scenes_match_their_paper_configs_except_for_the_shortening() {
-    // /work/shared/reference/stretch_*/scene.toml describe the same runs with 100 load steps of
+    // tests/data/stretch_*/scene.toml describe the same runs with 100 load steps of
     // 0.01 (README there); everything else must equal the paper config of the same name.
     for name in [
         "stretch_gent_plane_stress_elastic",
@@ -310,7 +310,7 @@ fn the_reference_scenes_match_their_paper_configs_except_for_the_shortening() {
     ] {
         let (_, paper) = load(name);
         let mut r = common::scene_file::load_scene(
-            &Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/reference"))
+            &Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data"))
                 .join(name)
                 .join("scene.toml"),
         );

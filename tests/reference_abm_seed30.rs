@@ -1,10 +1,10 @@
 //! The coupled cell model against the published seed-30 run of the paper authors' own code
-//! (`/work/shared/reference/abm_elastic_nh_plane_stress_seed30/`: its scene.toml — elastic
+//! (`tests/data/abm_elastic_nh_plane_stress_seed30/`: its scene.toml — elastic
 //! neo-Hooke plane stress, n = 100, 500 cells, traction 1e-3, substeps 2, Newton atol = rtol = 1e-6
 //! at most 50 iterations, 20 steps — plus trajectory.jsonl (ordered cell lists of steps 0..=20) and
 //! vertex_u.csv (vertex displacements at steps 0, 1, 20; step 0 is the initial solve that defines
 //! def_0), written by the published legacy-FEniCS implementation; see
-//! /work/shared/reference/README.md). With the native backend:
+//! tests/data/README.md). With the native backend:
 //! (a) free-running `coupling::run` for 3 steps: the ordered cell lists of steps 0..=3 equal the
 //!     recorded ones exactly, and the vertex displacements of rows 0 and 1 (taken by a StepSink
 //!     from `Backend::vertex_u()`) are within 1e-10 of vertex_u.csv. Only the first steps are

@@ -1,6 +1,6 @@
 //! Checks the move proposals (MODEL.md §6 step 1), the random stream across steps, and the
 //! derivation of recorded acceptance decisions used by replay (`abm::recorded_reverts`) against
-//! the published seed-30 run in `/work/shared/reference/abm_elastic_nh_plane_stress_seed30/`.
+//! the published seed-30 run in `tests/data/abm_elastic_nh_plane_stress_seed30/`.
 //!
 //! Expected values: `trajectory.jsonl` (ordered cell lists after seeding and after each of the 20
 //! steps, written by the paper authors' code). For each step k the proposals are run from the

@@ -1,11 +1,11 @@
 //! Load-free stretching against the published code (MODEL.md §6 last paragraph, §8).
 //!
-//! For every `/work/shared/reference/stretch_*/` folder: load its `scene.toml` (100 load steps of
+//! For every `tests/data/stretch_*/` folder: load its `scene.toml` (100 load steps of
 //! τ = 0.01, strain_max 1, one implicit Euler step per load step, Newton atol 1e-6 / rtol 1e-9 /
 //! at most 10 iterations), run `coupling::run` with the native backend into a `VecSink`, and
 //! compare each row with the published `stress_strain.csv` (columns step,t,strain,energy,stress),
 //! which the paper authors' own legacy-FEniCS implementation wrote (see
-//! /work/shared/reference/README.md; nothing in it came from this project):
+//! tests/data/README.md; nothing in it came from this project):
 //! - t and strain equal to 1e-12;
 //! - energy and stress: |ours − ref| ≤ 1e-5 · max(|ref|, 1e-3) (relative 1e-5, and an absolute
 //!   floor of 1e-8 for the zero-strain rows whose value is 0 or tiny) at every step both reach.
@@ -23,7 +23,7 @@ use std::time::Instant;
 
 mod common;
 
-const REFERENCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/reference");
+const REFERENCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
 
 /// One row of stress_strain.csv.
 #[derive(Debug, Clone, Copy)]

@@ -1,5 +1,5 @@
 //! Runs `coupling::replay` over the published seed-30 recording
-//! (`/work/shared/reference/abm_elastic_nh_plane_stress_seed30/`: trajectory.jsonl, vertex_u.csv,
+//! (`tests/data/abm_elastic_nh_plane_stress_seed30/`: trajectory.jsonl, vertex_u.csv,
 //! scene n = 100, 500 cells, 20 steps) with the fake backend of `tests/common/fake.rs`. With the
 //! fake hydrogel the decisions themselves are meaningless; what is checked is that the machinery
 //! follows the real recording end to end: our seeding matches step 0, every step's recorded list

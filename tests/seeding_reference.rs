@@ -1,8 +1,8 @@
 //! Checks seeding (MODEL.md §7) against the published code: `Population::seed(100, 500, seed 30)`
 //! must reproduce the step-0 line of
-//! `/work/shared/reference/abm_elastic_nh_plane_stress_seed30/trajectory.jsonl` exactly (ordered
+//! `tests/data/abm_elastic_nh_plane_stress_seed30/trajectory.jsonl` exactly (ordered
 //! cell list with orientation codes), produced by the paper authors' implementation (see
-//! `/work/shared/reference/README.md`).
+//! `tests/data/README.md`).
 
 use abm_fenicsx::abm::{Population, PyRandom};
 

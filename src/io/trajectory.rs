@@ -1,7 +1,7 @@
 //! `trajectory.jsonl`: one JSON object per line, `{"step": k, "cells": [[i, j, o], ...]}` with
 //! lattice indices (x = i/n, y = j/n) and orientation code o in 1..=4 (MODEL.md §5), in the
 //! model's list order. The same format as the published-code recordings under
-//! `shared/reference/abm_*`. Each line is flushed as soon as it is written.
+//! `tests/data/abm_*`. Each line is flushed as soon as it is written.
 
 use super::IoError;
 use std::fs::File;
@@ -216,8 +216,8 @@ mod tests {
     #[test]
     fn reads_the_published_recording() {
         let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../shared/reference/abm_elastic_nh_plane_stress_seed30/trajectory.jsonl");
-        // shared/ sits beside the checkout (the project's contract); missing data fails.
+            .join("tests/data/abm_elastic_nh_plane_stress_seed30/trajectory.jsonl");
+        // The published recording is in the repository (tests/data/README.md); missing data fails.
         let t = read_trajectory(&p).unwrap();
         assert_eq!(t[0].0, 0);
         assert_eq!(t[0].1.len(), 500);

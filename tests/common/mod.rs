@@ -9,11 +9,11 @@ pub mod variants;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// The published seed-30 elastic run (`../shared/reference/README.md`, beside the checkout).
+/// The published seed-30 elastic run (`tests/data/README.md`).
 pub fn reference_dir() -> PathBuf {
     PathBuf::from(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../shared/reference/abm_elastic_nh_plane_stress_seed30"
+        "/tests/data/abm_elastic_nh_plane_stress_seed30"
     ))
 }
 
