@@ -14,29 +14,7 @@
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Law {
-    #[serde(rename = "neo-hooke")]
-    NeoHooke,
-    #[serde(rename = "gent")]
-    Gent,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Kinematics {
-    #[serde(rename = "plane-stress")]
-    PlaneStress,
-    #[serde(rename = "plane-strain")]
-    PlaneStrain,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Dynamics {
-    #[serde(rename = "allen-cahn")]
-    AllenCahn,
-    #[serde(rename = "cahn-hilliard")]
-    CahnHilliard,
-}
+pub use crate::model::{Dynamics, Kinematics, Law};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BackendKind {

@@ -1,5 +1,6 @@
 //! abm-fenicsx: cell populations on a thin hydrogel sheet (see `../shared/spec/MODEL.md`).
 //!
+//! - [`model`]: the plain vocabulary every layer shares (laws, kinematics, loads, step reports).
 //! - [`config`]: the scene file (INTERFACE.md).
 //! - [`abm`]: lattice, cells, proposal/acceptance rules, CPython-compatible random stream (§5–7).
 //! - [`fem`]: the native finite-element discretization (§1–4, §8).
@@ -13,3 +14,4 @@ pub mod coupling;
 pub mod crosscheck;
 pub mod fem;
 pub mod io;
+pub mod model;

@@ -41,7 +41,7 @@
 
 use abm_fenicsx::backend::fenicsx::Fenicsx;
 use abm_fenicsx::backend::native::Native;
-use abm_fenicsx::backend::{Backend, SolveError};
+use abm_fenicsx::backend::{Backend, FemError, SolveError};
 use abm_fenicsx::config::{Dynamics, Kinematics, Law, Scene, SolventCfg};
 use abm_fenicsx::coupling::{self, VecSink};
 use abm_fenicsx::crosscheck::{crosscheck, CrosscheckReport};
@@ -328,9 +328,11 @@ fn python_errors_are_typed(failures: &mut Vec<String>) {
     };
     let before = fx.save();
     match fx.step(1.5, 1e-3) {
-        Err(e @ (SolveError::GentLimit { .. } | SolveError::NotConverged { .. })) => {
+        Err(
+            e @ SolveError::Fem(FemError::GentLimit { .. } | FemError::NotConverged { .. }),
+        ) => {
             println!("typed error: {e:?}");
-            if let SolveError::GentLimit { trc, jm, x, y } = e {
+            if let SolveError::Fem(FemError::GentLimit { trc, jm, x, y }) = e {
                 let ok =
                     trc >= jm && jm == 2.0 && (0.0..=1.0).contains(&x) && (0.0..=1.0).contains(&y);
                 if !ok {
@@ -343,12 +345,16 @@ fn python_errors_are_typed(failures: &mut Vec<String>) {
     if fx.save() != before {
         failures.push("a failed step changed the state".into());
     }
-    // Any other Python exception: SolveError::Backend with type, message and traceback.
+    // Any other Python exception: SolveError::Python with type, message and traceback.
     match fx.restore(&[1.0, 2.0]) {
-        Err(SolveError::Backend(m)) => {
-            println!("untyped error: {}", m.lines().next().unwrap_or(""));
-            if !(m.starts_with("ValueError: ") && m.contains("Traceback")) {
-                failures.push(format!("untyped error text: {m}"));
+        Err(SolveError::Python {
+            kind,
+            message,
+            traceback,
+        }) => {
+            println!("untyped error: {kind}: {message}");
+            if !(kind == "ValueError" && traceback.contains("Traceback")) {
+                failures.push(format!("untyped error: {kind}: {message}\n{traceback}"));
             }
         }
         other => failures.push(format!("restore of a wrong length gave {other:?}")),

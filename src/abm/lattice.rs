@@ -15,7 +15,7 @@
 //!   |u_x(x̂−d) − u_x(x̂+d)| horizontal, |u_y(x̂−d) − u_y(x̂+d)| vertical, the Euclidean norm of
 //!   u(x̂−d) − u(x̂+d) for both diagonals.
 
-use crate::backend::VertexLoad;
+use crate::model::VertexLoad;
 use serde::{Deserialize, Serialize};
 
 /// A lattice position (i, j), x = i/n, y = j/n.

@@ -26,7 +26,7 @@
 //! return it from the next `step`/`restore`; `vertex_u`/`vertex_fields` return NaN-filled
 //! arrays of the right length on a Python error, `energy`/`stress` return NaN (like native).
 
-use super::{Backend, SolveError, StepReport, VertexFields, VertexLoad};
+use super::{Backend, FemError, SolveError, StepReport, VertexFields, VertexLoad};
 use crate::config::{Dynamics, Kinematics, Law, Scene};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -113,23 +113,29 @@ pub fn locate_fem_py() -> Option<PathBuf> {
     None
 }
 
-/// `{type}: {message}\n{traceback}` of a Python exception.
-fn describe(py: Python<'_>, err: &PyErr) -> String {
-    let ty = err
+/// A Python exception as [`SolveError::Python`]: its type, message and traceback.
+fn describe(py: Python<'_>, err: &PyErr) -> SolveError {
+    let kind = err
         .get_type(py)
         .name()
         .map(|s| s.to_string())
         .unwrap_or_else(|_| "Exception".into());
-    let msg = err
+    let message = err
         .value(py)
         .str()
         .map(|s| s.to_string())
         .unwrap_or_default();
-    let tb = err
+    let traceback = err
         .traceback(py)
         .and_then(|t| t.format().ok())
-        .unwrap_or_default();
-    format!("{ty}: {msg}\n{tb}").trim_end().to_string()
+        .unwrap_or_default()
+        .trim_end()
+        .to_string();
+    SolveError::Python {
+        kind,
+        message,
+        traceback,
+    }
 }
 
 fn attr_f64(v: &Bound<'_, PyAny>, name: &str) -> Option<f64> {
@@ -159,13 +165,17 @@ impl Fenicsx {
         let t0 = std::time::Instant::now();
         let dir = locate_fem_py();
         let mut me = Python::attach(|py| -> Result<Fenicsx, SolveError> {
-            let backend = |e: PyErr| SolveError::Backend(describe(py, &e));
+            let backend = |e: PyErr| describe(py, &e);
             if let Some(d) = &dir {
                 let sys = py.import("sys").map_err(backend)?;
                 let path = sys.getattr("path").map_err(backend)?;
                 let path = path
                     .cast_into::<PyList>()
-                    .map_err(|e| SolveError::Backend(format!("sys.path is not a list: {e}")))?;
+                    .map_err(|e| SolveError::Python {
+                        kind: "TypeError".into(),
+                        message: format!("sys.path is not a list: {e}"),
+                        traceback: String::new(),
+                    })?;
                 let s = d.to_string_lossy().to_string();
                 let present = path
                     .iter()
@@ -181,9 +191,9 @@ impl Fenicsx {
                         .and_then(|v| v.extract::<String>())
                         .unwrap_or_default();
                     if !v.starts_with("0.5.") {
-                        return Err(SolveError::Backend(format!(
-                            "{DOLFINX_MISSING} (found dolfinx {v})"
-                        )));
+                        return Err(SolveError::DolfinxMissing {
+                            detail: format!("found dolfinx {v}"),
+                        });
                     }
                 }
                 Err(e) => {
@@ -193,9 +203,9 @@ impl Fenicsx {
                         .map(|s| s.to_string())
                         .unwrap_or_default();
                     let msg = e.value(py).str().map(|s| s.to_string()).unwrap_or_default();
-                    return Err(SolveError::Backend(format!(
-                        "{DOLFINX_MISSING} (import dolfinx: {ty}: {msg})"
-                    )));
+                    return Err(SolveError::DolfinxMissing {
+                        detail: format!("import dolfinx: {ty}: {msg}"),
+                    });
                 }
             }
             let np = py.import("numpy").map_err(backend)?;
@@ -284,47 +294,47 @@ impl Fenicsx {
         let v = err.value(py).as_any().clone();
         let f = |name: &str| attr_f64(&v, name).unwrap_or(f64::NAN);
         if is("NewtonDivergence") {
-            SolveError::NotConverged {
+            SolveError::Fem(FemError::NotConverged {
                 iterations: attr_usize(&v, "iterations").unwrap_or(0),
                 residual: f("residual"),
                 initial: f("initial"),
-            }
+            })
         } else if is("GentLimit") {
-            SolveError::GentLimit {
+            SolveError::Fem(FemError::GentLimit {
                 trc: f("trc"),
                 jm: f("jm"),
                 x: f("x"),
                 y: f("y"),
-            }
+            })
         } else if is("NonPositiveJacobian") {
-            SolveError::NonPositiveDetF {
+            SolveError::Fem(FemError::NonPositiveDetF {
                 det: f("det"),
                 x: f("x"),
                 y: f("y"),
-            }
+            })
         } else if is("PhiOutOfRange") {
-            SolveError::PhiOutOfRange {
+            SolveError::Fem(FemError::PhiOutOfRange {
                 phi: f("phi"),
                 x: f("x"),
                 y: f("y"),
-            }
+            })
         } else if is("NonFinite") {
             let what = v
                 .getattr("what")
                 .and_then(|w| w.extract::<String>())
                 .unwrap_or_default();
-            SolveError::NonFinite {
+            SolveError::Fem(FemError::NonFinite {
                 what: static_what(&what),
-            }
+            })
         } else if is("LinearSolverError") {
             let msg = err
                 .value(py)
                 .str()
                 .map(|s| s.to_string())
                 .unwrap_or_default();
-            SolveError::Linear(msg)
+            SolveError::Petsc(msg)
         } else {
-            SolveError::Backend(describe(py, &err))
+            describe(py, &err)
         }
     }
 
@@ -519,10 +529,11 @@ impl Backend for Fenicsx {
                 .call_method1("step", (top, dt))
                 .map_err(|e| self.map_err(py, e))?;
             let (its, r0, rf): (usize, f64, f64) = r.extract().map_err(|e: PyErr| {
-                SolveError::Backend(format!(
-                    "Hydrogel.step returned an unexpected value: {}",
-                    describe(py, &e)
-                ))
+                let mut d = describe(py, &e);
+                if let SolveError::Python { message, .. } = &mut d {
+                    *message = format!("Hydrogel.step returned an unexpected value: {message}");
+                }
+                d
             })?;
             Ok(StepReport {
                 newton_iterations: its,

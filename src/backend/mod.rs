@@ -9,41 +9,33 @@
 pub mod fenicsx;
 pub mod native;
 
+pub use crate::fem::error::FemError;
+pub use crate::model::{StepReport, VertexLoad};
 use thiserror::Error;
 
-/// Why a solve failed. Each one is a result for the caller to report, never a panic.
+/// Why a backend call failed. Each one is a result for the caller to report, never a panic.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SolveError {
-    #[error("Newton did not converge in {iterations} iterations (|R| = {residual:.3e}, |R0| = {initial:.3e})")]
-    NotConverged {
-        iterations: usize,
-        residual: f64,
-        initial: f64,
-    },
-    #[error(
-        "Gent network beyond its limit: tr(C - I) = {trc:.6} >= J_m = {jm} at x = ({x:.4}, {y:.4})"
-    )]
-    GentLimit { trc: f64, jm: f64, x: f64, y: f64 },
-    #[error("det F = {det:.3e} <= 0 at x = ({x:.4}, {y:.4})")]
-    NonPositiveDetF { det: f64, x: f64, y: f64 },
-    #[error("solvent fraction phi = {phi:.6} outside (0,1) at x = ({x:.4}, {y:.4})")]
-    PhiOutOfRange { phi: f64, x: f64, y: f64 },
-    #[error("non-finite value (NaN or inf) in the {what}")]
-    NonFinite { what: &'static str },
+    /// The discretized model's solve failed (Newton, the density's domain, non-finite values,
+    /// the linear solver): from the native solver, or a `fem_py` exception of the same kind.
+    #[error(transparent)]
+    Fem(#[from] FemError),
+    /// A state vector that does not fit this backend's mesh and fields.
+    #[error("a state of length {got} does not fit this backend ({expected} dofs)")]
+    StateLength { got: usize, expected: usize },
+    /// The dolfinx linear solver (PETSc) failed.
     #[error("linear solver failed: {0}")]
-    Linear(String),
-    #[error("{0}")]
-    Backend(String),
-}
-
-/// What one implicit Euler step cost.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct StepReport {
-    /// Newton iterations (0 when the initial guess already met the stopping rule).
-    pub newton_iterations: usize,
-    /// |R| at the initial guess and at the end.
-    pub initial_residual: f64,
-    pub final_residual: f64,
+    Petsc(String),
+    /// Any other Python exception: its type, message and traceback.
+    #[error("{kind}: {message}{}", if traceback.is_empty() { String::new() } else { format!("\n{traceback}") })]
+    Python {
+        kind: String,
+        message: String,
+        traceback: String,
+    },
+    /// dolfinx 0.5 cannot be imported.
+    #[error("the fenicsx backend needs dolfinx 0.5.2: apt-get install python3-dolfinx (Debian 12) ({detail})")]
+    DolfinxMissing { detail: String },
 }
 
 /// Vertex values of the fields, for outputs and pictures (`None` where the scene has no such field).
@@ -55,14 +47,6 @@ pub struct VertexFields {
     pub p: Option<Vec<f64>>,
     /// tr(C̄ − I₃) at the vertices (cell averages of the adjacent quadrature values are fine).
     pub trc: Vec<f64>,
-}
-
-/// A nodal point load on the vertex (i, j).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct VertexLoad {
-    pub i: usize,
-    pub j: usize,
-    pub f: [f64; 2],
 }
 
 pub trait Backend {

@@ -3,9 +3,20 @@
 use super::{Backend, SolveError, StepReport, VertexFields, VertexLoad};
 use crate::config::Scene;
 use crate::fem::assembly::Assembler;
-use crate::fem::material::Material;
+use crate::fem::material::{Material, Solvent};
 use crate::fem::mesh::Mesh;
 use crate::fem::newton::{Newton, NewtonParams};
+
+/// The material of a scene (MODEL.md §3–4).
+pub fn material_of(scene: &Scene) -> Material {
+    let m = &scene.material;
+    let solvent = scene.solvent.as_ref().map(|v| {
+        Solvent::new(
+            v.dynamics, v.c0, v.alpha, v.c_bar, v.gamma, v.n_mono, v.mobility,
+        )
+    });
+    Material::new(m.law, m.kinematics, m.mu, m.jm, solvent)
+}
 
 pub struct Native {
     pub newton: Newton,
@@ -17,7 +28,7 @@ pub struct Native {
 impl Native {
     /// Mesh, pattern and dofs for the scene (the symbolic factorization follows at the first solve).
     pub fn new(scene: &Scene) -> Native {
-        let asm = Assembler::new(Mesh::unit_square(scene.mesh.n), Material::from_scene(scene));
+        let asm = Assembler::new(Mesh::unit_square(scene.mesh.n), material_of(scene));
         let x = asm.reference_state();
         let loads = vec![0.0; asm.dofs.ndof];
         Native {
@@ -70,11 +81,10 @@ impl Backend for Native {
     }
     fn restore(&mut self, state: &[f64]) -> Result<(), SolveError> {
         if state.len() != self.x.len() {
-            return Err(SolveError::Backend(format!(
-                "state of length {} does not fit this mesh ({} dofs)",
-                state.len(),
-                self.x.len()
-            )));
+            return Err(SolveError::StateLength {
+                got: state.len(),
+                expected: self.x.len(),
+            });
         }
         self.x.copy_from_slice(state);
         Ok(())
@@ -96,7 +106,8 @@ impl Backend for Native {
         let params = self.params;
         let result = self
             .newton
-            .solve(&mut self.x, &old, dt, &self.loads, top, &params);
+            .solve(&mut self.x, &old, dt, &self.loads, top, &params)
+            .map_err(SolveError::from);
         if result.is_err() {
             self.x = old;
         }

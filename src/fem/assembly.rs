@@ -634,7 +634,8 @@ impl Assembler {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Scene;
+    use crate::fem::material::test_material;
+    use crate::model::{Dynamics, Kinematics, Law};
 
     /// u = (−2x, 0) folds the sheet over (F₁₁ = −1, det F = −1): the state check names it, with
     /// a location inside the sheet; the undeformed state passes.
@@ -642,7 +643,7 @@ mod tests {
     fn inverted_states_are_rejected() {
         let a = Assembler::new(
             Mesh::unit_square(3),
-            Material::from_scene(&Scene::default()),
+            test_material(Law::NeoHooke, Kinematics::PlaneStress, None),
         );
         let mut x = a.reference_state();
         assert!(a.check_state(&x).is_ok());
@@ -666,11 +667,13 @@ mod tests {
     /// sums differs), for the largest element (hydrogel, plane strain) at n = 8.
     #[test]
     fn threaded_assembly_matches_serial() {
-        let mut scene = Scene::default();
-        scene.material.kinematics = crate::config::Kinematics::PlaneStrain;
-        scene.solvent = Some(crate::config::SolventCfg::default());
         let n = 8;
-        let a = Assembler::new(Mesh::unit_square(n), Material::from_scene(&scene));
+        let mat = test_material(
+            Law::NeoHooke,
+            Kinematics::PlaneStrain,
+            Some(Dynamics::AllenCahn),
+        );
+        let a = Assembler::new(Mesh::unit_square(n), mat);
         let (row, m) = (2 * n, n / 2);
         let dofs_of = |r: std::ops::Range<usize>| {
             let mut set = std::collections::BTreeSet::new();
@@ -716,11 +719,9 @@ mod tests {
     #[test]
     fn old_state_enters_the_residual_linearly() {
         for solvent in [true, false] {
-            let mut scene = Scene::default();
-            if solvent {
-                scene.solvent = Some(crate::config::SolventCfg::default());
-            }
-            let a = Assembler::new(Mesh::unit_square(5), Material::from_scene(&scene));
+            let dynamics = solvent.then_some(Dynamics::AllenCahn);
+            let mat = test_material(Law::NeoHooke, Kinematics::PlaneStress, dynamics);
+            let a = Assembler::new(Mesh::unit_square(5), mat);
             let wig = |k: usize, s: f64| 1e-2 * ((k as f64) * s).sin();
             let base = a.reference_state();
             let x: Vec<f64> = base

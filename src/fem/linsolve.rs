@@ -26,7 +26,8 @@
 //! budget, so that every run makes the same choices) is abandoned for a new one.
 
 use super::assembly::Assembler;
-use crate::backend::SolveError;
+use super::error::{FemError, LinearError};
+pub use super::error::Factorization;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::linalg::cholesky::llt::factor::LltRegularization;
@@ -80,13 +81,6 @@ fn predicted_sweeps(rho: f64) -> usize {
     (EXACT.ln() / rho.ln()).ceil() as usize
 }
 
-/// Which factorization the system's structure allows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Factorization {
-    Cholesky,
-    Ldlt,
-    Lu,
-}
 
 /// Accumulated wall time per phase and counts (for benchmarks and `StepReport`s).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -149,8 +143,24 @@ pub struct LinearSolver {
     scratch: Option<MemBuffer>,
 }
 
-fn lin(e: String) -> SolveError {
-    SolveError::Linear(e)
+fn numeric(kind: Factorization, e: impl std::fmt::Debug) -> FemError {
+    LinearError::Numeric {
+        kind,
+        detail: format!("{e:?}"),
+    }
+    .into()
+}
+
+fn symbolic_err(kind: Factorization, e: impl std::fmt::Debug) -> FemError {
+    LinearError::Symbolic {
+        kind,
+        detail: format!("{e:?}"),
+    }
+    .into()
+}
+
+fn missing(kind: Factorization) -> FemError {
+    LinearError::Missing { kind }.into()
 }
 
 impl LinearSolver {
@@ -243,7 +253,7 @@ impl LinearSolver {
         hint: Option<FactorRef>,
         at: Reuse,
         timings: &mut Timings,
-    ) -> Result<(Vec<f64>, Option<FactorRef>), SolveError> {
+    ) -> Result<(Vec<f64>, Option<FactorRef>), FemError> {
         let mut rhs: Vec<f64> = res.iter().map(|r| -r).collect();
         for (&(_, r, d), &v) in self.dirichlet_entries.iter().zip(jac.dcol) {
             let dd = rhs[d];
@@ -271,11 +281,11 @@ impl LinearSolver {
             }
         }
         if jac.vals.iter().any(|v| !v.is_finite()) {
-            return Err(SolveError::NonFinite { what: "Jacobian" });
+            return Err(FemError::NonFinite { what: "Jacobian" });
         }
         let x = self.fresh(asm, jac.vals, rhs, hint, timings)?;
         if x.0.iter().any(|v| !v.is_finite()) {
-            return Err(SolveError::NonFinite {
+            return Err(FemError::NonFinite {
                 what: "Newton update",
             });
         }
@@ -297,7 +307,7 @@ impl LinearSolver {
         mut rhs: Vec<f64>,
         keep: Option<FactorRef>,
         timings: &mut Timings,
-    ) -> Result<(Vec<f64>, Option<FactorRef>), SolveError> {
+    ) -> Result<(Vec<f64>, Option<FactorRef>), FemError> {
         let keep = keep.map(|k| k.0);
         let slot = (0..KEPT)
             .filter(|&s| Some(s) != keep || KEPT == 1)
@@ -346,15 +356,16 @@ impl LinearSolver {
         }
         let t = Instant::now();
         if self.sym_lu.is_none() {
-            let s = SymbolicLu::try_new(Self::pattern(asm)).map_err(|e| lin(format!("{e:?}")))?;
+            let s = SymbolicLu::try_new(Self::pattern(asm))
+                .map_err(|e| symbolic_err(Factorization::Lu, e))?;
             self.sym_lu = Some(s);
         }
         let sym = self
             .sym_lu
             .clone()
-            .ok_or_else(|| lin("no symbolic factorization".into()))?;
+            .ok_or_else(|| missing(Factorization::Lu))?;
         let mat = SparseColMatRef::new(Self::pattern(asm), vals);
-        let lu = Lu::try_new_with_symbolic(sym, mat).map_err(|e| lin(format!("LU: {e:?}")))?;
+        let lu = Lu::try_new_with_symbolic(sym, mat).map_err(|e| numeric(Factorization::Lu, e))?;
         timings.factorization += t.elapsed();
         timings.factorizations += 1;
         let t2 = Instant::now();
@@ -364,7 +375,7 @@ impl LinearSolver {
     }
 
     /// The symbolic Cholesky structure (nested-dissection order), once per mesh.
-    fn symbolic(&mut self, asm: &Assembler) -> Result<&SymbolicCholesky<usize>, SolveError> {
+    fn symbolic(&mut self, asm: &Assembler) -> Result<&SymbolicCholesky<usize>, FemError> {
         if self.sym.is_none() {
             let n = asm.dofs.ndof;
             let perm = faer::perm::PermRef::new_checked(&self.order.0, &self.order.1, n);
@@ -374,12 +385,12 @@ impl LinearSolver {
                 SymmetricOrdering::Custom(perm),
                 Default::default(),
             )
-            .map_err(|e| lin(format!("{e:?}")))?;
+            .map_err(|e| symbolic_err(self.kind, e))?;
             self.sym = Some(s);
         }
         self.sym
             .as_ref()
-            .ok_or_else(|| lin("no symbolic factorization".into()))
+            .ok_or_else(|| missing(self.kind))
     }
 
     /// Numeric LLᵀ of J, or LDLᵀ of the row-scaled J, into `slot`.
@@ -390,7 +401,7 @@ impl LinearSolver {
         vals: &[f64],
         kind: Factorization,
         timings: &mut Timings,
-    ) -> Result<(), SolveError> {
+    ) -> Result<(), FemError> {
         let t = Instant::now();
         let n = asm.dofs.ndof;
         self.symbolic(asm)?;
@@ -399,17 +410,21 @@ impl LinearSolver {
         let sym = self
             .sym
             .as_ref()
-            .ok_or_else(|| lin("no symbolic factorization".into()))?;
+            .ok_or_else(|| missing(self.kind))?;
         values.resize(sym.len_val(), 0.0);
         let par = FACTOR_PARALLELISM;
         if self.scratch.is_none() {
             let req = sym
                 .factorize_numeric_llt_scratch::<f64>(par, Default::default())
                 .or(sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()));
-            self.scratch = Some(MemBuffer::try_new(req).map_err(|e| lin(format!("{e:?}")))?);
+            self.scratch = Some(MemBuffer::try_new(req).map_err(|e| {
+                FemError::from(LinearError::Memory {
+                    detail: format!("{e:?}"),
+                })
+            })?);
         }
         let Some(mem) = self.scratch.as_mut() else {
-            return Err(lin("no factorization scratch".into()));
+            return Err(missing(kind));
         };
         let result = if kind == Factorization::Cholesky {
             let mat = SparseColMatRef::new(Self::pattern(asm), vals);
@@ -423,7 +438,7 @@ impl LinearSolver {
                 Default::default(),
             )
             .map(|_| ())
-            .map_err(|e| lin(format!("LLT: {e:?}")))
+            .map_err(|e| numeric(Factorization::Cholesky, e))
         } else {
             // Row scaling (−τ on η rows) makes J symmetric.
             let mut a = vals.to_vec();
@@ -449,12 +464,12 @@ impl LinearSolver {
                 Default::default(),
             )
             .map(|_| ())
-            .map_err(|e| lin(format!("LDLT: {e:?}")))
+            .map_err(|e| numeric(Factorization::Ldlt, e))
             .and_then(|()| {
                 if values.iter().all(|v| v.is_finite()) {
                     Ok(())
                 } else {
-                    Err(lin("LDLT: non-finite factor".into()))
+                    Err(numeric(Factorization::Ldlt, "non-finite factor"))
                 }
             })
         };
@@ -473,14 +488,18 @@ impl LinearSolver {
 
     /// d ← P⁻¹ d with the factorization in `slot` (for LDLᵀ, of the row-scaled J: d is scaled
     /// first).
-    fn apply(&self, slot: usize, d: &mut [f64]) -> Result<(), SolveError> {
+    fn apply(&self, slot: usize, d: &mut [f64]) -> Result<(), FemError> {
         let par = FACTOR_PARALLELISM;
         let sym = self
             .sym
             .as_ref()
-            .ok_or_else(|| lin("no symbolic factorization".into()))?;
-        let mut smem = MemBuffer::try_new(sym.solve_in_place_scratch::<f64>(1, par))
-            .map_err(|e| lin(format!("{e:?}")))?;
+            .ok_or_else(|| missing(self.kind))?;
+        let mut smem =
+            MemBuffer::try_new(sym.solve_in_place_scratch::<f64>(1, par)).map_err(|e| {
+                FemError::from(LinearError::Memory {
+                    detail: format!("{e:?}"),
+                })
+            })?;
         let s = &self.slots[slot];
         match s.kind {
             Some(Factorization::Cholesky) => LltRef::new(sym, &s.values).solve_in_place_with_conj(
@@ -500,7 +519,7 @@ impl LinearSolver {
                     MemStack::new(&mut smem),
                 )
             }
-            _ => return Err(lin(format!("no factorization kept in slot {slot}"))),
+            _ => return Err(missing(self.kind)),
         }
         Ok(())
     }
@@ -518,7 +537,7 @@ impl LinearSolver {
         vals: &[f64],
         b: &[f64],
         budget: Option<usize>,
-    ) -> Result<Option<Vec<f64>>, SolveError> {
+    ) -> Result<Option<Vec<f64>>, FemError> {
         let n = asm.dofs.ndof;
         let scaled_norm = |v: &[f64]| {
             v.iter()
@@ -567,16 +586,16 @@ impl LinearSolver {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Scene;
     use crate::fem::assembly::EvalInput;
-    use crate::fem::material::Material;
+    use crate::fem::material::test_material;
+    use crate::model::{Kinematics, Law};
     use crate::fem::mesh::Mesh;
 
     /// The elastic plane-stress tangent at the reference state, Dirichlet-eliminated.
     fn tangent(n: usize) -> (Assembler, Vec<f64>, Vec<f64>) {
         let asm = Assembler::new(
             Mesh::unit_square(n),
-            Material::from_scene(&Scene::default()),
+            test_material(Law::NeoHooke, Kinematics::PlaneStress, None),
         );
         let x = asm.reference_state();
         let mut r = vec![0.0; asm.dofs.ndof];

@@ -14,7 +14,7 @@
 //! - plane strain: + p (det F − J̄).
 
 use super::dual::Dual2;
-use crate::config::{Kinematics, Law, Scene};
+use crate::model::{Dynamics, Kinematics, Law};
 
 /// Material and solvent parameters of one scene.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,6 +39,45 @@ pub struct Solvent {
     pub reaction: f64,
 }
 
+impl Solvent {
+    /// The Flory–Huggins solvent of MODEL.md §3–4 with its dynamics: Allen–Cahn has the
+    /// reaction coefficient n = m, Cahn–Hilliard n = 0.
+    pub fn new(
+        dynamics: Dynamics,
+        c0: f64,
+        alpha: f64,
+        c_bar: f64,
+        gamma: f64,
+        n_mono: f64,
+        mobility: f64,
+    ) -> Solvent {
+        Solvent {
+            c0,
+            alpha,
+            c_bar,
+            gamma,
+            n_mono,
+            mobility,
+            reaction: match dynamics {
+                Dynamics::AllenCahn => mobility,
+                Dynamics::CahnHilliard => 0.0,
+            },
+        }
+    }
+}
+
+/// Materials for the unit tests of `fem`: μ = 1, J_m = 2 and the solvent of the paper's
+/// hydrogel runs (C₀ = 1, α = 4, c̄ = 0.2, γ = 5e-4, N = 1, m = 1e5).
+#[cfg(test)]
+pub(crate) fn test_material(
+    law: Law,
+    kinematics: Kinematics,
+    dynamics: Option<Dynamics>,
+) -> Material {
+    let solvent = dynamics.map(|d| Solvent::new(d, 1.0, 4.0, 0.2, 5e-4, 1.0, 1e5));
+    Material::new(law, kinematics, 1.0, 2.0, solvent)
+}
+
 /// Why a density is undefined at a point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PointError {
@@ -58,24 +97,20 @@ pub struct PointState<const N: usize> {
 }
 
 impl Material {
-    pub fn from_scene(s: &Scene) -> Material {
+    /// The material of MODEL.md §3 (`jm` is used by the Gent law only).
+    pub fn new(
+        law: Law,
+        kinematics: Kinematics,
+        mu: f64,
+        jm: f64,
+        solvent: Option<Solvent>,
+    ) -> Material {
         Material {
-            law: s.material.law,
-            mu: s.material.mu,
-            jm: s.material.jm,
-            plane_strain: s.material.kinematics == Kinematics::PlaneStrain,
-            solvent: s.solvent.as_ref().map(|v| Solvent {
-                c0: v.c0,
-                alpha: v.alpha,
-                c_bar: v.c_bar,
-                gamma: v.gamma,
-                n_mono: v.n_mono,
-                mobility: v.mobility,
-                reaction: match v.dynamics {
-                    crate::config::Dynamics::AllenCahn => v.mobility,
-                    crate::config::Dynamics::CahnHilliard => 0.0,
-                },
-            }),
+            law,
+            mu,
+            jm,
+            plane_strain: kinematics == Kinematics::PlaneStrain,
+            solvent,
         }
     }
 
@@ -291,7 +326,6 @@ impl Material {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::{Dynamics, SolventCfg};
 
     fn materials() -> Vec<Material> {
         let mut out = Vec::new();
@@ -302,14 +336,7 @@ mod tests {
                     Some(Dynamics::AllenCahn),
                     Some(Dynamics::CahnHilliard),
                 ] {
-                    let mut s = Scene::default();
-                    s.material.law = law;
-                    s.material.kinematics = kin;
-                    s.solvent = dynamics.map(|d| SolventCfg {
-                        dynamics: d,
-                        ..SolventCfg::default()
-                    });
-                    out.push(Material::from_scene(&s));
+                    out.push(test_material(law, kin, dynamics));
                 }
             }
         }

@@ -10,6 +10,7 @@ pub mod assembly;
 pub mod dofs;
 pub mod dual;
 pub mod element;
+pub mod error;
 pub mod linsolve;
 pub mod material;
 pub mod mesh;

@@ -20,7 +20,8 @@ use super::assembly::{Assembler, EvalInput, Located};
 use super::linsolve::{Eliminated, FactorRef, LinearSolver, Reuse};
 pub use super::linsolve::{Factorization, Timings, FACTOR_PARALLELISM};
 use super::material::PointError;
-use crate::backend::{SolveError, StepReport};
+use super::error::FemError;
+use crate::model::StepReport;
 use std::time::Instant;
 
 /// Stopping rule and iteration cap.
@@ -92,12 +93,12 @@ pub struct Newton {
 }
 
 /// The solver error for a density undefined at a point (`jm`: the Gent limit, for the message).
-pub fn locate(l: Located, jm: f64) -> SolveError {
+pub fn locate(l: Located, jm: f64) -> FemError {
     let [x, y] = l.x;
     match l.err {
-        PointError::DetF(det) => SolveError::NonPositiveDetF { det, x, y },
-        PointError::Gent(trc) => SolveError::GentLimit { trc, jm, x, y },
-        PointError::Phi(phi) => SolveError::PhiOutOfRange { phi, x, y },
+        PointError::DetF(det) => FemError::NonPositiveDetF { det, x, y },
+        PointError::Gent(trc) => FemError::GentLimit { trc, jm, x, y },
+        PointError::Phi(phi) => FemError::PhiOutOfRange { phi, x, y },
     }
 }
 
@@ -140,7 +141,7 @@ impl Newton {
         x_old: &[f64],
         dt: f64,
         with_j: bool,
-    ) -> Result<(), SolveError> {
+    ) -> Result<(), FemError> {
         let t = Instant::now();
         let keep_j = !with_j && self.work.holds_j(x, dt, self.solvent());
         let w = &mut self.work;
@@ -178,7 +179,7 @@ impl Newton {
         x: &[f64],
         loads: &[f64],
         top: f64,
-    ) -> Result<f64, SolveError> {
+    ) -> Result<f64, FemError> {
         let r = match src {
             Some(i) => &self.starts[i].r,
             None => &self.work.r,
@@ -191,7 +192,7 @@ impl Newton {
         }
         let n = norm(&self.res);
         if !n.is_finite() {
-            return Err(SolveError::NonFinite { what: "residual" });
+            return Err(FemError::NonFinite { what: "residual" });
         }
         Ok(n)
     }
@@ -208,7 +209,7 @@ impl Newton {
         loads: &[f64],
         top: f64,
         reps: usize,
-    ) -> Result<PhaseMedians, SolveError> {
+    ) -> Result<PhaseMedians, FemError> {
         self.lin.set_row_scale(&self.asm, dt);
         let median = |mut v: Vec<f64>| {
             v.sort_by(|a, b| a.total_cmp(b));
@@ -259,7 +260,7 @@ impl Newton {
         loads: &[f64],
         top: f64,
         p: &NewtonParams,
-    ) -> Result<StepReport, SolveError> {
+    ) -> Result<StepReport, FemError> {
         self.lin.set_row_scale(&self.asm, dt);
         let solvent = self.solvent();
         // R at the guess: held by a start entry, by the working buffers, or assembled now (with
@@ -334,7 +335,7 @@ impl Newton {
             }
             delta = self.solve_fresh()?;
         }
-        Err(SolveError::NotConverged {
+        Err(FemError::NotConverged {
             iterations: p.max_iterations,
             residual: r,
             initial: r0,
@@ -343,7 +344,7 @@ impl Newton {
 
     /// δ for the Jacobian and residual just assembled, with a new factorization (a later Newton
     /// iteration: no kept factorization fits, see [`Reuse::Never`]).
-    fn solve_fresh(&mut self) -> Result<Vec<f64>, SolveError> {
+    fn solve_fresh(&mut self) -> Result<Vec<f64>, FemError> {
         let (delta, _) = self.lin.solve(
             &self.asm,
             self.work.jacobian(),
@@ -362,7 +363,7 @@ impl Newton {
         iterations: usize,
         r0: f64,
         r: f64,
-    ) -> Result<StepReport, SolveError> {
+    ) -> Result<StepReport, FemError> {
         self.asm
             .check_state(x)
             .map_err(|l| locate(l, self.asm.mat.jm))?;

@@ -7,7 +7,7 @@
 
 use super::mesh::Mesh;
 use super::quadrature::triangle7;
-use crate::backend::VertexLoad;
+use crate::model::VertexLoad;
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::Llt;
 use faer::sparse::{SparseColMat, Triplet};
@@ -96,10 +96,23 @@ impl DipoleCounter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::abm::{point_loads, Cell, Orientation};
 
-    fn cell(i: usize, j: usize, code: u8) -> Cell {
-        Cell::new(i, j, Orientation::from_code(code).unwrap())
+    /// The two point loads of a dipole centred at vertex (i, j) along the lattice direction
+    /// (di, dj) ∈ {(1, 0), (0, 1)}, pulling its ends towards the centre (MODEL.md §5).
+    fn dipole(i: usize, j: usize, (di, dj): (usize, usize), t: f64) -> [VertexLoad; 2] {
+        let e = [di as f64, dj as f64];
+        [
+            VertexLoad {
+                i: i - di,
+                j: j - dj,
+                f: [t * e[0], t * e[1]],
+            },
+            VertexLoad {
+                i: i + di,
+                j: j + dj,
+                f: [-t * e[0], -t * e[1]],
+            },
+        ]
     }
 
     /// 1 for a lone interior cell, less than 2 for two cells sharing a vertex, 2 for two far
@@ -108,18 +121,26 @@ mod tests {
     #[test]
     fn dipole_count_normalisation() {
         let n = 40;
-        let c = DipoleCounter::new(n, 1e-3).unwrap();
-        let count = |cells: &[Cell]| c.count(&point_loads(cells, n, 1e-3));
-        let one = count(&[cell(20, 20, 2)]);
+        let t = 1e-3;
+        let c = DipoleCounter::new(n, t).unwrap();
+        let count = |cells: &[(usize, usize, (usize, usize))]| {
+            let loads: Vec<VertexLoad> = cells
+                .iter()
+                .flat_map(|&(i, j, d)| dipole(i, j, d, t))
+                .collect();
+            c.count(&loads)
+        };
+        let (h, v) = ((1, 0), (0, 1));
+        let one = count(&[(20, 20, h)]);
         assert!((one - 1.0).abs() < 1e-12, "{one}");
-        let off_centre = count(&[cell(13, 25, 2)]);
+        let off_centre = count(&[(13, 25, h)]);
         assert!((off_centre - 1.0).abs() < 1e-3, "{off_centre}");
-        let sharing = count(&[cell(20, 20, 2), cell(22, 20, 2)]);
+        let sharing = count(&[(20, 20, h), (22, 20, h)]);
         assert!(sharing < 2.0 - 1e-3 && sharing > 1.0, "{sharing}");
-        let apart = count(&[cell(10, 10, 2), cell(30, 30, 2)]);
+        let apart = count(&[(10, 10, h), (30, 30, h)]);
         assert!((apart - 2.0).abs() < 2e-3, "{apart}");
         // A vertical dipole has the same magnitude pattern rotated: counts 1 as well.
-        let vertical = count(&[cell(20, 20, 1)]);
+        let vertical = count(&[(20, 20, v)]);
         assert!((vertical - 1.0).abs() < 1e-3, "{vertical}");
     }
 }

@@ -5,7 +5,9 @@
 //! j = 0 and j = n are clamped exactly to (0, 0) and (0, top) like Dirichlet rows. It counts its
 //! calls and can be told to fail at a given `step` call.
 
-use abm_fenicsx::backend::{Backend, SolveError, StepReport, VertexFields, VertexLoad};
+use abm_fenicsx::backend::{
+    Backend, FemError, SolveError, StepReport, VertexFields, VertexLoad,
+};
 
 pub struct FakeBackend {
     pub n: usize,
@@ -80,7 +82,10 @@ impl Backend for FakeBackend {
     }
     fn restore(&mut self, state: &[f64]) -> Result<(), SolveError> {
         if state.len() != 2 * self.u.len() {
-            return Err(SolveError::Backend("state length".into()));
+            return Err(SolveError::StateLength {
+                got: state.len(),
+                expected: 2 * self.u.len(),
+            });
         }
         for (k, v) in self.u.iter_mut().enumerate() {
             *v = [state[2 * k], state[2 * k + 1]];
@@ -93,11 +98,11 @@ impl Backend for FakeBackend {
     fn step(&mut self, top: f64, _dt: f64) -> Result<StepReport, SolveError> {
         self.step_calls += 1;
         if self.fail_at_call == Some(self.step_calls) {
-            return Err(SolveError::NotConverged {
+            return Err(SolveError::Fem(FemError::NotConverged {
                 iterations: 3,
                 residual: 1.0,
                 initial: 2.0,
-            });
+            }));
         }
         self.tops.push(top);
         let t = self.target(top);

@@ -1,0 +1,74 @@
+//! Why a native solve failed: [`FemError`] for Newton and the model's domain (MODEL.md §3: det F
+//! > 0, the Gent limit I₁ < J_m, φ ∈ (0, 1)), [`LinearError`] for the sparse factorizations.
+//! Each is a value for the caller to report (the backend converts it at its boundary), never a
+//! panic.
+
+use thiserror::Error;
+
+/// The numeric factorizations the linear solver uses, in the order it falls back through them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Factorization {
+    Cholesky,
+    Ldlt,
+    Lu,
+}
+
+impl std::fmt::Display for Factorization {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Factorization::Cholesky => "Cholesky",
+            Factorization::Ldlt => "LDLT",
+            Factorization::Lu => "LU",
+        })
+    }
+}
+
+/// A failure of the sparse linear solver.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum LinearError {
+    /// The symbolic factorization (or the LU's symbolic analysis) failed.
+    #[error("symbolic {kind} factorization failed: {detail}")]
+    Symbolic {
+        kind: Factorization,
+        detail: String,
+    },
+    /// The numeric factorization failed (a non-positive pivot for Cholesky, a zero pivot, a
+    /// non-finite factor).
+    #[error("{kind} factorization failed: {detail}")]
+    Numeric {
+        kind: Factorization,
+        detail: String,
+    },
+    /// Iterative refinement with a fresh LDLᵀ did not reach the required residual.
+    #[error("the refinement of the LDLT solve did not converge")]
+    Refinement,
+    /// The factorization's scratch memory could not be allocated.
+    #[error("cannot allocate the factorization's scratch memory: {detail}")]
+    Memory { detail: String },
+    /// A kept factorization was asked for that is not there (an internal inconsistency).
+    #[error("no {kind} factorization is held")]
+    Missing { kind: Factorization },
+}
+
+/// Why a native implicit Euler step failed.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum FemError {
+    #[error("Newton did not converge in {iterations} iterations (|R| = {residual:.3e}, |R0| = {initial:.3e})")]
+    NotConverged {
+        iterations: usize,
+        residual: f64,
+        initial: f64,
+    },
+    #[error(
+        "Gent network beyond its limit: tr(C - I) = {trc:.6} >= J_m = {jm} at x = ({x:.4}, {y:.4})"
+    )]
+    GentLimit { trc: f64, jm: f64, x: f64, y: f64 },
+    #[error("det F = {det:.3e} <= 0 at x = ({x:.4}, {y:.4})")]
+    NonPositiveDetF { det: f64, x: f64, y: f64 },
+    #[error("solvent fraction phi = {phi:.6} outside (0,1) at x = ({x:.4}, {y:.4})")]
+    PhiOutOfRange { phi: f64, x: f64, y: f64 },
+    #[error("non-finite value (NaN or inf) in the {what}")]
+    NonFinite { what: &'static str },
+    #[error("linear solver failed: {0}")]
+    Linear(#[from] LinearError),
+}
