@@ -64,9 +64,10 @@ fn main() {
                 j: 50,
                 f: [-1e-3, 0.0],
             },
-        ]);
-        b.add_predictor(0.05);
-        let x = b.save();
+        ])
+        .unwrap();
+        b.add_predictor(0.05).unwrap();
+        let x = b.save().unwrap();
         let loads = b.loads().to_vec();
         let ndof = x.len();
         let m = b

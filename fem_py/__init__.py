@@ -1,8 +1,12 @@
-"""fem_py: the dolfinx 0.5.2 backend of abm-fenicsx (spec/MODEL.md §1–§4, §8).
+"""fem_py: the dolfinx 0.5.2 backend of abm-fenicsx (docs/spec/MODEL.md §1–§4, §8).
 
 ``forms``  -- UFL energy densities, residual, Jacobian, stress (MODEL.md §2–§4, §8);
-``solver`` -- :class:`Hydrogel`, one implicit Euler step with an exact Newton stopping rule and
-              the observables, with the API of the Rust ``Backend`` trait.
+``solver`` -- :class:`Hydrogel`, one implicit Euler step and the observables, with the API of
+              the Rust ``Backend`` trait; re-exports the errors;
+``newton`` -- Newton's method with the exact stopping rule of MODEL.md §4 and LU factor reuse;
+``checks`` -- validity of a state at the quadrature points (MODEL.md §3);
+``dofs``   -- vertex/field dof maps, nodal loads and Dirichlet dofs (MODEL.md §1, §2, §4, §5);
+``errors`` -- the failures of a step (mirroring ``FemError`` of src/fem/error.rs).
 
 Needs Debian 12's python3-dolfinx (0.5.2); import it with /usr/bin/python3.
 """

@@ -1,4 +1,4 @@
-"""UFL forms of the hydrogel model (spec/MODEL.md §2–§4, §8).
+"""UFL forms of the hydrogel model (docs/spec/MODEL.md §2–§4, §8).
 
 Everything here is pure UFL plus the choice of finite elements; the dolfinx objects (mesh,
 spaces, Functions, Constants, compiled forms) live in :mod:`fem_py.solver`, as in the dolfinx
@@ -205,10 +205,9 @@ def build_forms(q, q_old, variant: Variant, prm: Parameters, dt, mesh, ds_top):
                by the solver;
         ``J``: Jacobian 2-form, derivative of ``R``;
         ``stress``: σ_eng = ∫_{Γ_top} n·P n ds with P = ∂W/∂F (MODEL.md §8);
-        ``nonvar``: a functional L(q) with D_qL[δq] equal to the non-variational part of R when
-                    evaluated at q = q (used only by the tests, see :func:`frozen_functional`);
-        ``checks``: UFL vector (tr(C̄−I₃), det F, φ) for validity checks at quadrature points;
-        ``trc``: tr(C̄ − I₃) expression.
+        ``checks``: UFL vector (tr(C̄−I₃), det F, φ, J̄) for the validity checks at the
+                    quadrature points (:mod:`fem_py.checks`; φ = ½ without a solvent).
+    (The non-variational part of R is :func:`frozen_functional`'s business.)
     """
     dx = ufl.Measure("dx", domain=mesh, metadata=METADATA)
     V = q.function_space
@@ -244,8 +243,7 @@ def build_forms(q, q_old, variant: Variant, prm: Parameters, dt, mesh, ds_top):
     phi = phi_of(f["c"], k["Jbar"], prm) if variant.hydrogel else ufl.as_ufl(0.5)
     checks = ufl.as_vector([k["trc"], k["J"], phi, k["Jbar"]])
 
-    return {"E": E, "R": R, "J": Jform, "stress": stress, "checks": checks,
-            "trc": k["trc"], "W": W}
+    return {"E": E, "R": R, "J": Jform, "stress": stress, "checks": checks}
 
 
 def frozen_functional(q, q_frozen, q_old, variant: Variant, prm: Parameters, dt, mesh):

@@ -1,4 +1,4 @@
-//! abm-fenicsx: cell populations on a thin hydrogel sheet (see `../shared/spec/MODEL.md`).
+//! abm-fenicsx: cell populations on a thin hydrogel sheet (see `docs/spec/MODEL.md`).
 //!
 //! - [`model`]: the plain vocabulary every layer shares (laws, kinematics, loads, step reports).
 //! - [`config`]: the scene file (INTERFACE.md).
@@ -6,12 +6,18 @@
 //! - [`fem`]: the native finite-element discretization (§1–4, §8).
 //! - [`backend`]: the hydrogel trait and its two implementations (native, fenicsx).
 //! - [`coupling`]: the coupled loop of §6 and the load-free stretching runs.
-//! - [`io`]: output files (CSV, JSONL, VTU, PNG).
+//! - [`io`]: output files (CSV, JSONL, VTU, PNG, checkpoints).
+//! - [`app`]: what the commands do: the output sink, resume, replay, crosscheck.
+//!
+//! Layers only look down: `model` ← `fem` ← `backend`; `model` ← `abm`; `config` and `io` use
+//! `model`/`abm`; `coupling` joins `abm`, `backend` and `config`; `app` joins `coupling` and
+//! `io`; the binary (`main.rs`) parses the command line and calls `app`. `tests/layers.rs`
+//! checks the imports.
 pub mod abm;
+pub mod app;
 pub mod backend;
 pub mod config;
 pub mod coupling;
-pub mod crosscheck;
 pub mod fem;
 pub mod io;
 pub mod model;

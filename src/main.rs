@@ -1,18 +1,24 @@
-//! The `abm-fenicsx` command line (INTERFACE.md): `run`, `resume`, `crosscheck`, `replay`.
+//! The `abm-fenicsx` command line (INTERFACE.md): `run`, `resume`, `crosscheck`, `replay`. It
+//! parses the arguments, calls [`abm_fenicsx::app`] and the coupled loop, draws the progress
+//! bar and prints the one-line results; errors end in one line on stderr and a non-zero exit
+//! (130 after Ctrl-C, as shells expect).
 
-use abm_fenicsx::abm::PyRandom;
-use abm_fenicsx::backend::{native::Native, Backend};
+use abm_fenicsx::app::replay::replay_file;
+use abm_fenicsx::app::resume::resume_point;
+use abm_fenicsx::app::run::{run_in_dir, RunEnd};
 use abm_fenicsx::config::{BackendKind, Scene};
-use abm_fenicsx::coupling::{self, CouplingError, ResumePoint, StepRecord, StepSink};
-use abm_fenicsx::io::sink::OutputSink;
-use abm_fenicsx::io::Checkpoint;
-use anyhow::{bail, Context, Result};
+use abm_fenicsx::coupling::{RunSummary, StepRecord};
+use anyhow::{anyhow, bail, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+
+/// The exit status of a run stopped by Ctrl-C (128 + SIGINT).
+const EXIT_INTERRUPTED: u8 = 130;
 
 #[derive(Parser)]
 #[command(
@@ -27,7 +33,9 @@ struct Cli {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum BackendArg {
+    /// The Rust P2/P1 solver (faer sparse factorizations).
     Native,
+    /// The published formulation in UFL on dolfinx 0.5.2 (needs python3-dolfinx).
     Fenicsx,
 }
 
@@ -35,11 +43,15 @@ enum BackendArg {
 enum Command {
     /// Run a scene and write its output directory.
     Run {
+        /// The scene file (TOML; INTERFACE.md, "Scene file").
         scene: PathBuf,
+        /// Output directory [default: the scene's `output`, else out/<scene name>].
         #[arg(long)]
         output: Option<PathBuf>,
+        /// Hydrogel backend [default: the scene's `run.backend`, else native].
         #[arg(long, value_enum)]
         backend: Option<BackendArg>,
+        /// Number of ABM (or load) steps [default: the scene's `run.steps`].
         #[arg(long)]
         steps: Option<usize>,
         /// No progress bar.
@@ -48,8 +60,9 @@ enum Command {
     },
     /// Continue a stopped run in its output directory from its checkpoint (the last row).
     Resume {
+        /// The output directory of the run (holds scene.toml and checkpoint.bin).
         dir: PathBuf,
-        /// Total steps to reach (default: the run's `run.steps`); more extends a finished run.
+        /// Total steps to reach [default: the run's `run.steps`]; more extends a finished run.
         #[arg(long)]
         steps: Option<usize>,
         /// No progress bar.
@@ -58,30 +71,47 @@ enum Command {
     },
     /// Both backends from the same state through the same steps; non-zero exit past tolerance.
     Crosscheck {
+        /// The scene file.
         scene: PathBuf,
+        /// Number of steps to compare [default: the scene's `run.steps`].
         #[arg(long)]
         steps: Option<usize>,
+        /// Directory for crosscheck.csv [default: none written].
         #[arg(long)]
         output: Option<PathBuf>,
     },
     /// Follow a recorded trajectory and compare every acceptance decision.
     Replay {
+        /// The scene file of the recorded run.
         scene: PathBuf,
+        /// The recording: trajectory.jsonl (a vertex_u.csv beside it is compared too).
         trajectory: PathBuf,
+        /// Hydrogel backend [default: the scene's `run.backend`, else native].
         #[arg(long, value_enum)]
         backend: Option<BackendArg>,
+        /// Directory for replay.csv [default: <scene output directory>/replay].
         #[arg(long)]
         output: Option<PathBuf>,
     },
 }
 
+/// How a command ended when it did not fail.
+enum Outcome {
+    Done,
+    /// Stopped by Ctrl-C: exit status 130.
+    Interrupted,
+    /// A result that fails the command (decisions or backends differ): exit status 1.
+    Disagrees,
+}
+
+/// The scene file with the command-line overrides, validated.
 fn load(
-    path: &PathBuf,
+    path: &Path,
     output: Option<PathBuf>,
     backend: Option<BackendArg>,
     steps: Option<usize>,
 ) -> Result<Scene> {
-    let mut scene = Scene::load(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let mut scene = Scene::load(path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
     if let Some(o) = output {
         scene.output_dir = o;
     }
@@ -96,23 +126,8 @@ fn load(
     }
     scene
         .validate()
-        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
     Ok(scene)
-}
-
-fn make_backend(scene: &Scene) -> Result<Box<dyn Backend>> {
-    match scene.run.backend {
-        BackendKind::Native => Ok(Box::new(Native::new(scene))),
-        #[cfg(feature = "fenicsx")]
-        BackendKind::Fenicsx => Ok(Box::new(
-            abm_fenicsx::backend::fenicsx::Fenicsx::new(scene)
-                .map_err(|e| anyhow::anyhow!("{e}"))?,
-        )),
-        #[cfg(not(feature = "fenicsx"))]
-        BackendKind::Fenicsx => {
-            bail!("this build has no fenicsx backend (rebuild with the default feature `fenicsx`)")
-        }
-    }
 }
 
 fn stop_flag() -> Arc<AtomicBool> {
@@ -124,51 +139,35 @@ fn stop_flag() -> Arc<AtomicBool> {
     stop
 }
 
-/// Forwards rows to the output sink and drives the progress bar.
-struct Progress<'a> {
-    inner: &'a mut OutputSink,
-    bar: ProgressBar,
-    proposed: usize,
-    moved: usize,
-}
-
-impl StepSink for Progress<'_> {
-    fn record(&mut self, rec: &StepRecord, backend: &dyn Backend) -> Result<(), CouplingError> {
-        self.inner.record(rec, backend)?;
-        self.proposed += rec.proposed;
-        self.moved += rec.moved;
+/// Advances the progress bar by one row: steps, and the share of moves kept (cells) or the
+/// strain and stress (stretching).
+fn progress(bar: &ProgressBar) -> impl FnMut(&StepRecord) + '_ {
+    let (mut proposed, mut moved) = (0, 0);
+    move |rec: &StepRecord| {
+        proposed += rec.proposed;
+        moved += rec.moved;
         if rec.step > 0 {
-            self.bar.inc(1);
+            bar.inc(1);
         }
-        if self.proposed > 0 {
-            self.bar.set_message(format!(
+        if proposed > 0 {
+            bar.set_message(format!(
                 "kept {:.1}% of moves",
-                100.0 * self.moved as f64 / self.proposed as f64
+                100.0 * moved as f64 / proposed as f64
             ));
         } else {
-            self.bar.set_message(format!(
+            bar.set_message(format!(
                 "strain {:.4}, stress {:.5}",
                 rec.strain, rec.stress
             ));
         }
-        Ok(())
     }
 }
 
-/// `run` (from the start) or `resume` (from `from`): the coupled loop into the output directory,
-/// progress bar, notes and the summary line.
-fn run(scene: Scene, quiet: bool, from: Option<ResumePoint>) -> Result<()> {
-    let mut backend = make_backend(&scene)?;
-    let mut sink = match &from {
-        None => OutputSink::create(&scene),
-        Some(at) => OutputSink::resume(&scene, at.step),
-    }
-    .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let first = from.as_ref().map_or(0, |at| at.step);
+fn progress_bar(steps: usize, first: usize, quiet: bool) -> ProgressBar {
     let bar = if quiet || !std::io::stderr().is_terminal() {
-        ProgressBar::with_draw_target(Some(scene.run.steps as u64), ProgressDrawTarget::hidden())
+        ProgressBar::with_draw_target(Some(steps as u64), ProgressDrawTarget::hidden())
     } else {
-        let b = ProgressBar::new(scene.run.steps as u64);
+        let b = ProgressBar::new(steps as u64);
         b.set_style(
             ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {per_sec}  ETA {eta}  {msg}")
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -177,57 +176,57 @@ fn run(scene: Scene, quiet: bool, from: Option<ResumePoint>) -> Result<()> {
     };
     bar.set_position(first as u64);
     bar.reset_eta(); // steps before a resume are not this run's speed
-    let stop = stop_flag();
-    let result = {
-        let mut progress = Progress {
-            inner: &mut sink,
-            bar: bar.clone(),
-            proposed: 0,
-            moved: 0,
-        };
-        match &from {
-            None => coupling::run(&scene, backend.as_mut(), &mut progress, &stop),
-            Some(at) => coupling::resume(&scene, backend.as_mut(), &mut progress, &stop, at),
-        }
+    bar
+}
+
+/// The summary line of a finished (or stopped) run.
+fn summary_line(scene: &Scene, s: &RunSummary, from: Option<usize>) -> String {
+    let first = from.unwrap_or(0);
+    let kept = if s.proposed > 0 {
+        format!(", {} of {} moves kept", s.moved, s.proposed)
+    } else {
+        String::new()
     };
-    bar.finish_and_clear();
-    for note in backend.notes() {
+    let resumed = match from {
+        Some(f) => format!(" (resumed after step {f}, now at {})", s.steps.max(f)),
+        None => String::new(),
+    };
+    format!(
+        "{}: {} steps{resumed}{} in {:.1} s ({} Newton iterations{kept}); output in {}",
+        scene.name,
+        s.steps.saturating_sub(first),
+        if s.stopped {
+            " (stopped by Ctrl-C)"
+        } else {
+            ""
+        },
+        s.wall_seconds,
+        s.newton_iterations,
+        scene.output_dir.display()
+    )
+}
+
+/// The notes, the summary line or the error of a run that started.
+fn report(scene: &Scene, end: RunEnd, from: Option<usize>) -> Result<Outcome> {
+    for note in &end.notes {
         eprintln!("note: {note}");
     }
-    let finished = sink.finish(backend.as_mut());
     let dir = scene.output_dir.display();
-    match result {
+    match end.result {
         Ok(s) => {
-            finished.map_err(|e| anyhow::anyhow!("{e}"))?;
-            let kept = if s.proposed > 0 {
-                format!(", {} of {} moves kept", s.moved, s.proposed)
-            } else {
-                String::new()
-            };
-            let resumed = if from.is_some() {
-                format!(
-                    " (resumed after step {first}, now at {})",
-                    s.steps.max(first)
-                )
-            } else {
-                String::new()
-            };
-            println!(
-                "{}: {} steps{resumed}{} in {:.1} s ({} Newton iterations{kept}); output in {dir}",
-                scene.name,
-                s.steps.saturating_sub(first),
-                if s.stopped {
-                    " (stopped by Ctrl-C)"
-                } else {
-                    ""
-                },
-                s.wall_seconds,
-                s.newton_iterations
-            );
-            Ok(())
+            end.finish?;
+            println!("{}", summary_line(scene, &s, from));
+            if s.stopped {
+                eprintln!(
+                    "stopped after step {}: continue with `abm-fenicsx resume {dir}`",
+                    s.steps
+                );
+                return Ok(Outcome::Interrupted);
+            }
+            Ok(Outcome::Done)
         }
         Err(e) => {
-            if let Err(f) = finished {
+            if let Err(f) = end.finish {
                 eprintln!("note: could not finish the outputs: {f}");
             }
             bail!("{e} (outputs up to the last good step are in {dir})")
@@ -235,192 +234,102 @@ fn run(scene: Scene, quiet: bool, from: Option<ResumePoint>) -> Result<()> {
     }
 }
 
-/// The scene and the resume point of `resume DIR`: `DIR/scene.toml` (the scene as run) must be
-/// the scene stored in `DIR/checkpoint.bin` up to `run.steps`, `[solver]` and `[output]`, and
-/// the checkpoint's backend the scene's.
-fn resume_point(dir: &std::path::Path, steps: Option<usize>) -> Result<(Scene, ResumePoint)> {
-    let scene_path = dir.join("scene.toml");
-    let scene = load(&scene_path, Some(dir.to_path_buf()), None, steps)?;
-    let ck_path = dir.join("checkpoint.bin");
-    if !ck_path.exists() {
-        bail!(
-            "{}: no checkpoint (is {} the output directory of a run?)",
-            ck_path.display(),
-            dir.display()
-        );
-    }
-    let ck = Checkpoint::read(&ck_path).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let mut stored = Scene::from_toml_str(&ck.scene_toml, &scene.name)
-        .map_err(|e| anyhow::anyhow!("{}: stored scene: {e}", ck_path.display()))?;
-    // What may change on resume: how long, what is written, and the Newton settings (e.g. more
-    // iterations after a solve that did not converge). The model itself may not.
-    stored.output_dir = scene.output_dir.clone();
-    stored.run.steps = scene.run.steps;
-    stored.output = scene.output.clone();
-    stored.solver = scene.solver.clone();
-    if stored != scene {
-        let key = first_difference(&stored, &scene).unwrap_or_else(|| "?".into());
-        bail!(
-            "{}: `{key}` differs from the scene the run was started with (on resume only run.steps, [solver] and [output] may change)",
-            scene_path.display()
-        );
-    }
-    if ck.step > scene.run.steps {
-        bail!(
-            "{}: the run is already at step {}; --steps must be at least that",
-            dir.display(),
-            ck.step
-        );
-    }
-    let backend = scene.run.backend.name();
-    if ck.backend != backend || ck.n != scene.mesh.n {
-        bail!(
-            "{}: written by the {} backend at n = {}, the scene asks for {backend} at n = {}",
-            ck_path.display(),
-            ck.backend,
-            ck.n,
-            scene.mesh.n
-        );
-    }
-    let rng = match &ck.rng {
-        Some((words, index)) => Some(PyRandom::from_state(words, *index).ok_or_else(|| {
-            anyhow::anyhow!("{}: malformed random-stream state", ck_path.display())
-        })?),
-        None => None,
-    };
-    let at = ResumePoint {
-        step: ck.step,
-        state: ck.state,
-        cells: ck.cells,
-        rng,
-    };
-    Ok((scene, at))
-}
-
-/// The dotted key of the first value that differs between two scenes (as TOML tables).
-fn first_difference(a: &Scene, b: &Scene) -> Option<String> {
-    fn walk(a: &toml::Table, b: &toml::Table, prefix: &str) -> Option<String> {
-        let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
-        for k in keys {
-            let path = format!("{prefix}{k}");
-            match (a.get(k), b.get(k)) {
-                (Some(toml::Value::Table(x)), Some(toml::Value::Table(y))) => {
-                    if let Some(p) = walk(x, y, &format!("{path}.")) {
-                        return Some(p);
-                    }
-                }
-                (x, y) if x != y => return Some(path),
-                _ => {}
-            }
-        }
-        None
-    }
-    let table = |s: &Scene| s.to_toml().ok()?.parse::<toml::Table>().ok();
-    walk(&table(a)?, &table(b)?, "")
-}
-
-fn replay(scene: Scene, trajectory: PathBuf) -> Result<()> {
-    let records =
-        abm_fenicsx::io::read_trajectory(&trajectory).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let recorded: Vec<Vec<(usize, usize, u8)>> = records.into_iter().map(|(_, c)| c).collect();
-    let vertex_u = trajectory.with_file_name("vertex_u.csv");
-    let reference_u = if vertex_u.exists() {
-        Some(
-            abm_fenicsx::io::read_vertex_u(&vertex_u, scene.mesh.n)
-                .map_err(|e| anyhow::anyhow!("{e}"))?,
-        )
-    } else {
-        None
-    };
-    let mut backend = make_backend(&scene)?;
+fn run(scene: Scene, quiet: bool) -> Result<Outcome> {
+    let bar = progress_bar(scene.run.steps, 0, quiet);
     let stop = stop_flag();
-    let report = coupling::replay(
-        &scene,
-        backend.as_mut(),
-        &recorded,
-        reference_u.as_ref(),
-        &stop,
-    )
-    .map_err(|e| anyhow::anyhow!("{e}"))?;
-    std::fs::create_dir_all(&scene.output_dir)
-        .with_context(|| format!("creating {}", scene.output_dir.display()))?;
-    let mut csv = String::from("step,decisions,agree,differ,ties,max_du\n");
-    for s in &report.steps {
-        let du = s.max_du.map(|v| format!("{v:e}")).unwrap_or_default();
-        csv.push_str(&format!(
-            "{},{},{},{},{},{du}\n",
-            s.step, s.decisions, s.agree, s.differ, s.ties
-        ));
+    let end = run_in_dir(&scene, None, &mut progress(&bar), &stop);
+    bar.finish_and_clear();
+    report(&scene, end?, None)
+}
+
+fn resume(dir: &Path, steps: Option<usize>, quiet: bool) -> Result<Outcome> {
+    let (scene, at) = resume_point(dir, steps)?;
+    if at.step == scene.run.steps {
+        println!(
+            "{}: the run in {} is complete at step {}; `--steps N` extends it",
+            scene.name,
+            dir.display(),
+            at.step
+        );
+        return Ok(Outcome::Done);
     }
-    let path = scene.output_dir.join("replay.csv");
-    std::fs::write(&path, csv).with_context(|| format!("writing {}", path.display()))?;
+    let bar = progress_bar(scene.run.steps, at.step, quiet);
+    let stop = stop_flag();
+    let end = run_in_dir(&scene, Some(&at), &mut progress(&bar), &stop);
+    bar.finish_and_clear();
+    report(&scene, end?, Some(at.step))
+}
+
+fn replay(mut scene: Scene, default_output: bool, trajectory: &Path) -> Result<Outcome> {
+    if default_output {
+        scene.output_dir = scene.output_dir.join("replay");
+    }
+    let stop = stop_flag();
+    let report = replay_file(&scene, trajectory, &stop)?;
     println!("{}", report.summary_line());
-    if report.differ() > 0 {
-        std::process::exit(1);
-    }
-    Ok(())
+    Ok(if report.differ() > 0 {
+        Outcome::Disagrees
+    } else if report.stopped {
+        Outcome::Interrupted
+    } else {
+        Outcome::Done
+    })
 }
 
-/// Errors end in one line on stderr (no backtrace) and a non-zero exit code.
-fn main() -> std::process::ExitCode {
-    match real_main() {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {}", format!("{e:#}").replace('\n', " "));
-            std::process::ExitCode::FAILURE
-        }
+#[cfg(feature = "fenicsx")]
+fn crosscheck(scene: Scene, output: Option<PathBuf>) -> Result<Outcome> {
+    use abm_fenicsx::app::crosscheck::{crosscheck, step_line};
+    let report = crosscheck(&scene, scene.run.steps, output.as_deref())?;
+    for s in &report.steps {
+        println!("{}", step_line(s));
     }
+    println!("{}", report.summary_line());
+    if !report.passed {
+        bail!("crosscheck: the backends disagree beyond tolerance");
+    }
+    Ok(Outcome::Done)
 }
 
-fn real_main() -> Result<()> {
+#[cfg(not(feature = "fenicsx"))]
+fn crosscheck(_scene: Scene, _output: Option<PathBuf>) -> Result<Outcome> {
+    bail!("crosscheck needs the fenicsx backend: rebuild with the default feature `fenicsx`")
+}
+
+fn main() -> ExitCode {
     #[cfg(feature = "fenicsx")]
     abm_fenicsx::backend::fenicsx::pin_python_home();
     let cli = Cli::parse();
-    match cli.command {
+    let outcome = match cli.command {
         Command::Run {
             scene,
             output,
             backend,
             steps,
             quiet,
-        } => run(load(&scene, output, backend, steps)?, quiet, None),
-        Command::Resume { dir, steps, quiet } => {
-            let (scene, at) = resume_point(&dir, steps)?;
-            if at.step == scene.run.steps {
-                println!(
-                    "{}: the run in {} is complete at step {}; `--steps N` extends it",
-                    scene.name,
-                    dir.display(),
-                    at.step
-                );
-                return Ok(());
-            }
-            run(scene, quiet, Some(at))
-        }
+        } => load(&scene, output, backend, steps).and_then(|s| run(s, quiet)),
+        Command::Resume { dir, steps, quiet } => resume(&dir, steps, quiet),
         Command::Replay {
             scene,
             trajectory,
             backend,
             output,
         } => {
-            let mut s = load(&scene, output.clone(), backend, None)?;
-            if output.is_none() {
-                s.output_dir = s.output_dir.join("replay");
-            }
-            replay(s, trajectory)
+            let default_output = output.is_none();
+            load(&scene, output, backend, None).and_then(|s| replay(s, default_output, &trajectory))
         }
         Command::Crosscheck {
             scene,
             steps,
             output,
-        } => {
-            let s = load(&scene, None, None, steps)?;
-            let report = abm_fenicsx::crosscheck::crosscheck(&s, s.run.steps, output.as_deref())
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            if !report.passed {
-                bail!("crosscheck: the backends disagree beyond tolerance");
-            }
-            Ok(())
+        } => load(&scene, None, None, steps).and_then(|s| crosscheck(s, output)),
+    };
+    match outcome {
+        Ok(Outcome::Done) => ExitCode::SUCCESS,
+        Ok(Outcome::Interrupted) => ExitCode::from(EXIT_INTERRUPTED),
+        Ok(Outcome::Disagrees) => ExitCode::FAILURE,
+        Err(e) => {
+            eprintln!("error: {}", format!("{e:#}").replace('\n', " "));
+            ExitCode::FAILURE
         }
     }
 }

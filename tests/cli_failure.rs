@@ -221,3 +221,92 @@ fn another_python_first_on_path_does_not_hide_dolfinx() {
         "{stderr}"
     );
 }
+
+/// Ctrl-C (SIGINT) stops a run after the step in flight: exit status 130 as shells expect, a
+/// line saying how to continue, outputs consistent up to the checkpoint's step, and `resume`
+/// continues from there.
+#[test]
+fn ctrl_c_stops_with_status_130_and_says_how_to_resume() {
+    let d = tmp("sigint");
+    let scene = d.join("cells.toml");
+    std::fs::write(
+        &scene,
+        "[run]\nsteps = 1000000\n[mesh]\nn = 24\n[cells]\ncount = 40\n[output]\nfields_every = 1000000\n",
+    )
+    .unwrap();
+    let out = d.join("out");
+    let child = run_scene(&scene, &out, &["--quiet"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let ts = out.join("timeseries.csv");
+    let t0 = std::time::Instant::now();
+    while std::fs::read_to_string(&ts).map_or(0, |t| t.lines().count()) < 4 {
+        assert!(t0.elapsed().as_secs() < 120, "the run wrote no rows");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains(&format!("abm-fenicsx resume {}", out.display())),
+        "{err}"
+    );
+    let rows = std::fs::read_to_string(&ts).unwrap();
+    let last: usize = rows
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((3..1_000_000).contains(&last), "{last}");
+    let more = (last + 2).to_string();
+    let r = bin()
+        .args(["resume", out.to_str().unwrap(), "--steps", &more, "--quiet"])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let rows = std::fs::read_to_string(&ts).unwrap();
+    let steps: Vec<usize> = rows
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(steps, (0..=last + 2).collect::<Vec<_>>());
+}
+
+/// Every argument and option of every subcommand has a help line (INTERFACE.md).
+#[test]
+fn every_option_of_every_command_explains_itself() {
+    for cmd in ["run", "resume", "crosscheck", "replay"] {
+        let o = bin().args([cmd, "-h"]).output().unwrap();
+        assert!(o.status.success());
+        let help = String::from_utf8_lossy(&o.stdout);
+        let mut seen = 0;
+        for line in help.lines() {
+            let t = line.trim_start();
+            let is_item = (t.starts_with('<') || t.starts_with("--") || t.starts_with("-h"))
+                && line.starts_with("  ");
+            if !is_item {
+                continue;
+            }
+            seen += 1;
+            // `  <SCENE>  text` / `      --steps <STEPS>  text`: text after two spaces
+            let text = t.split_once("  ").map(|(_, x)| x.trim()).unwrap_or("");
+            assert!(
+                !text.is_empty(),
+                "`{cmd} -h`: no help for `{t}`\n{help}"
+            );
+        }
+        assert!(seen >= 3, "`{cmd} -h` lists {seen} items:\n{help}");
+    }
+}

@@ -152,7 +152,7 @@ impl StepSink for Recorder {
     fn record(&mut self, rec: &StepRecord, b: &dyn Backend) -> Result<(), CouplingError> {
         self.lists
             .push(rec.cells.iter().map(|c| c.to_triple()).collect());
-        self.u.insert(rec.step, b.vertex_u());
+        self.u.insert(rec.step, b.vertex_u().unwrap());
         self.proposed += rec.proposed;
         Ok(())
     }

@@ -33,10 +33,11 @@ fn run(mut s: Scene, loaded: bool) {
                 j: 2,
                 f: [0.03, 0.0],
             },
-        ]);
+        ])
+        .unwrap();
     }
     // Start away from equilibrium: interior u and c perturbed, boundary data u = 0 met.
-    let mut x = b.save();
+    let mut x = b.save().unwrap();
     let asm = b.asm();
     for (k, xk) in x.iter_mut().enumerate() {
         let interior_u = k < asm.dofs.n_u && !asm.is_dirichlet[k];
@@ -55,10 +56,10 @@ fn run(mut s: Scene, loaded: bool) {
             .map(|(u, f)| u * f)
             .sum::<f64>()
     };
-    let mut last = b.energy() - work(&b);
+    let mut last = b.energy().unwrap() - work(&b);
     for step in 0..6 {
         b.step(0.0, 0.05).unwrap();
-        let pi = b.energy() - work(&b);
+        let pi = b.energy().unwrap() - work(&b);
         assert!(
             pi <= last + 1e-13 * last.abs().max(1.0),
             "{} loaded={loaded}: step {step} raised E - <f,u> from {last} to {pi}",

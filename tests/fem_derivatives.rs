@@ -18,8 +18,8 @@ fn wiggle(k: usize) -> f64 {
 
 /// A perturbed state: u stretched by 0.1 plus noise, c = c̄ + noise, η and p noise.
 fn perturbed(b: &mut Native) -> Vec<f64> {
-    b.add_predictor(0.1);
-    let mut x = b.save();
+    b.add_predictor(0.1).unwrap();
+    let mut x = b.save().unwrap();
     let d = b.asm().dofs.clone();
     for (k, v) in x.iter_mut().enumerate() {
         let amp = if k < d.n_u {
@@ -50,7 +50,8 @@ fn residual_is_the_energy_gradient_and_jacobian_its_derivative() {
                 j: 1,
                 f: [-3e-2, 1e-2],
             },
-        ]);
+        ])
+        .unwrap();
         let x = perturbed(&mut b);
         let asm = b.asm();
         let d = asm.dofs.clone();

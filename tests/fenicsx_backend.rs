@@ -39,12 +39,12 @@
 //! `--test-threads` says; each part prints its measured differences (`--nocapture`).
 #![cfg(feature = "fenicsx")]
 
+use abm_fenicsx::app::crosscheck::{crosscheck, CrosscheckReport};
 use abm_fenicsx::backend::fenicsx::Fenicsx;
 use abm_fenicsx::backend::native::Native;
 use abm_fenicsx::backend::{Backend, FemError, SolveError};
 use abm_fenicsx::config::{Dynamics, Kinematics, Law, Scene, SolventCfg};
 use abm_fenicsx::coupling::{self, VecSink};
-use abm_fenicsx::crosscheck::{crosscheck, CrosscheckReport};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -326,11 +326,9 @@ fn python_errors_are_typed(failures: &mut Vec<String>) {
         Ok(b) => b,
         Err(e) => return failures.push(format!("typed errors: {e}")),
     };
-    let before = fx.save();
+    let before = fx.save().unwrap();
     match fx.step(1.5, 1e-3) {
-        Err(
-            e @ SolveError::Fem(FemError::GentLimit { .. } | FemError::NotConverged { .. }),
-        ) => {
+        Err(e @ SolveError::Fem(FemError::GentLimit { .. } | FemError::NotConverged { .. })) => {
             println!("typed error: {e:?}");
             if let SolveError::Fem(FemError::GentLimit { trc, jm, x, y }) = e {
                 let ok =
@@ -342,7 +340,7 @@ fn python_errors_are_typed(failures: &mut Vec<String>) {
         }
         other => failures.push(format!("Gent past its limit gave {other:?}")),
     }
-    if fx.save() != before {
+    if fx.save().unwrap() != before {
         failures.push("a failed step changed the state".into());
     }
     // Any other Python exception: SolveError::Python with type, message and traceback.
@@ -360,7 +358,7 @@ fn python_errors_are_typed(failures: &mut Vec<String>) {
         other => failures.push(format!("restore of a wrong length gave {other:?}")),
     }
     // The backend still works after the errors.
-    fx.reset();
+    fx.reset().unwrap();
     match fx.step(0.01, 1e-3) {
         Ok(r) => println!(
             "after errors: step ok in {} iterations",
@@ -371,7 +369,8 @@ fn python_errors_are_typed(failures: &mut Vec<String>) {
 }
 
 fn resume_on_fenicsx(failures: &mut Vec<String>) {
-    use abm_fenicsx::io::{read_timeseries, sink::OutputSink, Checkpoint};
+    use abm_fenicsx::app::sink::OutputSink;
+    use abm_fenicsx::io::{read_timeseries, Checkpoint};
     let mut s = scene(
         8,
         Law::Gent,

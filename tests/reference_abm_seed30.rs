@@ -40,7 +40,7 @@ struct USink {
 impl StepSink for USink {
     fn record(&mut self, rec: &StepRecord, backend: &dyn Backend) -> Result<(), CouplingError> {
         if self.keep_u.contains(&rec.step) {
-            self.u.insert(rec.step, backend.vertex_u());
+            self.u.insert(rec.step, backend.vertex_u().unwrap());
         }
         self.rows.push(rec.clone());
         Ok(())

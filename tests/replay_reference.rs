@@ -7,6 +7,7 @@
 //! proposed move, and `max_du` is reported exactly at the steps vertex_u.csv holds (0, 1, 20).
 //! With the real FEM backend the expectation is differ = 0 (ties allowed, MODEL.md §6 quirk).
 
+use abm_fenicsx::abm::{propose, Population, PyRandom};
 use abm_fenicsx::config::Scene;
 use abm_fenicsx::coupling::replay;
 use std::sync::atomic::AtomicBool;
@@ -27,7 +28,19 @@ fn replay_follows_the_published_recording() {
     let rep = replay(&sc, &mut b, &lists, Some(&vu), &AtomicBool::new(false)).unwrap();
     assert!(rep.seeding_matches);
     assert_eq!(rep.step_count(), 20);
-    assert_eq!(rep.agree() + rep.differ() + rep.ties(), rep.decisions());
+    // Each step compares exactly the moves proposed from the recorded list before it, counted
+    // here independently (the stream kept in step as in tests/reference_proposals.rs), and
+    // files each decision under one outcome.
+    let mut rng = PyRandom::new(30);
+    Population::seed(100, 500, &mut rng).unwrap();
+    for k in 1..=20 {
+        let mut pop = Population::from_triples(100, &lists[k - 1]).unwrap();
+        let moves = propose(&mut pop, &mut rng).unwrap();
+        let row = &rep.steps[k];
+        assert_eq!(row.step, k);
+        assert_eq!(row.decisions, moves.len(), "step {k}");
+        assert_eq!(row.agree + row.differ + row.ties, moves.len(), "step {k}");
+    }
     assert!(rep.decisions() > 20 * 300);
     let with_du: Vec<usize> = rep
         .steps

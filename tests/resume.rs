@@ -14,11 +14,11 @@
 //!   steps removed from disk and from `fields.pvd`.
 
 use abm_fenicsx::abm::PyRandom;
+use abm_fenicsx::app::sink::OutputSink;
 use abm_fenicsx::backend::native::Native;
 use abm_fenicsx::backend::Backend;
 use abm_fenicsx::config::{Dynamics, Kinematics, Law, Scene, SolventCfg};
 use abm_fenicsx::coupling::{self, CouplingError, ResumePoint, StepRecord, StepSink};
-use abm_fenicsx::io::sink::OutputSink;
 use abm_fenicsx::io::{read_timeseries, read_trajectory, Checkpoint, TimeseriesRow};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -41,7 +41,7 @@ struct Killed<'a> {
 impl StepSink for Killed<'_> {
     fn record(&mut self, rec: &StepRecord, b: &dyn Backend) -> Result<(), CouplingError> {
         if rec.step > self.kill_after {
-            return Err(CouplingError::Output("killed".into()));
+            return Err(CouplingError::Sink("killed".into()));
         }
         self.inner.record(rec, b)
     }

@@ -1,4 +1,4 @@
-"""Helper: run a load-free stretching scene of ../shared/reference (MODEL.md §6.5)."""
+"""Helper: run a load-free stretching scene of tests/data (MODEL.md §6.5; provenance in tests/data/README.md)."""
 import csv
 from pathlib import Path
 import time
@@ -7,8 +7,8 @@ import numpy as np
 
 from fem_py.solver import Hydrogel
 
-# shared/ sits beside the checkout: <repo>/../shared/reference.
-REF = str(Path(__file__).resolve().parents[2].parent / "shared" / "reference")
+# The published reference data is in the repository: <repo>/tests/data.
+REF = str(Path(__file__).resolve().parents[2] / "tests" / "data")
 
 
 def read_csv(name):

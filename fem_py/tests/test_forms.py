@@ -2,22 +2,20 @@
 import numpy as np
 import pytest
 
-from fem_py.solver import Hydrogel
-from conftest import VARIANTS, variant_id, solvent
+from conftest import VARIANTS, variant_id, hydrogel
 
 N = 4
 
 
-def build(v, n=N, **kw):
-    law, kin, dyn = v
-    return Hydrogel(n, law, kin, mu=1.0, jm=2.0, solvent=solvent(dyn), **kw)
+def build(v, n=N):
+    return hydrogel(n, *v)
 
 
 def perturbed(h, rng, amp_u=0.004):
     """A perturbed state: random u (all dofs), p, η, and c around c̄; random q_old; loads."""
     x = h.save()
     x[:] = 0.0
-    fd = h._field_all
+    fd = h.dofs.field_all
     others = np.concatenate([np.zeros(0, np.int64)] + list(fd.values()))
     u_dofs = np.setdiff1d(np.arange(x.size), others)
     x[u_dofs] = amp_u * rng.uniform(-1, 1, u_dofs.size)
@@ -56,7 +54,7 @@ def nonvariational(h, x, d):
 def directions(h, rng):
     """Unit random directions: in each field alone (u, p, η, c) and in all of them."""
     size = h.num_dofs
-    fd = h._field_all
+    fd = h.dofs.field_all
     others = np.concatenate([np.zeros(0, np.int64)] + list(fd.values()))
     blocks = {"u": np.setdiff1d(np.arange(size), others), **fd}
     out = []
@@ -133,10 +131,10 @@ def test_homogeneous_stress_and_energy(v):
     else:
         h.q.interpolate(lambda X: np.stack([a * X[0], b * X[1]]))
     x = h.save()
-    if "c" in h._field_all:
-        x[h._field_all["c"]] = c
-    if "p" in h._field_all:
-        x[h._field_all["p"]] = p
+    if "c" in h.dofs.field_all:
+        x[h.dofs.field_all["c"]] = c
+    if "p" in h.dofs.field_all:
+        x[h.dofs.field_all["p"]] = p
     h.restore(x)
     assert np.allclose(h.vertex_u()[:, 1], b * np.repeat(np.arange(N + 1) / N, N + 1))
     F = np.diag([1 + a, 1 + b])

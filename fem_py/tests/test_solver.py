@@ -6,8 +6,8 @@ import basix
 import numpy as np
 import pytest
 
-from fem_py.solver import (GentLimit, Hydrogel, NewtonDivergence, PhiOutOfRange, SolveError)
-from conftest import VARIANTS, variant_id, solvent, SOLVENT
+from fem_py.solver import GentLimit, NewtonDivergence, PhiOutOfRange, SolveError
+from conftest import VARIANTS, variant_id, hydrogel
 from reference import read_csv, run_stretch
 
 
@@ -32,8 +32,8 @@ def legacy_left_right_cells(n):
 
 @pytest.mark.parametrize("n", [4, 7, 16])
 def test_mesh_matches_legacy_left_right(n):
-    h = Hydrogel(n, "neo-hooke", "plane-stress")
-    got = {frozenset(c) for c in h._cell_k.tolist()}
+    h = hydrogel(n, "neo-hooke", "plane-stress")
+    got = {frozenset(c) for c in h.dofs.cell_k.tolist()}
     assert len(got) == 2 * n * n
     assert got == legacy_left_right_cells(n)
     # vertices coincide with the cell lattice
@@ -51,7 +51,7 @@ def test_quadrature_is_radon_7_point():
 @pytest.mark.parametrize("v", [VARIANTS[0], VARIANTS[5]], ids=variant_id)
 def test_vertex_order_and_predictor(v):
     n = 5
-    h = Hydrogel(n, v[0], v[1], solvent=solvent(v[2]))
+    h = hydrogel(n, *v)
     if h._mixed:
         h.q.sub(0).interpolate(lambda X: np.stack([X[0], 2 * X[1]]))
     else:
@@ -81,17 +81,17 @@ def test_vertex_order_and_predictor(v):
 
 def test_loads_on_vertex_dofs():
     n = 4
-    h = Hydrogel(n, "gent", "plane-strain")
+    h = hydrogel(n, "gent", "plane-strain")
     h.set_loads([1, 1, 2], [2, 2, 0], [0.1, 0.2, 5.0], [-0.3, 0.0, 5.0])
     h.set_old(dt=1.0, top=0.0)
     R = h.residual(bcs=False)
     k = 2 * (n + 1) + 1
-    assert np.isclose(R[h._ux[k]], -0.3) and np.isclose(R[h._uy[k]], 0.3)
+    assert np.isclose(R[h.dofs.ux[k]], -0.3) and np.isclose(R[h.dofs.uy[k]], 0.3)
     assert np.isclose(np.abs(R).sum(), 0.6 + 10.0)
     # Dirichlet rows replace whatever load sits on a clamped vertex (MODEL.md §5)
     Rb = h.residual(bcs=True)
     kb = 2
-    assert Rb[h._ux[kb]] == 0.0 and Rb[h._uy[kb]] == 0.0
+    assert Rb[h.dofs.ux[kb]] == 0.0 and Rb[h.dofs.uy[kb]] == 0.0
     assert np.isclose(np.abs(Rb).sum(), 0.6)
 
 
@@ -106,7 +106,7 @@ def test_newton_step_and_energy_decay(v):
     """A loaded step converges; E − ⟨f,u⟩ does not increase over a step (MODEL.md §4); a
     converged elastic state costs no iteration; save/restore round trip."""
     n = 6
-    h = Hydrogel(n, v[0], v[1], solvent=solvent(v[2]), atol=1e-10, rtol=1e-12, max_iterations=25)
+    h = hydrogel(n, *v, atol=1e-10, rtol=1e-12, max_iterations=25)
     h.set_loads(*dipole(n))
     x0 = h.save()
     phi0 = h.energy() - h.load_vector() @ x0
@@ -128,7 +128,7 @@ def test_newton_step_and_energy_decay(v):
 @pytest.mark.parametrize("kin", ["plane-stress", "plane-strain"])
 def test_gent_limit_error_leaves_state_unchanged(kin):
     n = 4
-    h = Hydrogel(n, "gent", kin, max_iterations=10)
+    h = hydrogel(n, "gent", kin, max_iterations=10)
     h.set_loads(*dipole(n))
     h.step(0.0, 0.01)
     before = h.save()
@@ -149,7 +149,7 @@ def test_gent_limit_error_leaves_state_unchanged(kin):
 
 
 def test_newton_divergence_when_too_few_iterations():
-    h = Hydrogel(4, "neo-hooke", "plane-stress", max_iterations=1, atol=1e-14, rtol=1e-14)
+    h = hydrogel(4, "neo-hooke", "plane-stress", max_iterations=1, atol=1e-14, rtol=1e-14)
     before = h.save()
     with pytest.raises(NewtonDivergence) as e:
         h.step(0.2, 0.01)
@@ -158,9 +158,9 @@ def test_newton_divergence_when_too_few_iterations():
 
 
 def test_phi_out_of_range():
-    h = Hydrogel(4, "neo-hooke", "plane-stress", solvent=solvent("allen-cahn"))
+    h = hydrogel(4, "neo-hooke", "plane-stress", "allen-cahn")
     x = h.save()
-    x[h._field_all["c"]] = -0.01   # J̄ = 0.16 > 0, φ = αc/J̄ < 0
+    x[h.dofs.field_all["c"]] = -0.01   # J̄ = 0.16 > 0, φ = αc/J̄ < 0
     h.restore(x)
     with pytest.raises(PhiOutOfRange) as e:
         h.step(0.0, 1e-3)
@@ -178,11 +178,10 @@ def _compare(rows, ref, tol):
 
 
 def test_reference_gent_plane_stress_elastic_first_10_steps():
-    """../shared/reference/stretch_gent_plane_stress_elastic, n = 100, rows 1–10."""
+    """tests/data/stretch_gent_plane_stress_elastic, n = 100, rows 1–10."""
     ref = read_csv("stretch_gent_plane_stress_elastic")
     t0 = time.perf_counter()
-    h = Hydrogel(100, "gent", "plane-stress", 1.0, 2.0, None, atol=1e-6, rtol=1e-9,
-                 max_iterations=10)
+    h = hydrogel(100, "gent", "plane-stress")  # MODEL.md §6, §10 values
     rows = run_stretch(h, 10, dt=0.01, strain_max=1.0, ramp_time=1.0)
     _compare(rows, ref, 1e-5)
     print(f"10 steps at n=100: {time.perf_counter() - t0:.1f} s")
@@ -192,8 +191,7 @@ def test_reference_gent_plane_stress_elastic_first_10_steps():
 def test_reference_gent_plane_stress_elastic_full():
     """All 89 rows, then the step that failed in the published code fails here too."""
     ref = read_csv("stretch_gent_plane_stress_elastic")
-    h = Hydrogel(100, "gent", "plane-stress", 1.0, 2.0, None, atol=1e-6, rtol=1e-9,
-                 max_iterations=10)
+    h = hydrogel(100, "gent", "plane-stress")  # MODEL.md §6, §10 values
     rows = run_stretch(h, len(ref), dt=0.01, strain_max=1.0, ramp_time=1.0)
     _compare(rows, ref, 1e-5)
     with pytest.raises(SolveError):
@@ -201,10 +199,9 @@ def test_reference_gent_plane_stress_elastic_full():
 
 
 def test_reference_gent_plane_stress_allen_cahn_first_10_steps():
-    """../shared/reference/stretch_gent_plane_stress_ac_c1, n = 100, rows 1–10 (~30 s)."""
+    """tests/data/stretch_gent_plane_stress_ac_c1, n = 100, rows 1–10 (~30 s)."""
     ref = read_csv("stretch_gent_plane_stress_ac_c1")
-    h = Hydrogel(100, "gent", "plane-stress", 1.0, 2.0, dict(SOLVENT, dynamics="allen-cahn"),
-                 atol=1e-6, rtol=1e-9, max_iterations=10)
+    h = hydrogel(100, "gent", "plane-stress", "allen-cahn")  # MODEL.md §6, §10
     rows = run_stretch(h, 10, dt=0.01, strain_max=1.0, ramp_time=1.0)
     _compare(rows, ref, 1e-5)
 
@@ -214,8 +211,7 @@ def test_reference_gent_plane_stress_allen_cahn_full():
     """All 92 rows; the next step fails here (PhiOutOfRange in a Newton iterate) as the
     published code's Newton failed there."""
     ref = read_csv("stretch_gent_plane_stress_ac_c1")
-    h = Hydrogel(100, "gent", "plane-stress", 1.0, 2.0, dict(SOLVENT, dynamics="allen-cahn"),
-                 atol=1e-6, rtol=1e-9, max_iterations=10)
+    h = hydrogel(100, "gent", "plane-stress", "allen-cahn")  # MODEL.md §6, §10
     rows = run_stretch(h, len(ref), dt=0.01, strain_max=1.0, ramp_time=1.0)
     _compare(rows, ref, 1e-5)
     with pytest.raises(SolveError):
@@ -223,7 +219,7 @@ def test_reference_gent_plane_stress_allen_cahn_full():
 
 
 def test_timings_count_step_phases_without_changing_results():
-    h = Hydrogel(6, "gent", "plane-stress", solvent=solvent("allen-cahn"))
+    h = hydrogel(6, "gent", "plane-stress", "allen-cahn")
     t = h.timings()
     assert t["steps"] == 0 and t["step"] == 0.0
     h.set_loads([2, 3], [3, 3], [1e-3, -1e-3], [0.0, 1e-3])
@@ -251,9 +247,9 @@ def test_repeated_start_reuses_the_factorization(v):
     on the loads), and the step gives what a fresh Hydrogel computes from that state with those
     loads. Another τ is another J."""
     n = 6
-    kw = dict(solvent=solvent(v[2]), atol=1e-10, rtol=1e-12, max_iterations=25)
+    kw = dict(atol=1e-10, rtol=1e-12, max_iterations=25)
     i, j, fx, fy = dipole(n)
-    h = Hydrogel(n, v[0], v[1], **kw)
+    h = hydrogel(n, *v, **kw)
     x0 = h.save()
     h.set_loads(i, j, fx, fy)
     assert h.step(0.0, 1e-3)[0] >= 1
@@ -262,7 +258,7 @@ def test_repeated_start_reuses_the_factorization(v):
     h.set_loads(i, j, [0.5 * f for f in fx], fy)
     assert h.step(0.0, 1e-3)[0] >= 1
     assert h.reused_factorizations == 1
-    fresh = Hydrogel(n, v[0], v[1], **kw)
+    fresh = hydrogel(n, *v, **kw)
     fresh.restore(x0)
     fresh.set_loads(i, j, [0.5 * f for f in fx], fy)
     fresh.step(0.0, 1e-3)

@@ -18,7 +18,8 @@ pub use lattice::{point_loads, Cell, Lattice, Orientation, OrientationCounts, Po
 pub use population::Population;
 pub use random::PyRandom;
 pub use rules::{
-    accept, propose, recorded_reverts, revert, Decision, DefMap, Inconsistent, Move, TIE_TOLERANCE,
+    accept, accept_with, propose, recorded_reverts, revert, Decision, DefMap, Inconsistent, Move,
+    TIE_TOLERANCE,
 };
 
 use thiserror::Error;

@@ -123,14 +123,6 @@ impl Population {
         OrientationCounts::of(&self.cells)
     }
 
-    /// The cell sitting at `p`, if any.
-    pub fn cell_at(&self, p: Pos) -> Option<&Cell> {
-        if !self.is_occupied(p) {
-            return None;
-        }
-        self.cells.iter().find(|c| c.pos() == p)
-    }
-
     /// Remove the cell at `from` from the list and append `to` at the end, updating the occupancy
     /// at once (§6 steps 1 and 3). `to` must be an empty position (or `from` itself).
     pub(crate) fn relocate(&mut self, from: Pos, to: Cell) -> Result<(), AbmError> {

@@ -146,14 +146,33 @@ pub fn accept(
     def_k: &DefMap,
 ) -> Result<Vec<Decision>, AbmError> {
     let mut out = Vec::with_capacity(moves.len());
-    for mv in moves {
-        let d = Decision::evaluate(pop, mv, u_star, def_k);
-        if d.reverted {
-            revert(pop, mv)?;
-        }
-        out.push(d);
-    }
+    accept_with(pop, moves, u_star, def_k, |_, d| {
+        out.push(*d);
+        d.reverted
+    })?;
     Ok(out)
+}
+
+/// Step 3 of MODEL.md §6 with the outcome of each move chosen by `revert_it(k, &decision)`:
+/// every move is evaluated in order against the population as the chosen reverts so far left
+/// it, and reverted when `revert_it` says so (our rule is `decision.reverted`; a replay applies
+/// the recorded outcome and compares). Returns the number of reverted moves.
+pub fn accept_with(
+    pop: &mut Population,
+    moves: &[Move],
+    u_star: &[[f64; 2]],
+    def_k: &DefMap,
+    mut revert_it: impl FnMut(usize, &Decision) -> bool,
+) -> Result<usize, AbmError> {
+    let mut reverted = 0;
+    for (k, mv) in moves.iter().enumerate() {
+        let d = Decision::evaluate(pop, mv, u_star, def_k);
+        if revert_it(k, &d) {
+            revert(pop, mv)?;
+            reverted += 1;
+        }
+    }
+    Ok(reverted)
 }
 
 /// The recorded list after a step is not what the proposals of that step can lead to.

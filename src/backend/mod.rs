@@ -23,6 +23,9 @@ pub enum SolveError {
     /// A state vector that does not fit this backend's mesh and fields.
     #[error("a state of length {got} does not fit this backend ({expected} dofs)")]
     StateLength { got: usize, expected: usize },
+    /// A point load on a vertex (i, j) outside the lattice 0..=n.
+    #[error("a point load on vertex ({i}, {j}), outside the mesh of n = {n}")]
+    LoadOffMesh { i: usize, j: usize, n: usize },
     /// The dolfinx linear solver (PETSc) failed.
     #[error("linear solver failed: {0}")]
     Petsc(String),
@@ -49,32 +52,45 @@ pub struct VertexFields {
     pub trc: Vec<f64>,
 }
 
+/// One hydrogel solver. Every call that can fail returns its error (nothing is deferred to a
+/// later call, no NaN stands in for a failed evaluation); after an error the state is the one
+/// before the call.
 pub trait Backend {
     fn name(&self) -> &'static str;
     /// Squares per side of the mesh.
     fn n(&self) -> usize;
     /// Back to the reference state: u = 0, c = c̄, η = 0, p = 0.
-    fn reset(&mut self);
+    fn reset(&mut self) -> Result<(), SolveError>;
     /// The full state vector (backend's own dof order).
-    fn save(&self) -> Vec<f64>;
+    fn save(&self) -> Result<Vec<f64>, SolveError>;
+    /// Back to a state returned by [`Backend::save`] of the same backend.
     fn restore(&mut self, state: &[f64]) -> Result<(), SolveError>;
-    /// Replace all nodal point loads (several loads on one vertex add up).
-    fn set_loads(&mut self, loads: &[VertexLoad]);
+    /// Replace all nodal point loads (several loads on one vertex add up). A load off the
+    /// vertex lattice is an error ([`SolveError::LoadOffMesh`]), not dropped.
+    fn set_loads(&mut self, loads: &[VertexLoad]) -> Result<(), SolveError>;
     /// One implicit Euler step of size `dt` from the current state (it is q_old and the initial
     /// guess), with u = (0, top) on Γ_top and u = 0 on Γ_bot. On error the state is unchanged.
     fn step(&mut self, top: f64, dt: f64) -> Result<StepReport, SolveError>;
     /// Predictor of MODEL.md §6.5: u_y += slope · y on the whole displacement field.
-    fn add_predictor(&mut self, slope: f64);
+    fn add_predictor(&mut self, slope: f64) -> Result<(), SolveError>;
     /// Vertex values of u.
-    fn vertex_u(&self) -> Vec<[f64; 2]>;
-    fn vertex_fields(&self) -> VertexFields;
+    fn vertex_u(&self) -> Result<Vec<[f64; 2]>, SolveError>;
+    fn vertex_fields(&self) -> Result<VertexFields, SolveError>;
     /// E of MODEL.md §3 at the current state.
-    fn energy(&self) -> f64;
+    fn energy(&self) -> Result<f64, SolveError>;
     /// σ_eng of MODEL.md §8 at the current state.
-    fn stress(&self) -> f64;
+    fn stress(&self) -> Result<f64, SolveError>;
     /// Things the user should know about how the solves went (e.g. a change of linear solver
     /// after a factorization failed), in the order they happened.
     fn notes(&self) -> Vec<String> {
         Vec::new()
+    }
+}
+
+/// The loads' vertices must lie on the lattice of `n` squares per side.
+pub(crate) fn check_loads(loads: &[VertexLoad], n: usize) -> Result<(), SolveError> {
+    match loads.iter().find(|l| l.i > n || l.j > n) {
+        Some(l) => Err(SolveError::LoadOffMesh { i: l.i, j: l.j, n }),
+        None => Ok(()),
     }
 }

@@ -1,11 +1,12 @@
-//! The native backend: [`crate::fem`]'s Newton solver behind the [`Backend`] trait.
+//! The native backend: [`crate::fem`]'s Newton solver behind the [`Backend`] trait, with the
+//! material of the scene ([`material_of`]) and its errors converted to [`SolveError::Fem`].
 
-use super::{Backend, SolveError, StepReport, VertexFields, VertexLoad};
+use super::{check_loads, Backend, SolveError, StepReport, VertexFields, VertexLoad};
 use crate::config::Scene;
 use crate::fem::assembly::Assembler;
 use crate::fem::material::{Material, Solvent};
 use crate::fem::mesh::Mesh;
-use crate::fem::newton::{Newton, NewtonParams};
+use crate::fem::newton::{locate, Newton, NewtonParams};
 
 /// The material of a scene (MODEL.md §3–4).
 pub fn material_of(scene: &Scene) -> Material {
@@ -22,7 +23,7 @@ pub struct Native {
     pub newton: Newton,
     x: Vec<f64>,
     loads: Vec<f64>,
-    pub params: NewtonParams,
+    params: NewtonParams,
 }
 
 impl Native {
@@ -52,10 +53,6 @@ impl Native {
         &self.x
     }
 
-    pub fn state_mut(&mut self) -> &mut Vec<f64> {
-        &mut self.x
-    }
-
     pub fn loads(&self) -> &[f64] {
         &self.loads
     }
@@ -73,11 +70,12 @@ impl Backend for Native {
     fn n(&self) -> usize {
         self.asm().mesh.n
     }
-    fn reset(&mut self) {
+    fn reset(&mut self) -> Result<(), SolveError> {
         self.x = self.asm().reference_state();
+        Ok(())
     }
-    fn save(&self) -> Vec<f64> {
-        self.x.clone()
+    fn save(&self) -> Result<Vec<f64>, SolveError> {
+        Ok(self.x.clone())
     }
     fn restore(&mut self, state: &[f64]) -> Result<(), SolveError> {
         if state.len() != self.x.len() {
@@ -89,16 +87,16 @@ impl Backend for Native {
         self.x.copy_from_slice(state);
         Ok(())
     }
-    fn set_loads(&mut self, loads: &[VertexLoad]) {
+    fn set_loads(&mut self, loads: &[VertexLoad]) -> Result<(), SolveError> {
+        let n = self.n();
+        check_loads(loads, n)?;
         self.loads.fill(0.0);
-        let nv = self.n() + 1;
         for l in loads {
-            if l.i < nv && l.j < nv {
-                let m = self.asm().mesh.vertex_node(l.j * nv + l.i);
-                self.loads[2 * m] += l.f[0];
-                self.loads[2 * m + 1] += l.f[1];
-            }
+            let m = self.asm().mesh.vertex_node(l.j * (n + 1) + l.i);
+            self.loads[2 * m] += l.f[0];
+            self.loads[2 * m + 1] += l.f[1];
         }
+        Ok(())
     }
     fn step(&mut self, top: f64, dt: f64) -> Result<StepReport, SolveError> {
         // q_old is the current state and the initial guess; on failure the state is unchanged.
@@ -113,30 +111,35 @@ impl Backend for Native {
         }
         result
     }
-    fn add_predictor(&mut self, slope: f64) {
+    fn add_predictor(&mut self, slope: f64) -> Result<(), SolveError> {
         let asm = &self.newton.asm;
         for m in 0..asm.mesh.num_p2_nodes() {
             self.x[2 * m + 1] += slope * asm.mesh.p2_coords(m)[1];
         }
+        Ok(())
     }
-    fn vertex_u(&self) -> Vec<[f64; 2]> {
-        self.asm().vertex_u(&self.x)
+    fn vertex_u(&self) -> Result<Vec<[f64; 2]>, SolveError> {
+        Ok(self.asm().vertex_u(&self.x))
     }
-    fn vertex_fields(&self) -> VertexFields {
+    fn vertex_fields(&self) -> Result<VertexFields, SolveError> {
         let d = &self.asm().dofs;
-        VertexFields {
-            u: self.vertex_u(),
+        Ok(VertexFields {
+            u: self.asm().vertex_u(&self.x),
             c: self.vertex_block(d.c),
             eta: self.vertex_block(d.eta),
             p: self.vertex_block(d.p),
             trc: self.asm().vertex_trace(&self.x),
-        }
+        })
     }
-    fn energy(&self) -> f64 {
-        self.asm().energy(&self.x).unwrap_or(f64::NAN)
+    fn energy(&self) -> Result<f64, SolveError> {
+        self.asm()
+            .energy(&self.x)
+            .map_err(|l| locate(l, self.asm().mat.jm).into())
     }
-    fn stress(&self) -> f64 {
-        self.asm().stress(&self.x).unwrap_or(f64::NAN)
+    fn stress(&self) -> Result<f64, SolveError> {
+        self.asm()
+            .stress(&self.x)
+            .map_err(|l| locate(l, self.asm().mat.jm).into())
     }
     fn notes(&self) -> Vec<String> {
         self.newton.lin.fallbacks.clone()

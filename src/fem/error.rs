@@ -1,5 +1,6 @@
-//! Why a native solve failed: [`FemError`] for Newton and the model's domain (MODEL.md §3: det F
-//! > 0, the Gent limit I₁ < J_m, φ ∈ (0, 1)), [`LinearError`] for the sparse factorizations.
+//! Why a native solve failed: [`FemError`] for Newton and the model's domain (MODEL.md §3:
+//! det F > 0, the Gent limit I₁ < J_m, φ ∈ (0, 1)), [`LinearError`] for the sparse
+//! factorizations.
 //! Each is a value for the caller to report (the backend converts it at its boundary), never a
 //! panic.
 
@@ -28,17 +29,11 @@ impl std::fmt::Display for Factorization {
 pub enum LinearError {
     /// The symbolic factorization (or the LU's symbolic analysis) failed.
     #[error("symbolic {kind} factorization failed: {detail}")]
-    Symbolic {
-        kind: Factorization,
-        detail: String,
-    },
+    Symbolic { kind: Factorization, detail: String },
     /// The numeric factorization failed (a non-positive pivot for Cholesky, a zero pivot, a
     /// non-finite factor).
     #[error("{kind} factorization failed: {detail}")]
-    Numeric {
-        kind: Factorization,
-        detail: String,
-    },
+    Numeric { kind: Factorization, detail: String },
     /// Iterative refinement with a fresh LDLᵀ did not reach the required residual.
     #[error("the refinement of the LDLT solve did not converge")]
     Refinement,

@@ -26,8 +26,8 @@
 //! budget, so that every run makes the same choices) is abandoned for a new one.
 
 use super::assembly::Assembler;
-use super::error::{FemError, LinearError};
 pub use super::error::Factorization;
+use super::error::{FemError, LinearError};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::linalg::cholesky::llt::factor::LltRegularization;
@@ -81,7 +81,6 @@ fn predicted_sweeps(rho: f64) -> usize {
     (EXACT.ln() / rho.ln()).ceil() as usize
 }
 
-
 /// Accumulated wall time per phase and counts (for benchmarks and `StepReport`s).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Timings {
@@ -110,7 +109,7 @@ pub type FactorRef = (usize, u64);
 
 /// The Jacobian of one state with its Dirichlet rows and columns replaced by the identity; `dcol`
 /// holds the eliminated column values (for the right-hand side) in the order of
-/// [`LinearSolver::dirichlet_entries`].
+/// `LinearSolver::dirichlet_entries`.
 #[derive(Debug, Clone, Copy)]
 pub struct Eliminated<'a> {
     pub vals: &'a [f64],
@@ -388,9 +387,7 @@ impl LinearSolver {
             .map_err(|e| symbolic_err(self.kind, e))?;
             self.sym = Some(s);
         }
-        self.sym
-            .as_ref()
-            .ok_or_else(|| missing(self.kind))
+        self.sym.as_ref().ok_or_else(|| missing(self.kind))
     }
 
     /// Numeric LLᵀ of J, or LDLᵀ of the row-scaled J, into `slot`.
@@ -407,10 +404,7 @@ impl LinearSolver {
         self.symbolic(asm)?;
         let mut values = std::mem::take(&mut self.slots[slot].values);
         self.slots[slot].generation = 0;
-        let sym = self
-            .sym
-            .as_ref()
-            .ok_or_else(|| missing(self.kind))?;
+        let sym = self.sym.as_ref().ok_or_else(|| missing(self.kind))?;
         values.resize(sym.len_val(), 0.0);
         let par = FACTOR_PARALLELISM;
         if self.scratch.is_none() {
@@ -490,10 +484,7 @@ impl LinearSolver {
     /// first).
     fn apply(&self, slot: usize, d: &mut [f64]) -> Result<(), FemError> {
         let par = FACTOR_PARALLELISM;
-        let sym = self
-            .sym
-            .as_ref()
-            .ok_or_else(|| missing(self.kind))?;
+        let sym = self.sym.as_ref().ok_or_else(|| missing(self.kind))?;
         let mut smem =
             MemBuffer::try_new(sym.solve_in_place_scratch::<f64>(1, par)).map_err(|e| {
                 FemError::from(LinearError::Memory {
@@ -588,8 +579,8 @@ mod tests {
     use super::*;
     use crate::fem::assembly::EvalInput;
     use crate::fem::material::test_material;
-    use crate::model::{Kinematics, Law};
     use crate::fem::mesh::Mesh;
+    use crate::model::{Kinematics, Law};
 
     /// The elastic plane-stress tangent at the reference state, Dirichlet-eliminated.
     fn tangent(n: usize) -> (Assembler, Vec<f64>, Vec<f64>) {

@@ -17,10 +17,10 @@
 //! assembly and no factorization. The iterates are those without the reuse, to roundoff.
 
 use super::assembly::{Assembler, EvalInput, Located};
+use super::error::FemError;
 use super::linsolve::{Eliminated, FactorRef, LinearSolver, Reuse};
 pub use super::linsolve::{Factorization, Timings, FACTOR_PARALLELISM};
 use super::material::PointError;
-use super::error::FemError;
 use crate::model::StepReport;
 use std::time::Instant;
 

@@ -16,7 +16,6 @@
 
 pub mod checkpoint;
 pub mod plots;
-pub mod sink;
 pub mod timeseries;
 pub mod trajectory;
 pub mod vtu;

@@ -5,9 +5,7 @@
 //! j = 0 and j = n are clamped exactly to (0, 0) and (0, top) like Dirichlet rows. It counts its
 //! calls and can be told to fail at a given `step` call.
 
-use abm_fenicsx::backend::{
-    Backend, FemError, SolveError, StepReport, VertexFields, VertexLoad,
-};
+use abm_fenicsx::backend::{Backend, FemError, SolveError, StepReport, VertexFields, VertexLoad};
 
 pub struct FakeBackend {
     pub n: usize,
@@ -74,11 +72,12 @@ impl Backend for FakeBackend {
     fn n(&self) -> usize {
         self.n
     }
-    fn reset(&mut self) {
+    fn reset(&mut self) -> Result<(), SolveError> {
         self.u.iter_mut().for_each(|v| *v = [0.0; 2]);
+        Ok(())
     }
-    fn save(&self) -> Vec<f64> {
-        self.u.iter().flat_map(|v| [v[0], v[1]]).collect()
+    fn save(&self) -> Result<Vec<f64>, SolveError> {
+        Ok(self.u.iter().flat_map(|v| [v[0], v[1]]).collect())
     }
     fn restore(&mut self, state: &[f64]) -> Result<(), SolveError> {
         if state.len() != 2 * self.u.len() {
@@ -92,8 +91,9 @@ impl Backend for FakeBackend {
         }
         Ok(())
     }
-    fn set_loads(&mut self, loads: &[VertexLoad]) {
+    fn set_loads(&mut self, loads: &[VertexLoad]) -> Result<(), SolveError> {
         self.loads = loads.to_vec();
+        Ok(())
     }
     fn step(&mut self, top: f64, _dt: f64) -> Result<StepReport, SolveError> {
         self.step_calls += 1;
@@ -123,27 +123,28 @@ impl Backend for FakeBackend {
             final_residual: 1e-9,
         })
     }
-    fn add_predictor(&mut self, slope: f64) {
+    fn add_predictor(&mut self, slope: f64) -> Result<(), SolveError> {
         self.predictors.push(slope);
         let n = self.n;
         for (k, v) in self.u.iter_mut().enumerate() {
             v[1] += slope * (k / (n + 1)) as f64 / n as f64;
         }
+        Ok(())
     }
-    fn vertex_u(&self) -> Vec<[f64; 2]> {
-        self.u.clone()
+    fn vertex_u(&self) -> Result<Vec<[f64; 2]>, SolveError> {
+        Ok(self.u.clone())
     }
-    fn vertex_fields(&self) -> VertexFields {
-        VertexFields {
+    fn vertex_fields(&self) -> Result<VertexFields, SolveError> {
+        Ok(VertexFields {
             u: self.u.clone(),
             trc: vec![0.0; self.u.len()],
             ..VertexFields::default()
-        }
+        })
     }
-    fn energy(&self) -> f64 {
-        self.u.iter().map(|v| v[0] * v[0] + v[1] * v[1]).sum()
+    fn energy(&self) -> Result<f64, SolveError> {
+        Ok(self.u.iter().map(|v| v[0] * v[0] + v[1] * v[1]).sum())
     }
-    fn stress(&self) -> f64 {
-        self.tops.last().copied().unwrap_or(0.0)
+    fn stress(&self) -> Result<f64, SolveError> {
+        Ok(self.tops.last().copied().unwrap_or(0.0))
     }
 }

@@ -16,14 +16,13 @@
 //! |Δc| ≤ [`C_REL_TOL`]·max|c| + [`C_ABS_TOL`], |ΔE| ≤ [`ENERGY_REL_TOL`]·max|E| +
 //! [`ENERGY_ABS_FLOOR`], the same for σ with [`STRESS_REL_TOL`] / [`STRESS_ABS_FLOOR`], and the
 //! cell lists are identical; NaN anywhere fails. `passed` = every row within tolerance.
-//! One line per row and a summary line are printed to stdout; `crosscheck.csv` is written into
-//! `out` when given.
-
-// Without the fenicsx backend only the stub of `crosscheck` is compiled.
-#![cfg_attr(not(feature = "fenicsx"), allow(dead_code, unused_imports))]
+//! [`step_line`] and [`CrosscheckReport::summary_line`] are the lines the command prints;
+//! `crosscheck.csv` is written into `out` when given.
 
 use crate::abm::Cell;
-use crate::backend::Backend;
+use crate::backend::fenicsx::Fenicsx;
+use crate::backend::native::Native;
+use crate::backend::{Backend, SolveError};
 use crate::config::Scene;
 use crate::coupling::{self, CouplingError, StepRecord, StepSink};
 use std::io::Write;
@@ -126,10 +125,23 @@ impl CrosscheckReport {
     }
 }
 
+/// Why a crosscheck could not be completed (a disagreement is a result, not an error).
 #[derive(Debug, thiserror::Error)]
 pub enum CrosscheckError {
-    #[error("{0}")]
-    Failed(String),
+    #[error("fenicsx backend: {0}")]
+    Setup(SolveError),
+    #[error("{backend} backend: {source}")]
+    Run {
+        backend: &'static str,
+        source: CouplingError,
+    },
+    #[error("the native run gave {native} rows, the fenicsx run {fenicsx}")]
+    RowCount { native: usize, fenicsx: usize },
+    #[error("writing {}: {source}", path.display())]
+    Write {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
 }
 
 /// What the sink keeps of one row.
@@ -152,7 +164,9 @@ struct RowSink {
 
 impl StepSink for RowSink {
     fn record(&mut self, rec: &StepRecord, backend: &dyn Backend) -> Result<(), CouplingError> {
-        let f = backend.vertex_fields();
+        let f = backend
+            .vertex_fields()
+            .map_err(|e| CouplingError::Sink(Box::new(e)))?;
         self.rows.push(Row {
             step: rec.step,
             u: f.u,
@@ -250,12 +264,15 @@ fn run_one(scene: &Scene, backend: &mut dyn Backend) -> Result<(Vec<Row>, f64), 
     let stop = AtomicBool::new(false);
     let mut sink = RowSink::default();
     let t = std::time::Instant::now();
-    coupling::run(scene, backend, &mut sink, &stop)
-        .map_err(|e| CrosscheckError::Failed(format!("{} backend: {e}", backend.name())))?;
+    coupling::run(scene, backend, &mut sink, &stop).map_err(|source| CrosscheckError::Run {
+        backend: backend.name(),
+        source,
+    })?;
     Ok((sink.rows, t.elapsed().as_secs_f64()))
 }
 
-fn step_line(s: &CrosscheckStep) -> String {
+/// The line printed for one compared row.
+pub fn step_line(s: &CrosscheckStep) -> String {
     format!(
         "step {:>4}: |du| {:.3e} (rel {:.3e})  |dc| {}  dE/E {:.3e}  dsigma/sigma {:.3e}  cells {}  native {:.3}s ({} it)  fenicsx {:.3}s ({} it){}",
         s.step,
@@ -310,60 +327,41 @@ pub fn crosscheck(
     steps: usize,
     out: Option<&Path>,
 ) -> Result<CrosscheckReport, CrosscheckError> {
-    #[cfg(not(feature = "fenicsx"))]
-    {
-        let _ = (scene, steps, out);
-        Err(CrosscheckError::Failed(
-            "crosscheck needs the fenicsx backend: rebuild with `--features fenicsx`".into(),
-        ))
-    }
-    #[cfg(feature = "fenicsx")]
-    {
-        use crate::backend::fenicsx::Fenicsx;
-        use crate::backend::native::Native;
-        let mut scene = scene.clone();
-        scene.run.steps = steps;
+    let mut scene = scene.clone();
+    scene.run.steps = steps;
 
-        let t = std::time::Instant::now();
-        let mut native = Native::new(&scene);
-        let native_setup = t.elapsed().as_secs_f64();
-        let mut fx = Fenicsx::new(&scene)
-            .map_err(|e| CrosscheckError::Failed(format!("fenicsx backend: {e}")))?;
-        let fx_setup = fx.setup_seconds;
+    let t = std::time::Instant::now();
+    let mut native = Native::new(&scene);
+    let native_setup = t.elapsed().as_secs_f64();
+    let mut fx = Fenicsx::new(&scene).map_err(CrosscheckError::Setup)?;
+    let fx_setup = fx.setup_seconds;
 
-        let (rows_n, secs_n) = run_one(&scene, &mut native)?;
-        let (rows_f, secs_f) = run_one(&scene, &mut fx)?;
-        if rows_n.len() != rows_f.len() {
-            return Err(CrosscheckError::Failed(format!(
-                "the native run gave {} rows, the fenicsx run {}",
-                rows_n.len(),
-                rows_f.len()
-            )));
-        }
-        let mut report = CrosscheckReport {
-            setup_seconds: [native_setup, fx_setup],
-            run_seconds: [secs_n, secs_f],
-            ..CrosscheckReport::default()
-        };
-        for (a, b) in rows_n.iter().zip(&rows_f) {
-            let s = compare(a, b);
-            println!("{}", step_line(&s));
-            report.steps.push(s);
-        }
-        report.passed = report.steps.iter().all(|s| s.within_tolerance);
-        println!("{}", report.summary_line());
-        if let Some(dir) = out {
-            std::fs::create_dir_all(dir)
-                .and_then(|_| write_csv(&dir.join("crosscheck.csv"), &report))
-                .map_err(|e| {
-                    CrosscheckError::Failed(format!(
-                        "writing {}: {e}",
-                        dir.join("crosscheck.csv").display()
-                    ))
-                })?;
-        }
-        Ok(report)
+    let (rows_n, secs_n) = run_one(&scene, &mut native)?;
+    let (rows_f, secs_f) = run_one(&scene, &mut fx)?;
+    if rows_n.len() != rows_f.len() {
+        return Err(CrosscheckError::RowCount {
+            native: rows_n.len(),
+            fenicsx: rows_f.len(),
+        });
     }
+    let mut report = CrosscheckReport {
+        setup_seconds: [native_setup, fx_setup],
+        run_seconds: [secs_n, secs_f],
+        ..CrosscheckReport::default()
+    };
+    report.steps = rows_n
+        .iter()
+        .zip(&rows_f)
+        .map(|(a, b)| compare(a, b))
+        .collect();
+    report.passed = report.steps.iter().all(|s| s.within_tolerance);
+    if let Some(dir) = out {
+        let path = dir.join("crosscheck.csv");
+        std::fs::create_dir_all(dir)
+            .and_then(|_| write_csv(&path, &report))
+            .map_err(|source| CrosscheckError::Write { path, source })?;
+    }
+    Ok(report)
 }
 
 #[cfg(test)]

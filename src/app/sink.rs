@@ -2,23 +2,23 @@
 //! goes to `timeseries.csv` (with N_dipole, MODEL.md §8) and, every `trajectory_every` steps, to
 //! `trajectory.jsonl`; VTU snapshots every `fields_every` steps and at the first and last rows;
 //! the plots when the run ends, also when it ends in an error (then on the last good state);
-//! after every row, `checkpoint.bin` ([`super::checkpoint`]) for `resume`.
+//! after every row, `checkpoint.bin` ([`crate::io::checkpoint`]) for `resume`.
 //! [`OutputSink::resume`] reopens a directory at its checkpoint: the files keep their rows up to
 //! the checkpoint's step (a row written after it, by a run killed between the two writes, is
 //! dropped, as are snapshots of later steps; each file is replaced through a rename, so a kill
 //! during the resume loses nothing) and the run goes on appending.
 
-use super::plots::{plot_final, plot_orientation, plot_stress_strain, Series};
-use super::vtu::{lattice_segments, Snapshot};
-use super::{
-    read_timeseries, read_trajectory, Checkpoint, FieldsWriter as Fields, IoError, OutputDir,
-    TimeseriesRow, TimeseriesWriter, TrajectoryWriter,
-};
-use crate::backend::Backend;
+use crate::backend::{Backend, SolveError};
 use crate::config::Scene;
 use crate::coupling::{CouplingError, StepRecord, StepSink};
 use crate::fem::mesh::Mesh;
 use crate::fem::observables::DipoleCounter;
+use crate::io::plots::{plot_final, plot_orientation, plot_stress_strain, Series};
+use crate::io::vtu::{lattice_segments, Snapshot};
+use crate::io::{
+    read_timeseries, read_trajectory, write_atomically, Checkpoint, FieldsWriter as Fields,
+    IoError, OutputDir, TimeseriesRow, TimeseriesWriter, TrajectoryWriter,
+};
 
 /// Step, time, backend state and cells of the last recorded row.
 type LastState = (usize, f64, Vec<f64>, Vec<(usize, usize, u8)>);
@@ -46,11 +46,20 @@ fn drop_partial_line(path: &std::path::Path) -> Result<(), IoError> {
         return Ok(());
     }
     let keep = text.iter().rposition(|&b| b == b'\n').map_or(0, |k| k + 1);
-    super::write_atomically(path, &text[..keep])
+    write_atomically(path, &text[..keep])
 }
 
-fn out(e: IoError) -> CouplingError {
-    CouplingError::Output(e.to_string())
+/// Why the output sink could not write a row: a file, or the backend's fields for it.
+#[derive(Debug, thiserror::Error)]
+pub enum SinkError {
+    #[error(transparent)]
+    Io(#[from] IoError),
+    #[error("fields for the output: {0}")]
+    Backend(#[from] SolveError),
+}
+
+fn out(e: impl Into<SinkError>) -> CouplingError {
+    CouplingError::Sink(Box::new(e.into()))
 }
 
 impl OutputSink {
@@ -140,8 +149,8 @@ impl OutputSink {
         cells: &[(usize, usize, u8)],
         backend: &dyn Backend,
         final_plot: bool,
-    ) -> Result<(), IoError> {
-        let f = backend.vertex_fields();
+    ) -> Result<(), SinkError> {
+        let f = backend.vertex_fields()?;
         let segments = lattice_segments(self.scene.mesh.n, cells);
         let snap = Snapshot {
             step,
@@ -167,11 +176,9 @@ impl OutputSink {
     }
 
     /// Last snapshot and plots. `backend` is restored to the last recorded state if it moved on.
-    pub fn finish(&mut self, backend: &mut dyn Backend) -> Result<(), IoError> {
+    pub fn finish(&mut self, backend: &mut dyn Backend) -> Result<(), SinkError> {
         if let Some((step, t, state, cells)) = self.last_state.take() {
-            backend
-                .restore(&state)
-                .map_err(|e| IoError::Data(e.to_string()))?;
+            backend.restore(&state)?;
             self.snapshot(step, t, &cells, backend, true)?;
         }
         if self.scene.cells.count == 0 {
@@ -229,7 +236,7 @@ impl StepSink for OutputSink {
             backend: backend.name().to_string(),
             n,
             scene_toml: self.scene_toml.clone(),
-            state: backend.save(),
+            state: backend.save().map_err(out)?,
             cells,
             rng: rec.rng.as_ref().map(|r| r.state()),
         };

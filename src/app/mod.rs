@@ -1,0 +1,39 @@
+//! The application layer: what the commands of `abm-fenicsx` do, joining the coupled loop
+//! ([`crate::coupling`]), the backends and the output files ([`crate::io`]).
+//!
+//! - [`run`]: `run` and `resume`, the coupled loop into an output directory;
+//! - [`sink`]: the run's output directory as a [`crate::coupling::StepSink`];
+//! - [`resume`]: the scene and resume point of an output directory, checked (`resume DIR`);
+//! - [`replay`]: following a recorded trajectory file and writing `replay.csv`;
+//! - [`crosscheck`]: both backends through the same steps (with the `fenicsx` feature).
+
+#[cfg(feature = "fenicsx")]
+pub mod crosscheck;
+pub mod replay;
+pub mod resume;
+pub mod run;
+pub mod sink;
+
+use crate::backend::native::Native;
+use crate::backend::{Backend, SolveError};
+use crate::config::{BackendKind, Scene};
+
+/// Why a backend could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum BackendError {
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+    #[error("this build has no fenicsx backend (rebuild with the default feature `fenicsx`)")]
+    NotBuilt,
+}
+
+/// The backend the scene asks for (`run.backend`).
+pub fn make_backend(scene: &Scene) -> Result<Box<dyn Backend>, BackendError> {
+    match scene.run.backend {
+        BackendKind::Native => Ok(Box::new(Native::new(scene))),
+        #[cfg(feature = "fenicsx")]
+        BackendKind::Fenicsx => Ok(Box::new(crate::backend::fenicsx::Fenicsx::new(scene)?)),
+        #[cfg(not(feature = "fenicsx"))]
+        BackendKind::Fenicsx => Err(BackendError::NotBuilt),
+    }
+}

@@ -1,0 +1,80 @@
+//! `abm-fenicsx run` and `resume`: the coupled loop into an output directory. The caller sees
+//! every finished row (for a progress bar) and gets back how the loop ended, how the outputs
+//! were finished, and the backend's notes, also when the loop failed (the outputs then hold
+//! every row up to the last good step).
+
+use super::sink::{OutputSink, SinkError};
+use super::{make_backend, BackendError};
+use crate::backend::Backend;
+use crate::config::Scene;
+use crate::coupling::{self, CouplingError, ResumePoint, RunSummary, StepRecord, StepSink};
+use crate::io::IoError;
+use std::sync::atomic::AtomicBool;
+use thiserror::Error;
+
+/// Why a run could not start.
+#[derive(Debug, Error)]
+pub enum StartError {
+    #[error(transparent)]
+    Backend(#[from] BackendError),
+    #[error(transparent)]
+    Output(#[from] IoError),
+}
+
+/// How a run that started ended.
+#[derive(Debug)]
+pub struct RunEnd {
+    /// The coupled loop's result.
+    pub result: Result<RunSummary, CouplingError>,
+    /// Writing the last snapshot and the plots.
+    pub finish: Result<(), SinkError>,
+    /// What the backend reported of its solves (`Backend::notes`).
+    pub notes: Vec<String>,
+}
+
+/// The output sink, and every row handed to the caller too.
+struct Tee<'a> {
+    out: &'a mut OutputSink,
+    on_row: &'a mut dyn FnMut(&StepRecord),
+}
+
+impl StepSink for Tee<'_> {
+    fn record(&mut self, rec: &StepRecord, backend: &dyn Backend) -> Result<(), CouplingError> {
+        self.out.record(rec, backend)?;
+        (self.on_row)(rec);
+        Ok(())
+    }
+}
+
+/// Run `scene` into its output directory from the start (`from = None`) or from a resume point
+/// (`resume DIR`: [`super::resume::resume_point`] gives the scene and the point; the directory's
+/// rows are kept up to it).
+pub fn run_in_dir(
+    scene: &Scene,
+    from: Option<&ResumePoint>,
+    on_row: &mut dyn FnMut(&StepRecord),
+    stop: &AtomicBool,
+) -> Result<RunEnd, StartError> {
+    let mut backend = make_backend(scene)?;
+    let mut out = match from {
+        None => OutputSink::create(scene)?,
+        Some(at) => OutputSink::resume(scene, at.step)?,
+    };
+    let result = {
+        let mut tee = Tee {
+            out: &mut out,
+            on_row,
+        };
+        match from {
+            None => coupling::run(scene, backend.as_mut(), &mut tee, stop),
+            Some(at) => coupling::resume(scene, backend.as_mut(), &mut tee, stop, at),
+        }
+    };
+    let notes = backend.notes();
+    let finish = out.finish(backend.as_mut());
+    Ok(RunEnd {
+        result,
+        finish,
+        notes,
+    })
+}

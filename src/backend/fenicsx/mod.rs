@@ -1,0 +1,259 @@
+//! The dolfinx backend: `fem_py.Hydrogel` (dolfinx 0.5.2, UFL) embedded through PyO3.
+//!
+//! This is the only module that touches Python. One interpreter per process (PyO3's
+//! `auto-initialize`, the libpython that `PYO3_PYTHON=/usr/bin/python3` linked against); MPI is
+//! initialised once, by the first `import mpi4py` (the `Hydrogel` runs on `MPI.COMM_SELF`).
+//! Several [`Fenicsx`] values may live in one process; every call attaches to the interpreter
+//! with [`Python::attach`], so calls from several threads serialise on the GIL (tests that use
+//! this backend belong in one test binary, run serially).
+//!
+//! [`python`] finds `fem_py` and checks dolfinx (if `import dolfinx` fails, or finds a version
+//! other than 0.5.x, [`Fenicsx::new`] fails with [`SolveError::DolfinxMissing`]); [`convert`]
+//! turns Python exceptions into [`SolveError`] values by class and moves arrays across. Every
+//! method of the [`Backend`] trait returns the error of its own Python call.
+
+pub mod convert;
+pub mod python;
+
+pub use python::{built_python_home, locate_fem_py, pin_python_home, PYTHONPATH_ENV};
+
+use super::{check_loads, Backend, SolveError, StepReport, VertexFields, VertexLoad};
+use crate::config::{Dynamics, Kinematics, Law, Scene};
+use convert::{describe, optional_field, solve_error, to_pairs, to_vec};
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::path::PathBuf;
+
+/// The dolfinx hydrogel behind the [`Backend`] trait.
+pub struct Fenicsx {
+    /// The `fem_py.solver.Hydrogel` instance.
+    obj: Py<PyAny>,
+    /// The `fem_py.solver` module (exception classes).
+    solver: Py<PyAny>,
+    /// `numpy`.
+    np: Py<PyAny>,
+    n: usize,
+    /// Where `fem_py` was found (None: from the default sys.path).
+    pub fem_py_dir: Option<PathBuf>,
+    /// Seconds spent importing and building the forms in [`Fenicsx::new`].
+    pub setup_seconds: f64,
+}
+
+/// The scene's names of the law, kinematics and dynamics as `fem_py` spells them.
+fn law_name(l: Law) -> &'static str {
+    match l {
+        Law::NeoHooke => "neo-hooke",
+        Law::Gent => "gent",
+    }
+}
+
+fn kinematics_name(k: Kinematics) -> &'static str {
+    match k {
+        Kinematics::PlaneStress => "plane-stress",
+        Kinematics::PlaneStrain => "plane-strain",
+    }
+}
+
+fn dynamics_name(d: Dynamics) -> &'static str {
+    match d {
+        Dynamics::AllenCahn => "allen-cahn",
+        Dynamics::CahnHilliard => "cahn-hilliard",
+    }
+}
+
+/// The keyword arguments of `Hydrogel(n, law, kinematics, **kw)`: material, solvent and
+/// Newton settings of the scene (every value from the scene: `fem_py` has no defaults of its
+/// own for them).
+fn hydrogel_kwargs<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'py, PyDict>> {
+    let kw = PyDict::new(py);
+    let m = &scene.material;
+    if let Some(s) = &scene.solvent {
+        let d = PyDict::new(py);
+        d.set_item("dynamics", dynamics_name(s.dynamics))?;
+        d.set_item("c0", s.c0)?;
+        d.set_item("alpha", s.alpha)?;
+        d.set_item("c_bar", s.c_bar)?;
+        d.set_item("gamma", s.gamma)?;
+        d.set_item("mobility", s.mobility)?;
+        d.set_item("n_mono", s.n_mono)?;
+        kw.set_item("solvent", d)?;
+    }
+    kw.set_item("mu", m.mu)?;
+    kw.set_item("jm", m.jm)?;
+    kw.set_item("atol", scene.solver.atol)?;
+    kw.set_item("rtol", scene.solver.rtol)?;
+    kw.set_item("max_iterations", scene.solver.max_iterations)?;
+    Ok(kw)
+}
+
+impl Fenicsx {
+    /// Embed Python, import `fem_py` and dolfinx, and build the `Hydrogel` of the scene
+    /// (mesh.n, material, solvent, solver.atol/rtol/max_iterations).
+    pub fn new(scene: &Scene) -> Result<Fenicsx, SolveError> {
+        let t0 = std::time::Instant::now();
+        let dir = locate_fem_py();
+        let mut me = Python::attach(|py| -> Result<Fenicsx, SolveError> {
+            let err = |e: PyErr| describe(py, &e);
+            if let Some(d) = &dir {
+                python::prepend_sys_path(py, d)?;
+            }
+            python::check_dolfinx(py)?;
+            let np = py.import("numpy").map_err(err)?;
+            let solver = py.import("fem_py.solver").map_err(err)?;
+            let kw = hydrogel_kwargs(py, scene).map_err(err)?;
+            let m = &scene.material;
+            let obj = solver
+                .getattr("Hydrogel")
+                .and_then(|cls| {
+                    cls.call(
+                        (scene.mesh.n, law_name(m.law), kinematics_name(m.kinematics)),
+                        Some(&kw),
+                    )
+                })
+                .map_err(|e| solve_error(py, solver.as_any(), e))?;
+            Ok(Fenicsx {
+                obj: obj.unbind(),
+                solver: solver.into_any().unbind(),
+                np: np.into_any().unbind(),
+                n: scene.mesh.n,
+                fem_py_dir: dir.clone(),
+                setup_seconds: 0.0,
+            })
+        })?;
+        me.setup_seconds = t0.elapsed().as_secs_f64();
+        Ok(me)
+    }
+
+    fn num_vertices(&self) -> usize {
+        (self.n + 1) * (self.n + 1)
+    }
+
+    /// `f(py, hydrogel, numpy)`, its Python exception converted.
+    fn call<T>(
+        &self,
+        f: impl FnOnce(Python<'_>, &Bound<'_, PyAny>, &Bound<'_, PyAny>) -> PyResult<T>,
+    ) -> Result<T, SolveError> {
+        Python::attach(|py| {
+            f(py, self.obj.bind(py), self.np.bind(py))
+                .map_err(|e| solve_error(py, self.solver.bind(py), e))
+        })
+    }
+
+    /// An argument-less method of the `Hydrogel` returning a float (diagnostics, tests).
+    pub fn call_f64(&self, method: &str) -> Result<f64, SolveError> {
+        self.call(|_, h, _| h.call_method0(method)?.extract::<f64>())
+    }
+
+    /// Number of dofs of the dolfinx state vector.
+    pub fn num_dofs(&self) -> Result<usize, SolveError> {
+        self.call(|_, h, _| h.getattr("num_dofs")?.extract::<usize>())
+    }
+
+    /// The cumulative wall-time counters of `Hydrogel.timings()` (seconds inside `step`:
+    /// `residual`, `jacobian`, `solve`, `checks`, `other`, `step`, and the call count `steps`),
+    /// sorted by name.
+    pub fn python_timings(&self) -> Result<Vec<(String, f64)>, SolveError> {
+        self.call(|_, h, _| {
+            let d = h.call_method0("timings")?;
+            let d = d.cast::<PyDict>()?;
+            let mut v = d
+                .iter()
+                .map(|(k, x)| Ok((k.extract::<String>()?, x.extract::<f64>()?)))
+                .collect::<PyResult<Vec<(String, f64)>>>()?;
+            v.sort_by(|a, b| a.0.cmp(&b.0));
+            Ok(v)
+        })
+    }
+
+    /// Zero the counters of [`Fenicsx::python_timings`].
+    pub fn reset_python_timings(&self) -> Result<(), SolveError> {
+        self.call(|_, h, _| h.call_method0("reset_timings").map(|_| ()))
+    }
+}
+
+impl Backend for Fenicsx {
+    fn name(&self) -> &'static str {
+        crate::config::BackendKind::Fenicsx.name()
+    }
+
+    fn n(&self) -> usize {
+        self.n
+    }
+
+    fn reset(&mut self) -> Result<(), SolveError> {
+        self.call(|_, h, _| h.call_method0("reset").map(|_| ()))
+    }
+
+    fn save(&self) -> Result<Vec<f64>, SolveError> {
+        self.call(|_, h, np| to_vec(np, &h.call_method0("save")?))
+    }
+
+    fn restore(&mut self, state: &[f64]) -> Result<(), SolveError> {
+        self.call(|py, h, _| {
+            h.call_method1("restore", (PyArray1::from_slice(py, state),))
+                .map(|_| ())
+        })
+    }
+
+    fn set_loads(&mut self, loads: &[VertexLoad]) -> Result<(), SolveError> {
+        check_loads(loads, self.n)?;
+        let i: Vec<i64> = loads.iter().map(|l| l.i as i64).collect();
+        let j: Vec<i64> = loads.iter().map(|l| l.j as i64).collect();
+        let fx: Vec<f64> = loads.iter().map(|l| l.f[0]).collect();
+        let fy: Vec<f64> = loads.iter().map(|l| l.f[1]).collect();
+        self.call(|py, h, _| {
+            let args = (
+                PyArray1::from_vec(py, i),
+                PyArray1::from_vec(py, j),
+                PyArray1::from_vec(py, fx),
+                PyArray1::from_vec(py, fy),
+            );
+            h.call_method1("set_loads", args).map(|_| ())
+        })
+    }
+
+    /// One implicit Euler step (`Hydrogel.step`), exceptions converted by [`convert`].
+    fn step(&mut self, top: f64, dt: f64) -> Result<StepReport, SolveError> {
+        let (its, r0, rf) = self.call(|_, h, _| {
+            h.call_method1("step", (top, dt))?
+                .extract::<(usize, f64, f64)>()
+        })?;
+        Ok(StepReport {
+            newton_iterations: its,
+            initial_residual: r0,
+            final_residual: rf,
+        })
+    }
+
+    fn add_predictor(&mut self, slope: f64) -> Result<(), SolveError> {
+        self.call(|_, h, _| h.call_method1("add_predictor", (slope,)).map(|_| ()))
+    }
+
+    fn vertex_u(&self) -> Result<Vec<[f64; 2]>, SolveError> {
+        let nv = self.num_vertices();
+        self.call(|_, h, np| to_pairs(np, &h.call_method0("vertex_u")?, nv))
+    }
+
+    fn vertex_fields(&self) -> Result<VertexFields, SolveError> {
+        let nv = self.num_vertices();
+        self.call(|_, h, np| {
+            let d = h.call_method0("vertex_fields")?;
+            Ok(VertexFields {
+                u: to_pairs(np, &d.get_item("u")?, nv)?,
+                c: optional_field(np, &d, "c")?,
+                eta: optional_field(np, &d, "eta")?,
+                p: optional_field(np, &d, "p")?,
+                trc: to_vec(np, &d.get_item("trc")?)?,
+            })
+        })
+    }
+
+    fn energy(&self) -> Result<f64, SolveError> {
+        self.call_f64("energy")
+    }
+
+    fn stress(&self) -> Result<f64, SolveError> {
+        self.call_f64("stress")
+    }
+}

@@ -1,0 +1,155 @@
+//! The coupled loop of MODEL.md §6, the load-free stretching runs, resume and replay.
+//!
+//! - `step.rs`: one ABM step (proposals, tentative solve, acceptance, final solve) and the
+//!   initial solve, the one implementation that [`run`], [`resume()`] and [`replay()`] share;
+//! - `cells.rs`: cell runs, row 0 and the step loop; `stretch.rs`: runs without cells;
+//! - [`Ramp`]: ε(t) and the predictor of §6 step 5; [`resume()`]: continuing from a recorded
+//!   row; [`replay()`]: following a recorded trajectory.
+//!
+//! ε(t) = ε_max · min(t, t_ramp)/t_ramp with t_k = k·τ (not accumulated). Energy and stress of a
+//! row are evaluated on the solved state, before the predictor.
+//!
+//! Every finished row goes to a [`StepSink`] before the next step starts, so on an error (a
+//! [`CouplingError::Solve`] naming the step, the strain and the cause) every earlier row has been
+//! delivered. A stop flag (Ctrl-C) is checked after each step.
+
+mod cells;
+mod ramp;
+mod replay;
+mod resume;
+mod step;
+mod stretch;
+
+pub use ramp::Ramp;
+pub use replay::{replay, RecordingError, ReplayReport, ReplayStep};
+pub use resume::{resume, ResumeMismatch, ResumePoint};
+
+use crate::abm::{AbmError, Cell, OrientationCounts, PyRandom};
+use crate::backend::{Backend, SolveError};
+use crate::config::Scene;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+use thiserror::Error;
+
+/// Why a run or replay ended early.
+#[derive(Debug, Error)]
+pub enum CouplingError {
+    #[error("solve failed at step {step} (strain {strain}): {source}")]
+    Solve {
+        step: usize,
+        strain: f64,
+        source: SolveError,
+    },
+    #[error("the scene has mesh.n = {scene} but the backend was built with n = {backend}")]
+    MeshMismatch { scene: usize, backend: usize },
+    #[error("cells: {0}")]
+    Abm(#[from] AbmError),
+    #[error("checkpoint at step {step}: {source}")]
+    Checkpoint { step: usize, source: ResumeMismatch },
+    #[error("recorded trajectory, step {step}: {source}")]
+    Recording { step: usize, source: RecordingError },
+    /// The [`StepSink`] could not take a row (an output file could not be written).
+    #[error("output: {0}")]
+    Sink(Box<dyn std::error::Error + Send + Sync>),
+}
+
+/// One row of the run: the state after step `step` (row 0: the seeded / initial state).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepRecord {
+    pub step: usize,
+    /// Cells: t_step = step·τ. No cells: t_{step−1} (the time the strain was taken at), 0 for row 0.
+    pub t: f64,
+    /// Top boundary value ε of the solved state in this row.
+    pub strain: f64,
+    pub counts: OrientationCounts,
+    /// Moves proposed in step 1 of §6.
+    pub proposed: usize,
+    /// Moves kept (cells that changed position in this step): `proposed − reverted`.
+    pub moved: usize,
+    /// Moves undone in step 3 of §6.
+    pub reverted: usize,
+    /// E (§3) and σ_eng (§8) of the solved state.
+    pub energy: f64,
+    pub stress: f64,
+    /// Newton iterations summed over every implicit Euler step of this row's solves.
+    pub newton_iterations: usize,
+    /// Wall-clock seconds spent on this row (solves, rules and observables, not the sink).
+    pub wall_seconds: f64,
+    /// Cells in list order (empty without cells).
+    pub cells: Vec<Cell>,
+    /// The random stream after this row (None without cells): with the row's solved state and
+    /// cells, all a run needs to continue from here ([`resume()`]).
+    pub rng: Option<PyRandom>,
+}
+
+/// Receives every row as soon as it is finished; the backend holds the row's solved state.
+pub trait StepSink {
+    fn record(&mut self, rec: &StepRecord, backend: &dyn Backend) -> Result<(), CouplingError>;
+}
+
+/// A sink that keeps the rows in memory (tests, small runs).
+#[derive(Debug, Default, Clone)]
+pub struct VecSink {
+    pub rows: Vec<StepRecord>,
+}
+
+impl StepSink for VecSink {
+    fn record(&mut self, rec: &StepRecord, _backend: &dyn Backend) -> Result<(), CouplingError> {
+        self.rows.push(rec.clone());
+        Ok(())
+    }
+}
+
+/// How a run ended (when it did not fail).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunSummary {
+    /// Steps completed (rows written besides row 0).
+    pub steps: usize,
+    /// The stop flag ended the run early.
+    pub stopped: bool,
+    pub proposed: usize,
+    pub moved: usize,
+    pub reverted: usize,
+    pub newton_iterations: usize,
+    pub wall_seconds: f64,
+}
+
+impl RunSummary {
+    /// Count a finished row.
+    fn add(&mut self, rec: &StepRecord) {
+        self.steps = rec.step;
+        self.proposed += rec.proposed;
+        self.moved += rec.moved;
+        self.reverted += rec.reverted;
+        self.newton_iterations += rec.newton_iterations;
+    }
+}
+
+fn check_mesh(scene: &Scene, backend: &dyn Backend) -> Result<(), CouplingError> {
+    if backend.n() != scene.mesh.n {
+        return Err(CouplingError::MeshMismatch {
+            scene: scene.mesh.n,
+            backend: backend.n(),
+        });
+    }
+    Ok(())
+}
+
+/// Run the scene (`scene.run.steps` steps) on `backend`, delivering row 0 and every step to
+/// `sink`. Cells or load-free stretching depending on `scene.cells.count`.
+pub fn run(
+    scene: &Scene,
+    backend: &mut dyn Backend,
+    sink: &mut dyn StepSink,
+    stop: &AtomicBool,
+) -> Result<RunSummary, CouplingError> {
+    check_mesh(scene, backend)?;
+    let started = Instant::now();
+    let mut summary = if scene.cells.count == 0 {
+        stretch::run_stretch(scene, backend, sink, stop)
+    } else {
+        cells::run_cells(scene, backend, sink, stop)
+    }?;
+    summary.wall_seconds = started.elapsed().as_secs_f64();
+    Ok(summary)
+}

@@ -1,0 +1,167 @@
+//! One ABM step of MODEL.md §6 (steps 1–4) and the initial solve that defines def₀, shared by
+//! [`super::run`], [`super::resume`] and [`super::replay`]:
+//! - save q_k; proposals (step 1);
+//! - loads of the moved configuration, `substeps` implicit Euler steps → q* (step 2);
+//! - acceptance against def(q*) and def_k (step 3), each move's outcome chosen by an
+//!   [`Acceptance`]: our rule in a run, the recorded outcome in a replay;
+//! - if no move was reverted q_{k+1} = q* (the final solve would repeat the same computation),
+//!   else back to q_k, loads of the accepted configuration, `substeps` steps → q_{k+1} (step 4);
+//! - def_{k+1} from q_{k+1}.
+
+use super::{CouplingError, Ramp};
+use crate::abm::{accept_with, point_loads, propose, Decision, DefMap, Move, Population, PyRandom};
+use crate::backend::{Backend, SolveError};
+use crate::config::Scene;
+
+/// The constants of a cell run's steps.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct CellParams {
+    pub n: usize,
+    pub dt: f64,
+    pub substeps: usize,
+    pub traction: f64,
+    pub ramp: Ramp,
+}
+
+impl CellParams {
+    pub fn of(scene: &Scene) -> Self {
+        CellParams {
+            n: scene.mesh.n,
+            dt: scene.run.dt,
+            substeps: scene.run.substeps,
+            traction: scene.cells.traction,
+            ramp: Ramp::of(scene),
+        }
+    }
+}
+
+/// How the moves of step 3 are decided.
+pub(crate) trait Acceptance {
+    /// Called with the population after the proposals and the moves, before the solve.
+    fn proposed(&mut self, _pop: &Population, _moves: &[Move]) -> Result<(), CouplingError> {
+        Ok(())
+    }
+    /// Whether move `k` is reverted, given the decision our rule takes for it.
+    fn revert(&mut self, k: usize, decision: &Decision) -> bool;
+}
+
+/// The rule of MODEL.md §6 step 3.
+pub(crate) struct OurRule;
+
+impl Acceptance for OurRule {
+    fn revert(&mut self, _k: usize, d: &Decision) -> bool {
+        d.reverted
+    }
+}
+
+/// What one ABM step did.
+#[derive(Debug, Clone)]
+pub(crate) struct StepOutcome {
+    pub proposed: usize,
+    pub reverted: usize,
+    pub newton_iterations: usize,
+    /// Vertex values of u at q_{k+1}.
+    pub u: Vec<[f64; 2]>,
+}
+
+/// A backend error as the error of step `step` at `strain`.
+pub(crate) fn at(step: usize, strain: f64) -> impl Fn(SolveError) -> CouplingError {
+    move |source| CouplingError::Solve {
+        step,
+        strain,
+        source,
+    }
+}
+
+/// `substeps` implicit Euler steps at top value `strain`; the summed Newton iterations.
+pub(crate) fn solve(
+    backend: &mut dyn Backend,
+    substeps: usize,
+    strain: f64,
+    dt: f64,
+    step: usize,
+) -> Result<usize, CouplingError> {
+    let mut its = 0;
+    for _ in 0..substeps {
+        its += backend
+            .step(strain, dt)
+            .map_err(at(step, strain))?
+            .newton_iterations;
+    }
+    Ok(its)
+}
+
+/// The initial solve of MODEL.md §6 (before step 1): from the reset state with the loads of
+/// `pop`, one implicit Euler step at ε = 0. Returns its Newton iterations and vertex u; the
+/// backend holds the solved state (the caller resets it to q₀ after recording row 0).
+pub(crate) fn initial_solve(
+    p: &CellParams,
+    backend: &mut dyn Backend,
+    pop: &Population,
+) -> Result<(usize, Vec<[f64; 2]>), CouplingError> {
+    let err = at(0, 0.0);
+    backend.reset().map_err(&err)?;
+    backend
+        .set_loads(&point_loads(pop.cells(), p.n, p.traction))
+        .map_err(&err)?;
+    let its = solve(backend, 1, 0.0, p.dt, 0)?;
+    Ok((its, backend.vertex_u().map_err(&err)?))
+}
+
+/// Step k+1 of MODEL.md §6 from q_k (the backend's state, the predictor of step k applied):
+/// `pop` and `def_k` become the cells and def after the step, the backend holds q_{k+1}.
+pub(crate) fn abm_step(
+    p: &CellParams,
+    backend: &mut dyn Backend,
+    pop: &mut Population,
+    rng: &mut PyRandom,
+    def_k: &mut DefMap,
+    k: usize,
+    acceptance: &mut dyn Acceptance,
+) -> Result<StepOutcome, CouplingError> {
+    let step = k + 1;
+    let strain = p.ramp.strain(p.ramp.time(k));
+    let err = at(step, strain);
+    let q_k = backend.save().map_err(&err)?;
+
+    let moves = propose(pop, rng)?;
+    acceptance.proposed(pop, &moves)?;
+    backend
+        .set_loads(&point_loads(pop.cells(), p.n, p.traction))
+        .map_err(&err)?;
+    let mut its = solve(backend, p.substeps, strain, p.dt, step)?;
+    let u_star = backend.vertex_u().map_err(&err)?;
+    let reverted = accept_with(pop, &moves, &u_star, def_k, |i, d| acceptance.revert(i, d))?;
+    let u = if reverted > 0 {
+        backend.restore(&q_k).map_err(&err)?;
+        backend
+            .set_loads(&point_loads(pop.cells(), p.n, p.traction))
+            .map_err(&err)?;
+        its += solve(backend, p.substeps, strain, p.dt, step)?;
+        backend.vertex_u().map_err(&err)?
+    } else {
+        u_star
+    };
+    *def_k = DefMap::compute(pop, &u);
+    Ok(StepOutcome {
+        proposed: moves.len(),
+        reverted,
+        newton_iterations: its,
+        u,
+    })
+}
+
+/// After the row of the step that started at t_k is recorded: the predictor of MODEL.md §6
+/// step 5, if t_k < t_ramp.
+pub(crate) fn predictor(
+    backend: &mut dyn Backend,
+    ramp: &Ramp,
+    k: usize,
+) -> Result<(), CouplingError> {
+    match ramp.predictor_after(k) {
+        Some(slope) => backend
+            .add_predictor(slope)
+            .map_err(at(k + 1, ramp.strain(ramp.time(k)))),
+        None => Ok(()),
+    }
+}

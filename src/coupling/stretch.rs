@@ -1,0 +1,83 @@
+//! Runs without cells (`cells.count == 0`, the stretching experiments, MODEL.md §6 last
+//! paragraph): the ABM is skipped; load step k = 1..steps does `substeps` implicit Euler steps
+//! at ε(t_{k−1}), is recorded with strain ε(t_{k−1}) and t = t_{k−1} (as in the published
+//! `stress_strain.csv`: step 1 has t = 0, strain 0), then the predictor if t_{k−1} < t_ramp.
+//! Row 0 is the reset state.
+
+use super::step::{at, predictor, solve};
+use super::{CouplingError, Ramp, RunSummary, StepRecord, StepSink};
+use crate::abm::OrientationCounts;
+use crate::backend::Backend;
+use crate::config::Scene;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// A row of a run without cells, on the backend's state.
+fn record(
+    backend: &dyn Backend,
+    step: usize,
+    t: f64,
+    strain: f64,
+    its: usize,
+    started: Instant,
+) -> Result<StepRecord, CouplingError> {
+    let err = at(step, strain);
+    Ok(StepRecord {
+        step,
+        t,
+        strain,
+        counts: OrientationCounts::default(),
+        proposed: 0,
+        moved: 0,
+        reverted: 0,
+        energy: backend.energy().map_err(&err)?,
+        stress: backend.stress().map_err(&err)?,
+        newton_iterations: its,
+        wall_seconds: started.elapsed().as_secs_f64(),
+        cells: Vec::new(),
+        rng: None,
+    })
+}
+
+pub(crate) fn run_stretch(
+    scene: &Scene,
+    backend: &mut dyn Backend,
+    sink: &mut dyn StepSink,
+    stop: &AtomicBool,
+) -> Result<RunSummary, CouplingError> {
+    let err = at(0, 0.0);
+    backend.reset().map_err(&err)?;
+    backend.set_loads(&[]).map_err(&err)?;
+    let mut row0 = record(backend, 0, 0.0, 0.0, 0, Instant::now())?;
+    row0.wall_seconds = 0.0;
+    sink.record(&row0, backend)?;
+    stretch_loop(scene, backend, sink, stop, 0)
+}
+
+/// Load steps `from + 1 ..= scene.run.steps` from the backend's state (predictor applied). The
+/// summary counts these steps (no wall time).
+pub(crate) fn stretch_loop(
+    scene: &Scene,
+    backend: &mut dyn Backend,
+    sink: &mut dyn StepSink,
+    stop: &AtomicBool,
+    from: usize,
+) -> Result<RunSummary, CouplingError> {
+    let ramp = Ramp::of(scene);
+    let mut summary = RunSummary::default();
+    for step in from + 1..=scene.run.steps {
+        let started = Instant::now();
+        let t = ramp.time(step - 1);
+        let strain = ramp.strain(t);
+        let its = solve(backend, scene.run.substeps, strain, scene.run.dt, step)?;
+        let rec = record(backend, step, t, strain, its, started)?;
+        summary.add(&rec);
+        sink.record(&rec, backend)?;
+        predictor(backend, &ramp, step - 1)?;
+        if stop.load(Ordering::Relaxed) {
+            summary.stopped = step < scene.run.steps;
+            break;
+        }
+    }
+    Ok(summary)
+}
