@@ -1,0 +1,174 @@
+//! Scene file (INTERFACE.md, "Scene file"): serde + TOML with defaults, unknown keys rejected by
+//! name, and [`Scene::validate`] that range-checks every value before any work starts.
+//!
+//! Loading: [`Scene::from_toml_str`] / [`Scene::load`]. The top-level `output` key is accepted
+//! either as a string (the output directory) or as the `[output]` table (`fields_every`,
+//! `trajectory_every` and an optional `dir`); the output directory defaults to `out/<name>` and
+//! the name to the file's stem. [`Scene::to_toml`] writes the scene with every default filled in
+//! (always in the table form, with `dir`); loading that text gives back an equal [`Scene`].
+//!
+//! Every error is a [`ConfigError`] whose `Display` is one line naming the key (with its table
+//! path, e.g. `unknown key 'solver.maxiter'`), the allowed values or range, and why. The text is
+//! parsed to a TOML table first; unknown keys and enumeration values outside their names are
+//! found by walking that table against the schema's own key and variant names (`keys`), before
+//! any type is checked; a value of the wrong type is then named by serde's path to it.
+//! Loading does not range-check; call [`Scene::validate`] (after command-line overrides).
+
+mod error;
+mod keys;
+mod schema;
+mod validate;
+
+pub use error::ConfigError;
+pub use schema::{
+    BackendKind, CellsCfg, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, RunCfg,
+    Scene, SolventCfg, SolverCfg, StretchCfg,
+};
+
+use schema::{OutputOut, RawScene, SceneOut, OUTPUT_DIR_KEY};
+use std::path::{Path, PathBuf};
+
+/// The first line of a message, trimmed (serde and toml messages may carry more).
+fn first_line(msg: &str) -> String {
+    msg.lines().next().unwrap_or("").trim().to_string()
+}
+
+/// `prefix` (a table path, possibly empty) followed by serde's path inside it: `a.b`, `a[0]`.
+fn key_path(prefix: &str, path: &serde_path_to_error::Path) -> String {
+    let mut key = prefix.to_string();
+    for segment in path.iter() {
+        if !key.is_empty() && !matches!(segment, serde_path_to_error::Segment::Seq { .. }) {
+            key.push('.');
+        }
+        key.push_str(&segment.to_string());
+    }
+    key
+}
+
+/// Deserialize `value` (at table path `prefix`) into `T`; an error names the key serde stopped
+/// at, with its table path, and gives serde's reason. Unknown keys and enumeration values are
+/// found before, by [`keys::check_keys`].
+fn deserialize_at<T: serde::de::DeserializeOwned>(
+    value: toml::Value,
+    prefix: &str,
+) -> Result<T, ConfigError> {
+    serde_path_to_error::deserialize::<_, T>(value).map_err(|err| ConfigError::Invalid {
+        key: key_path(prefix, err.path()),
+        reason: first_line(err.inner().message()),
+    })
+}
+
+fn with_article(noun: &str) -> String {
+    match noun.chars().next() {
+        Some('a' | 'e' | 'i' | 'o' | 'u') => format!("an {noun}"),
+        _ => format!("a {noun}"),
+    }
+}
+
+/// 1-based line and column of a byte offset.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = text.get(..offset).unwrap_or(text);
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// The top-level `output` value: (output directory if given, the `[output]` settings).
+fn read_output(value: Option<toml::Value>) -> Result<(Option<PathBuf>, OutputCfg), ConfigError> {
+    match value {
+        None => Ok((None, OutputCfg::default())),
+        Some(toml::Value::String(dir)) => Ok((Some(PathBuf::from(dir)), OutputCfg::default())),
+        Some(toml::Value::Table(mut t)) => {
+            let dir = match t.remove(OUTPUT_DIR_KEY) {
+                None => None,
+                Some(toml::Value::String(dir)) => Some(PathBuf::from(dir)),
+                Some(other) => {
+                    return Err(ConfigError::Invalid {
+                        key: format!("output.{OUTPUT_DIR_KEY}"),
+                        reason: format!(
+                            "expected a string (the output directory), got {}",
+                            with_article(other.type_str())
+                        ),
+                    })
+                }
+            };
+            Ok((dir, deserialize_at(toml::Value::Table(t), "output")?))
+        }
+        Some(other) => Err(ConfigError::Invalid {
+            key: "output".into(),
+            reason: format!(
+                "expected a string (the output directory) or a table, got {}",
+                with_article(other.type_str())
+            ),
+        }),
+    }
+}
+
+impl Scene {
+    /// Parse a scene from TOML text. `stem_default_name` is the name used when the file has no
+    /// `name` key (normally the file's stem). Does not range-check: see [`Scene::validate`].
+    pub fn from_toml_str(text: &str, stem_default_name: &str) -> Result<Scene, ConfigError> {
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            let (line, column) = e.span().map_or((0, 0), |s| line_col(text, s.start));
+            ConfigError::Syntax {
+                line,
+                column,
+                reason: first_line(e.message()),
+            }
+        })?;
+        keys::check_keys(&table)?;
+        let raw: RawScene = deserialize_at(toml::Value::Table(table), "")?;
+        let name = raw.name.unwrap_or_else(|| stem_default_name.to_string());
+        let (output_dir, output) = read_output(raw.output)?;
+        let output_dir = output_dir.unwrap_or_else(|| Path::new("out").join(&name));
+        Ok(Scene {
+            name,
+            output_dir,
+            run: raw.run,
+            mesh: raw.mesh,
+            material: raw.material,
+            solvent: raw.solvent,
+            stretch: raw.stretch,
+            cells: raw.cells,
+            solver: raw.solver,
+            output,
+        })
+    }
+
+    /// Read and parse a scene file; the name defaults to the file's stem.
+    pub fn load(path: impl AsRef<Path>) -> Result<Scene, ConfigError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        let stem = path
+            .file_stem()
+            .map_or_else(|| "scene".into(), |s| s.to_string_lossy());
+        Scene::from_toml_str(&text, &stem)
+    }
+
+    /// The scene as TOML with every default filled in (the output directory as `output.dir`).
+    /// [`Scene::from_toml_str`] of the result gives back an equal scene.
+    pub fn to_toml(&self) -> Result<String, ConfigError> {
+        let out = SceneOut {
+            name: &self.name,
+            run: &self.run,
+            mesh: &self.mesh,
+            material: &self.material,
+            solvent: self.solvent.as_ref(),
+            stretch: &self.stretch,
+            cells: &self.cells,
+            solver: &self.solver,
+            output: OutputOut {
+                dir: self.output_dir.to_string_lossy().into_owned(),
+                fields_every: self.output.fields_every,
+                trajectory_every: self.output.trajectory_every,
+            },
+        };
+        toml::to_string(&out).map_err(|e| ConfigError::Serialize {
+            reason: e.to_string(),
+        })
+    }
+}

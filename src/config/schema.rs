@@ -1,0 +1,292 @@
+//! The scene file's schema: one serde struct per table with its defaults, the enumerations with
+//! their names in scene files, and the shapes in which a whole scene is read and written.
+//!
+//! The key names and the enumeration names are the serde names declared here (field names and
+//! `rename`s); [`super::keys`] reads them back from serde, so they are written only once.
+
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// Strain-energy law of the gel (`material.law`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Law {
+    #[serde(rename = "neo-hooke")]
+    NeoHooke,
+    #[serde(rename = "gent")]
+    Gent,
+}
+
+/// Thin-sheet kinematics (`material.kinematics`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Kinematics {
+    #[serde(rename = "plane-stress")]
+    PlaneStress,
+    #[serde(rename = "plane-strain")]
+    PlaneStrain,
+}
+
+/// Solvent dynamics (`solvent.dynamics`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Dynamics {
+    #[serde(rename = "allen-cahn")]
+    AllenCahn,
+    #[serde(rename = "cahn-hilliard")]
+    CahnHilliard,
+}
+
+/// Hydrogel backend (`run.backend`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BackendKind {
+    #[serde(rename = "native")]
+    Native,
+    #[serde(rename = "fenicsx")]
+    Fenicsx,
+}
+
+impl BackendKind {
+    /// The name in scene files (and `Backend::name()` of the backend it selects).
+    pub fn name(self) -> &'static str {
+        match self {
+            BackendKind::Native => "native",
+            BackendKind::Fenicsx => "fenicsx",
+        }
+    }
+}
+
+/// `[run]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default, expecting = "a table")]
+pub struct RunCfg {
+    pub steps: usize,
+    pub dt: f64,
+    pub seed: u64,
+    pub substeps: usize,
+    pub backend: BackendKind,
+}
+
+/// `[mesh]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default, expecting = "a table")]
+pub struct MeshCfg {
+    pub n: usize,
+}
+
+/// `[material]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default, expecting = "a table")]
+pub struct MaterialCfg {
+    pub law: Law,
+    pub kinematics: Kinematics,
+    pub mu: f64,
+    pub jm: f64,
+}
+
+/// `[solvent]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default, expecting = "a table")]
+pub struct SolventCfg {
+    pub dynamics: Dynamics,
+    pub c0: f64,
+    pub alpha: f64,
+    pub c_bar: f64,
+    pub gamma: f64,
+    pub mobility: f64,
+    pub n_mono: f64,
+}
+
+/// `[stretch]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default, expecting = "a table")]
+pub struct StretchCfg {
+    pub strain_max: f64,
+    pub ramp_time: f64,
+}
+
+/// `[cells]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default, expecting = "a table")]
+pub struct CellsCfg {
+    pub count: usize,
+    pub traction: f64,
+}
+
+/// `[solver]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default, expecting = "a table")]
+pub struct SolverCfg {
+    pub atol: f64,
+    pub rtol: f64,
+    pub max_iterations: usize,
+}
+
+/// `[output]` without `dir` (the directory is [`Scene::output_dir`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default, expecting = "a table")]
+pub struct OutputCfg {
+    pub fields_every: usize,
+    pub trajectory_every: usize,
+}
+
+/// A whole scene, every default filled in after loading.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    pub name: String,
+    /// Output directory (top-level `output = "..."`; default `out/<name>`).
+    pub output_dir: PathBuf,
+    pub run: RunCfg,
+    pub mesh: MeshCfg,
+    pub material: MaterialCfg,
+    /// `None`: a purely elastic sheet (no solvent unknowns at all).
+    pub solvent: Option<SolventCfg>,
+    pub stretch: StretchCfg,
+    pub cells: CellsCfg,
+    pub solver: SolverCfg,
+    pub output: OutputCfg,
+}
+
+impl Scene {
+    /// Number of lattice positions a cell can occupy: the (n+1)² vertices without the 4 corners.
+    pub fn free_lattice_positions(&self) -> usize {
+        (self.mesh.n + 1)
+            .saturating_mul(self.mesh.n + 1)
+            .saturating_sub(4)
+    }
+}
+
+impl Default for RunCfg {
+    fn default() -> Self {
+        RunCfg {
+            steps: 5000,
+            dt: 1e-3,
+            seed: 30,
+            substeps: 2,
+            backend: BackendKind::Native,
+        }
+    }
+}
+impl Default for MeshCfg {
+    fn default() -> Self {
+        MeshCfg { n: 100 }
+    }
+}
+impl Default for MaterialCfg {
+    fn default() -> Self {
+        MaterialCfg {
+            law: Law::NeoHooke,
+            kinematics: Kinematics::PlaneStress,
+            mu: 1.0,
+            jm: 2.0,
+        }
+    }
+}
+impl Default for SolventCfg {
+    fn default() -> Self {
+        SolventCfg {
+            dynamics: Dynamics::AllenCahn,
+            c0: 1.0,
+            alpha: 4.0,
+            c_bar: 0.2,
+            gamma: 5e-4,
+            mobility: 1e5,
+            n_mono: 1.0,
+        }
+    }
+}
+impl Default for StretchCfg {
+    fn default() -> Self {
+        StretchCfg {
+            strain_max: 0.0,
+            ramp_time: 1.0,
+        }
+    }
+}
+impl Default for CellsCfg {
+    fn default() -> Self {
+        CellsCfg {
+            count: 500,
+            traction: 1e-3,
+        }
+    }
+}
+impl Default for SolverCfg {
+    fn default() -> Self {
+        SolverCfg {
+            atol: 1e-10,
+            rtol: 1e-10,
+            max_iterations: 25,
+        }
+    }
+}
+impl Default for OutputCfg {
+    fn default() -> Self {
+        OutputCfg {
+            fields_every: 100,
+            trajectory_every: 1,
+        }
+    }
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Scene {
+            name: "scene".into(),
+            output_dir: PathBuf::from("out/scene"),
+            run: RunCfg::default(),
+            mesh: MeshCfg::default(),
+            material: MaterialCfg::default(),
+            solvent: None,
+            stretch: StretchCfg::default(),
+            cells: CellsCfg::default(),
+            solver: SolverCfg::default(),
+            output: OutputCfg::default(),
+        }
+    }
+}
+
+/// The top level of a scene file as read. `output` (a string or a table) is kept as TOML and
+/// read by hand; the field order is the order of the top-level keys in error messages.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawScene {
+    pub name: Option<String>,
+    pub output: Option<toml::Value>,
+    #[serde(default)]
+    pub run: RunCfg,
+    #[serde(default)]
+    pub mesh: MeshCfg,
+    #[serde(default)]
+    pub material: MaterialCfg,
+    pub solvent: Option<SolventCfg>,
+    #[serde(default)]
+    pub stretch: StretchCfg,
+    #[serde(default)]
+    pub cells: CellsCfg,
+    #[serde(default)]
+    pub solver: SolverCfg,
+}
+
+/// The key of the output directory in the `[output]` table (besides the [`OutputCfg`] keys).
+pub(super) const OUTPUT_DIR_KEY: &str = "dir";
+
+/// A scene as written by [`Scene::to_toml`]: every table, `output` always as a table with `dir`.
+#[derive(Serialize)]
+pub(super) struct SceneOut<'a> {
+    pub name: &'a str,
+    pub run: &'a RunCfg,
+    pub mesh: &'a MeshCfg,
+    pub material: &'a MaterialCfg,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solvent: Option<&'a SolventCfg>,
+    pub stretch: &'a StretchCfg,
+    pub cells: &'a CellsCfg,
+    pub solver: &'a SolverCfg,
+    pub output: OutputOut,
+}
+
+/// The `[output]` table as written.
+#[derive(Serialize)]
+pub(super) struct OutputOut {
+    pub dir: String,
+    pub fields_every: usize,
+    pub trajectory_every: usize,
+}

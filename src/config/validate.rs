@@ -1,0 +1,171 @@
+//! [`Scene::validate`]: the range check of every value (MODEL.md §3–§5), run after loading and
+//! command-line overrides and before any work starts.
+
+use super::{ConfigError, Scene};
+
+fn check_finite(key: &str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(ConfigError::NonFinite {
+            key: key.to_string(),
+            value,
+        })
+    }
+}
+
+fn out_of_range(key: &str, range: &str, value: impl std::fmt::Display, why: &str) -> ConfigError {
+    ConfigError::OutOfRange {
+        key: key.to_string(),
+        range: range.to_string(),
+        value: value.to_string(),
+        why: why.to_string(),
+    }
+}
+
+fn positive(key: &str, value: f64, why: &str) -> Result<(), ConfigError> {
+    if value > 0.0 {
+        Ok(())
+    } else {
+        Err(out_of_range(key, "> 0", value, why))
+    }
+}
+
+fn non_negative(key: &str, value: f64, why: &str) -> Result<(), ConfigError> {
+    if value >= 0.0 {
+        Ok(())
+    } else {
+        Err(out_of_range(key, ">= 0", value, why))
+    }
+}
+
+fn at_least(key: &str, value: usize, min: usize, why: &str) -> Result<(), ConfigError> {
+    if value >= min {
+        Ok(())
+    } else {
+        Err(out_of_range(key, &format!(">= {min}"), value, why))
+    }
+}
+
+impl Scene {
+    /// Range-check every value (MODEL.md §3–§5); the first violation is returned.
+    /// Non-finite floats are reported before any range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        // finiteness of every float
+        check_finite("run.dt", self.run.dt)?;
+        check_finite("material.mu", self.material.mu)?;
+        check_finite("material.jm", self.material.jm)?;
+        if let Some(s) = &self.solvent {
+            check_finite("solvent.c0", s.c0)?;
+            check_finite("solvent.alpha", s.alpha)?;
+            check_finite("solvent.c_bar", s.c_bar)?;
+            check_finite("solvent.gamma", s.gamma)?;
+            check_finite("solvent.mobility", s.mobility)?;
+            check_finite("solvent.n_mono", s.n_mono)?;
+        }
+        check_finite("stretch.strain_max", self.stretch.strain_max)?;
+        check_finite("stretch.ramp_time", self.stretch.ramp_time)?;
+        check_finite("cells.traction", self.cells.traction)?;
+        check_finite("solver.atol", self.solver.atol)?;
+        check_finite("solver.rtol", self.solver.rtol)?;
+
+        positive("run.dt", self.run.dt, "the implicit Euler time step tau")?;
+        at_least(
+            "run.substeps",
+            self.run.substeps,
+            1,
+            "implicit Euler steps per hydrogel solve",
+        )?;
+        at_least(
+            "mesh.n",
+            self.mesh.n,
+            2,
+            "squares per side; n = 1 leaves no lattice position besides the corners",
+        )?;
+        positive("material.mu", self.material.mu, "the shear modulus")?;
+        positive(
+            "material.jm",
+            self.material.jm,
+            "the Gent limit: W is defined only while tr(C - I) < jm",
+        )?;
+        if let Some(s) = &self.solvent {
+            non_negative(
+                "solvent.c0",
+                s.c0,
+                "the Flory-Huggins prefactor (paper k = c0/2)",
+            )?;
+            positive(
+                "solvent.c_bar",
+                s.c_bar,
+                "the reference solvent concentration",
+            )?;
+            let phi = s.alpha * s.c_bar;
+            if !(phi > 0.0 && phi < 1.0) {
+                return Err(out_of_range(
+                    "solvent.alpha * solvent.c_bar",
+                    "in (0,1)",
+                    phi,
+                    "the reference volume fraction phi of the Flory-Huggins energy, ln(phi) and ln(1 - phi)",
+                ));
+            }
+            non_negative("solvent.gamma", s.gamma, "the gradient-energy coefficient")?;
+            non_negative("solvent.mobility", s.mobility, "the solvent mobility")?;
+            positive(
+                "solvent.n_mono",
+                s.n_mono,
+                "the monomer count N in phi/N ln(phi)",
+            )?;
+        }
+        positive(
+            "stretch.ramp_time",
+            self.stretch.ramp_time,
+            "the strain ramp eps(t) = strain_max min(t, ramp_time)/ramp_time divides by it",
+        )?;
+        let free = self.free_lattice_positions();
+        if self.cells.count > free {
+            return Err(out_of_range(
+                "cells.count",
+                &format!("<= {free}"),
+                self.cells.count,
+                &format!(
+                    "the free lattice positions (n+1)^2 - 4 at mesh.n = {}",
+                    self.mesh.n
+                ),
+            ));
+        }
+        non_negative(
+            "cells.traction",
+            self.cells.traction,
+            "the traction magnitude f_trac",
+        )?;
+        non_negative(
+            "solver.atol",
+            self.solver.atol,
+            "the absolute Newton tolerance on |R|",
+        )?;
+        non_negative(
+            "solver.rtol",
+            self.solver.rtol,
+            "the relative Newton tolerance on |R|/|R0|",
+        )?;
+        at_least(
+            "solver.max_iterations",
+            self.solver.max_iterations,
+            1,
+            "Newton iterations per solve",
+        )?;
+        at_least(
+            "output.fields_every",
+            self.output.fields_every,
+            1,
+            "a VTK snapshot every k-th step",
+        )?;
+        at_least(
+            "output.trajectory_every",
+            self.output.trajectory_every,
+            1,
+            "a cell list every k-th step",
+        )?;
+        Ok(())
+    }
+}
