@@ -27,7 +27,7 @@ pub use timeseries::{read_timeseries, TimeseriesRow, TimeseriesWriter, TIMESERIE
 pub use trajectory::{
     read_trajectory, read_vertex_u, LatticeCell, TrajectoryRecord, TrajectoryWriter,
 };
-pub use vtu::{lattice_segments, square_triangles, FieldsWriter, Snapshot};
+pub use vtu::{FieldsWriter, Snapshot};
 
 use std::path::{Path, PathBuf};
 
@@ -185,6 +185,28 @@ pub(crate) mod test_util {
         std::fs::create_dir_all(&dir).expect("temp dir");
         dir
     }
+
+    /// A triangulation of the (n+1)² vertex grid, two triangles per square with alternating
+    /// diagonals (diagonal (i,j)–(i+1,j+1) when i + j is even, else (i+1,j)–(i,j+1)).
+    /// A stand-in for the FEM's mesh in tests.
+    pub fn square_triangles(n: usize) -> Vec<[usize; 3]> {
+        let m = n + 1;
+        let mut t = Vec::with_capacity(2 * n * n);
+        for j in 0..n {
+            for i in 0..n {
+                let v0 = j * m + i;
+                let (v1, v2, v3) = (v0 + 1, v0 + m, v0 + m + 1);
+                if (i + j) % 2 == 0 {
+                    t.push([v0, v1, v3]);
+                    t.push([v0, v3, v2]);
+                } else {
+                    t.push([v0, v1, v2]);
+                    t.push([v1, v3, v2]);
+                }
+            }
+        }
+        t
+    }
 }
 
 #[cfg(test)]
@@ -229,6 +251,27 @@ mod tests {
         OutputDir::create(&root).unwrap();
         let _ = std::fs::remove_dir_all(root.parent().unwrap());
     }
+
+    #[test]
+    fn square_triangles_cover_the_square() {
+        let n = 3;
+        let tris = test_util::square_triangles(n);
+        assert_eq!(tris.len(), 2 * n * n);
+        let snap_v = |k: usize| {
+            [
+                (k % (n + 1)) as f64 / n as f64,
+                (k / (n + 1)) as f64 / n as f64,
+            ]
+        };
+        let area: f64 = tris
+            .iter()
+            .map(|t| {
+                let (a, b, c) = (snap_v(t[0]), snap_v(t[1]), snap_v(t[2]));
+                0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]))
+            })
+            .sum();
+        assert!((area - 1.0).abs() < 1e-12, "{area}"); // all counter-clockwise
+    }
 }
 
 #[cfg(test)]
@@ -236,7 +279,7 @@ mod full_scale {
     use super::*;
 
     /// A whole output directory at n = 100 with 500 cells (`cargo test -- --ignored`); the
-    /// directory is left in the temp dir for a look.
+    /// directory is left in the temp dir for a look (`abm_io_full_<pid>_<k>`).
     #[test]
     #[ignore]
     fn full_scale_output_directory() {
@@ -244,7 +287,7 @@ mod full_scale {
         let root = test_util::temp_dir("full");
         let out = OutputDir::create(&root).unwrap();
         out.write_scene(&crate::config::Scene::default()).unwrap();
-        let tris = vtu::square_triangles(n);
+        let tris = test_util::square_triangles(n);
         let m = n + 1;
         let h = 1.0 / n as f64;
         let u: Vec<[f64; 2]> = (0..m * m)
@@ -259,24 +302,16 @@ mod full_scale {
         let trc: Vec<f64> = (0..m * m)
             .map(|k| ((k * 7919) % 1000) as f64 * 1e-6)
             .collect();
-        let mut cells = Vec::new();
-        let mut segs = Vec::new();
-        for c in 0..500usize {
-            let (i, j, o) = (
-                1 + (c * 37) % (n - 1),
-                1 + (c * 91) % (n - 1),
-                (c % 4 + 1) as u8,
-            );
-            let d = match o {
-                1 => [0.0, h],
-                2 => [h, 0.0],
-                3 => [h, h],
-                _ => [h, -h],
-            };
-            let x = [i as f64 * h, j as f64 * h];
-            cells.push((i, j, o));
-            segs.push(([x[0] - d[0], x[1] - d[1]], [x[0] + d[0], x[1] + d[1]]));
-        }
+        let cells: Vec<LatticeCell> = (0..500usize)
+            .map(|c| {
+                (
+                    1 + (c * 37) % (n - 1),
+                    1 + (c * 91) % (n - 1),
+                    (c % 4 + 1) as u8,
+                )
+            })
+            .collect();
+        let segs = vtu::lattice_segments(n, &cells);
         let mut ts = out.timeseries_writer().unwrap();
         let mut tr = out.trajectory_writer().unwrap();
         let mut fw = out.fields_writer().unwrap();
@@ -311,13 +346,11 @@ mod full_scale {
                 };
                 fw.write(&snap).unwrap();
                 if step == 100 {
-                    let t1 = std::time::Instant::now();
                     plot_final(out.plot_path("final.png"), &snap, "step 100").unwrap();
-                    eprintln!("final.png in {:?}", t1.elapsed());
                 }
             }
         }
         plot_orientation(out.plot_path("orientation.png"), &rows).unwrap();
-        eprintln!("output in {} ({:?})", root.display(), t0.elapsed());
+        assert!(root.join("fields/cells_000100.vtu").is_file());
     }
 }

@@ -1,0 +1,166 @@
+//! ParaView output: VTK XML UnstructuredGrid files (ASCII) and `.pvd` collections.
+//!
+//! Each snapshot writes two files under `fields/`:
+//! - `fields/step_NNNNNN.vtu`: the reference mesh, points (x, y, 0) at the vertices
+//!   k = j (n+1) + i, (x, y) = (i/n, j/n), triangles (VTK_TRIANGLE), point data `u` (3
+//!   components, z = 0) and, where given, `c`, `eta`, `p`, `trC` (tr(C̄ − I₃)); field data
+//!   `TimeValue` and `step`. Use *Warp By Vector* on `u` to see the deformed sheet.
+//! - `fields/cells_NNNNNN.vtu`: the cells as segments x̂ − d → x̂ + d (VTK_LINE) in reference
+//!   coordinates, point data `u` at the segment end points (they are mesh vertices, so the same
+//!   warp applies), cell data `orientation` (1 vertical, 2 horizontal, 3 diagonal,
+//!   4 anti-diagonal, from the segment direction).
+//!
+//! and rewrites `fields.pvd` (the meshes) and `cells.pvd` (the cells) in the output directory,
+//! each a complete collection with the snapshot times, so they are always valid. Files are
+//! written to a temporary name and renamed into place.
+
+mod geometry;
+mod pvd;
+mod snapshot;
+mod xml;
+
+pub(crate) use geometry::lattice_segments;
+pub use snapshot::Snapshot;
+
+use crate::io::{write_atomically, IoError};
+use pvd::pvd_document;
+use std::path::{Path, PathBuf};
+use xml::{cells_vtu, mesh_vtu};
+
+/// Writes the snapshots of one run and keeps `fields.pvd` / `cells.pvd` up to date.
+#[derive(Debug)]
+pub struct FieldsWriter {
+    root: PathBuf,
+    /// (step, t) of every snapshot written, in order.
+    written: Vec<(usize, f64)>,
+}
+
+impl FieldsWriter {
+    /// Snapshots go to `root/fields/`, the collections to `root/fields.pvd`, `root/cells.pvd`.
+    pub(crate) fn new(root: impl AsRef<Path>) -> Result<FieldsWriter, IoError> {
+        let root = root.as_ref().to_path_buf();
+        let fields = root.join("fields");
+        std::fs::create_dir_all(&fields).map_err(|e| IoError::io(&fields, e))?;
+        Ok(FieldsWriter {
+            root,
+            written: Vec::new(),
+        })
+    }
+
+    /// The writer of a resumed run: `snapshots` are the (step, t) already on disk, up to
+    /// `step`; files of later steps are removed and both collections rewritten.
+    pub(crate) fn reopen(
+        root: impl AsRef<Path>,
+        snapshots: &[(usize, f64)],
+        step: usize,
+    ) -> Result<FieldsWriter, IoError> {
+        let mut w = FieldsWriter::new(root)?;
+        let fields = w.root.join("fields");
+        let entries = std::fs::read_dir(&fields).map_err(|e| IoError::io(&fields, e))?;
+        for entry in entries {
+            let path = entry.map_err(|e| IoError::io(&fields, e))?.path();
+            let later = path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .and_then(|s| s.strip_prefix("step_").or_else(|| s.strip_prefix("cells_")))
+                .and_then(|k| k.parse::<usize>().ok())
+                .is_some_and(|k| k > step);
+            if later && path.extension().is_some_and(|e| e == "vtu") {
+                std::fs::remove_file(&path).map_err(|e| IoError::io(&path, e))?;
+            }
+        }
+        w.written = snapshots.iter().copied().filter(|s| s.0 <= step).collect();
+        w.write_collections()?;
+        Ok(w)
+    }
+
+    /// The mesh file of `step`, relative to the output directory.
+    pub(crate) fn mesh_file(step: usize) -> String {
+        format!("fields/step_{step:06}.vtu")
+    }
+    /// The cells file of `step`, relative to the output directory.
+    fn cells_file(step: usize) -> String {
+        format!("fields/cells_{step:06}.vtu")
+    }
+
+    /// Write both files of a snapshot and rewrite both collections. Writing the same step
+    /// again replaces it.
+    pub fn write(&mut self, snap: &Snapshot) -> Result<(), IoError> {
+        let mesh = mesh_vtu(snap)?;
+        let cells = cells_vtu(snap)?;
+        write_atomically(&self.root.join(Self::mesh_file(snap.step)), mesh.as_bytes())?;
+        write_atomically(
+            &self.root.join(Self::cells_file(snap.step)),
+            cells.as_bytes(),
+        )?;
+        match self.written.iter_mut().find(|w| w.0 == snap.step) {
+            Some(w) => w.1 = snap.t,
+            None => self.written.push((snap.step, snap.t)),
+        }
+        self.write_collections()
+    }
+
+    fn write_collections(&self) -> Result<(), IoError> {
+        let entries = |f: fn(usize) -> String| -> Vec<(f64, String)> {
+            self.written.iter().map(|&(s, t)| (t, f(s))).collect()
+        };
+        write_atomically(
+            &self.root.join("fields.pvd"),
+            pvd_document(&entries(Self::mesh_file)).as_bytes(),
+        )?;
+        write_atomically(
+            &self.root.join("cells.pvd"),
+            pvd_document(&entries(Self::cells_file)).as_bytes(),
+        )?;
+        Ok(())
+    }
+
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::test_util::square_triangles;
+
+    #[test]
+    fn pvd_is_rewritten_and_valid() {
+        let dir = crate::io::test_util::temp_dir("vtu");
+        let n = 2;
+        let tris = square_triangles(n);
+        let u = vec![[0.0; 2]; 9];
+        let mut w = FieldsWriter::new(&dir).unwrap();
+        for (step, t) in [(0, 0.0), (5, 0.005), (5, 0.005), (9, 0.009)] {
+            let snap = Snapshot {
+                step,
+                t,
+                n,
+                triangles: &tris,
+                u: &u,
+                c: None,
+                eta: None,
+                p: None,
+                trc: None,
+                segments: &[],
+            };
+            w.write(&snap).unwrap();
+            let pvd = std::fs::read_to_string(dir.join("fields.pvd")).unwrap();
+            roxmltree::Document::parse(&pvd).unwrap();
+        }
+        let pvd = std::fs::read_to_string(dir.join("fields.pvd")).unwrap();
+        let doc = roxmltree::Document::parse(&pvd).unwrap();
+        let sets: Vec<_> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("DataSet"))
+            .collect();
+        assert_eq!(sets.len(), 3);
+        assert_eq!(sets[1].attribute("file"), Some("fields/step_000005.vtu"));
+        assert_eq!(sets[2].attribute("timestep"), Some("0.009"));
+        for s in &sets {
+            assert!(dir.join(s.attribute("file").unwrap()).is_file());
+        }
+        let cpvd = std::fs::read_to_string(dir.join("cells.pvd")).unwrap();
+        assert!(cpvd.contains("fields/cells_000009.vtu"));
+        assert!(dir.join("fields/cells_000000.vtu").is_file());
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
