@@ -13,7 +13,12 @@ pub fn plot_final(path: impl AsRef<Path>, snap: &Snapshot, title: &str) -> Resul
     draw_final(path, snap, title, font_available())
 }
 
-pub(super) fn draw_final(path: &Path, snap: &Snapshot, title: &str, text: bool) -> Result<(), IoError> {
+pub(super) fn draw_final(
+    path: &Path,
+    snap: &Snapshot,
+    title: &str,
+    text: bool,
+) -> Result<(), IoError> {
     snap.check()?;
     let e = plot_err(path);
     let nv = snap.num_vertices();

@@ -28,7 +28,11 @@ pub fn plot_stress_strain(path: impl AsRef<Path>, curves: &[Series]) -> Result<(
     draw_stress_strain(path, curves, font_available())
 }
 
-pub(super) fn draw_stress_strain(path: &Path, curves: &[Series], text: bool) -> Result<(), IoError> {
+pub(super) fn draw_stress_strain(
+    path: &Path,
+    curves: &[Series],
+    text: bool,
+) -> Result<(), IoError> {
     let e = plot_err(path);
     let root = BitMapBackend::new(path, (900, 650)).into_drawing_area();
     root.fill(&WHITE).map_err(&e)?;

@@ -60,7 +60,11 @@ fn panel(
     Ok(())
 }
 
-pub(super) fn draw_orientation(path: &Path, rows: &[TimeseriesRow], text: bool) -> Result<(), IoError> {
+pub(super) fn draw_orientation(
+    path: &Path,
+    rows: &[TimeseriesRow],
+    text: bool,
+) -> Result<(), IoError> {
     let e = plot_err(path);
     let root = BitMapBackend::new(path, (900, 900)).into_drawing_area();
     root.fill(&WHITE).map_err(&e)?;

@@ -114,7 +114,6 @@ impl FieldsWriter {
         )?;
         Ok(())
     }
-
 }
 
 #[cfg(test)]
