@@ -10,13 +10,15 @@
 //! themselves need the tentative field q*, which is not published (that is the replay's job).
 
 use abm_fenicsx::abm::{propose, recorded_reverts, Population, PyRandom};
+use abm_fenicsx::io::read_trajectory;
 
 mod common;
 
 #[test]
 fn proposals_of_all_published_steps_are_reproduced() {
     let n = 100;
-    let traj = common::read_trajectory(&common::reference_dir().join("trajectory.jsonl"));
+    let traj = read_trajectory(&common::reference_dir().join("trajectory.jsonl"))
+        .expect("reading trajectory.jsonl");
     assert_eq!(traj.len(), 21);
     let mut rng = PyRandom::new(30);
     let seeded = Population::seed(n, 500, &mut rng).unwrap();
@@ -40,7 +42,8 @@ fn proposals_of_all_published_steps_are_reproduced() {
 #[test]
 fn a_wrong_record_is_detected() {
     let n = 100;
-    let traj = common::read_trajectory(&common::reference_dir().join("trajectory.jsonl"));
+    let traj = read_trajectory(&common::reference_dir().join("trajectory.jsonl"))
+        .expect("reading trajectory.jsonl");
     let mut rng = PyRandom::new(30);
     let _ = Population::seed(n, 500, &mut rng).unwrap();
     let mut pop = Population::from_triples(n, &traj[0].1).unwrap();

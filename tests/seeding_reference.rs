@@ -5,12 +5,14 @@
 //! `tests/data/README.md`).
 
 use abm_fenicsx::abm::{Population, PyRandom};
+use abm_fenicsx::io::read_trajectory;
 
 mod common;
 
 #[test]
 fn seed_30_reproduces_published_step_0() {
-    let traj = common::read_trajectory(&common::reference_dir().join("trajectory.jsonl"));
+    let traj = read_trajectory(&common::reference_dir().join("trajectory.jsonl"))
+        .expect("reading trajectory.jsonl");
     let (step, want) = &traj[0];
     assert_eq!(*step, 0);
     assert_eq!(want.len(), 500);
