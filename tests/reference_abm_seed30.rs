@@ -97,8 +97,8 @@ fn scene() -> abm_fenicsx::config::Scene {
 #[test]
 fn free_run_matches_the_first_published_steps() {
     let dir = common::reference_dir();
-    let traj = read_trajectory(&dir.join("trajectory.jsonl")).expect("reading trajectory.jsonl");
-    let vu = read_vertex_u(&dir.join("vertex_u.csv"), N).expect("reading vertex_u.csv");
+    let traj = read_trajectory(dir.join("trajectory.jsonl")).expect("reading trajectory.jsonl");
+    let vu = read_vertex_u(dir.join("vertex_u.csv"), N).expect("reading vertex_u.csv");
     let mut sc = scene();
     sc.run.steps = 3;
 
@@ -151,10 +151,10 @@ fn free_run_matches_the_first_published_steps() {
 #[test]
 fn replay_of_the_published_run_agrees() {
     let dir = common::reference_dir();
-    let traj = read_trajectory(&dir.join("trajectory.jsonl")).expect("reading trajectory.jsonl");
+    let traj = read_trajectory(dir.join("trajectory.jsonl")).expect("reading trajectory.jsonl");
     let lists: Vec<_> = traj.into_iter().map(|(_, c)| c).collect();
     assert_eq!(lists.len(), 21);
-    let vu = read_vertex_u(&dir.join("vertex_u.csv"), N).expect("reading vertex_u.csv");
+    let vu = read_vertex_u(dir.join("vertex_u.csv"), N).expect("reading vertex_u.csv");
     assert_eq!(vu.keys().copied().collect::<Vec<_>>(), vec![0, 1, 20]);
     let sc = scene();
     assert_eq!(sc.run.steps, 20);

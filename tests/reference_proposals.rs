@@ -17,7 +17,7 @@ mod common;
 #[test]
 fn proposals_of_all_published_steps_are_reproduced() {
     let n = 100;
-    let traj = read_trajectory(&common::reference_dir().join("trajectory.jsonl"))
+    let traj = read_trajectory(common::reference_dir().join("trajectory.jsonl"))
         .expect("reading trajectory.jsonl");
     assert_eq!(traj.len(), 21);
     let mut rng = PyRandom::new(30);
@@ -42,7 +42,7 @@ fn proposals_of_all_published_steps_are_reproduced() {
 #[test]
 fn a_wrong_record_is_detected() {
     let n = 100;
-    let traj = read_trajectory(&common::reference_dir().join("trajectory.jsonl"))
+    let traj = read_trajectory(common::reference_dir().join("trajectory.jsonl"))
         .expect("reading trajectory.jsonl");
     let mut rng = PyRandom::new(30);
     let _ = Population::seed(n, 500, &mut rng).unwrap();

@@ -11,7 +11,7 @@ mod common;
 
 #[test]
 fn seed_30_reproduces_published_step_0() {
-    let traj = read_trajectory(&common::reference_dir().join("trajectory.jsonl"))
+    let traj = read_trajectory(common::reference_dir().join("trajectory.jsonl"))
         .expect("reading trajectory.jsonl");
     let (step, want) = &traj[0];
     assert_eq!(*step, 0);
