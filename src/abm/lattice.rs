@@ -1,7 +1,7 @@
 //! The cell lattice, orientations, dipole loads and the deformation function (MODEL.md §5).
 //!
 //! - Positions are the mesh vertices (i, j), 0 ≤ i, j ≤ n, x = i/n, y = j/n, with the four
-//!   corners excluded (§5, [ref]).
+//!   corners excluded (§5, \[ref\]).
 //! - Orientation codes (§5): 1 vertical d = (0, 1), 2 horizontal d = (1, 0), 3 diagonal
 //!   d = (1, 1), 4 anti-diagonal with end points (i+1, j−1) and (i−1, j+1), i.e. d = (−1, 1);
 //!   lattice units (d is h times these). Boundary override: on i = 0 or i = n a cell is vertical,

@@ -10,7 +10,7 @@
 //! - `randbelow(n)`: k = bit_length(n), draw `getrandbits(k)` until the value is < n
 //!   (so `randbelow(1)` still consumes at least one output, as in CPython);
 //! - `randint(a, b) = a + randbelow(b − a + 1)`, `choice(s) = s[randbelow(len s)]`,
-//!   `shuffle`: for i from len−1 down to 1, swap x[i] with x[randbelow(i+1)].
+//!   `shuffle`: for i from len−1 down to 1, swap `x[i]` with `x[randbelow(i+1)]`.
 //!
 //! [`PyRandom`] also implements `rand_core::TryRng` (infallible, hence `rand_core::Rng`; the
 //! 0.10 name of `RngCore`), with `next_u32` the raw MT output.

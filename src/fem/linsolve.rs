@@ -116,7 +116,7 @@ pub type FactorRef = (usize, u64);
 
 /// The Jacobian of one state with its Dirichlet rows and columns replaced by the identity; `dcol`
 /// holds the eliminated column values (for the right-hand side) in the order of
-/// [`LinearSolver::dirichlet_entries`].
+/// `LinearSolver::dirichlet_entries`.
 #[derive(Debug, Clone, Copy)]
 pub struct Eliminated<'a> {
     pub vals: &'a [f64],

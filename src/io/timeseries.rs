@@ -1,6 +1,6 @@
 //! `timeseries.csv`: one row per step (INTERFACE.md), row 0 the seeded state.
 //!
-//! Floats are written with [`fmt_f64`](super::fmt_f64) (shortest text that parses back exactly;
+//! Floats are written with [`fmt_f64`] (shortest text that parses back exactly;
 //! `NaN` where a value is not defined). Each row is flushed as soon as it is written.
 
 use super::{fmt_f64, IoError};
