@@ -5,10 +5,11 @@
 //!   k = j (n+1) + i, (x, y) = (i/n, j/n), triangles (VTK_TRIANGLE), point data `u` (3
 //!   components, z = 0) and, where given, `c`, `eta`, `p`, `trC` (tr(C̄ − I₃)); field data
 //!   `TimeValue` and `step`. Use *Warp By Vector* on `u` to see the deformed sheet.
-//! - `fields/cells_NNNNNN.vtu`: the cells as segments x̂ − d → x̂ + d (VTK_LINE) in reference
-//!   coordinates, point data `u` at the segment end points (they are mesh vertices, so the same
-//!   warp applies), cell data `orientation` (1 vertical, 2 horizontal, 3 diagonal,
-//!   4 anti-diagonal, from the segment direction).
+//! - `fields/cells_NNNNNN.vtu`: the cells as segments between their dipole ends x̂ ∓ d
+//!   (VTK_LINE, each drawn towards +x, towards +y when vertical) in reference coordinates, point
+//!   data `u` at the segment end points (they are mesh vertices, so the same warp applies), cell
+//!   data `orientation` (1 vertical, 2 horizontal, 3 diagonal, 4 anti-diagonal, from the segment
+//!   direction).
 //!
 //! and rewrites `fields.pvd` (the meshes) and `cells.pvd` (the cells) in the output directory,
 //! each a complete collection with the snapshot times, so they are always valid. Files are
