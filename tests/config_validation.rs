@@ -239,7 +239,7 @@ fn round_trip_awkward_floats() {
 fn unknown_keys_name_the_table_path() {
     assert_eq!(
         load_err("[solver]\nmaxiter = 3\n"),
-        "unknown key 'solver.maxiter' (allowed: atol, rtol, max_iterations)"
+        "unknown key 'solver.maxiter' (allowed: mode, atol, rtol, max_iterations, tolerance)"
     );
     assert_eq!(
         load_err("foo = 1\n"),
@@ -275,7 +275,7 @@ fn unknown_keys_name_the_table_path() {
     );
     assert_eq!(
         load_err("[solver.deep]\nx = 3\n"),
-        "unknown key 'solver.deep' (allowed: atol, rtol, max_iterations)"
+        "unknown key 'solver.deep' (allowed: mode, atol, rtol, max_iterations, tolerance)"
     );
     assert!(matches!(
         load(FULL.replace("[cells]", "[cell]").as_str()),
@@ -301,6 +301,28 @@ fn unknown_enum_values_name_the_key_and_the_choices() {
         load_err("[solvent]\ndynamics = \"ac\"\n"),
         "solvent.dynamics: unknown value 'ac' (allowed: \"allen-cahn\" | \"cahn-hilliard\")"
     );
+    assert_eq!(
+        load_err("[solver]\nmode = \"fast\"\n"),
+        "solver.mode: unknown value 'fast' (allowed: \"published\" | \"converged\" | \"linear\")"
+    );
+}
+
+#[test]
+fn solver_modes_and_the_converged_tolerance() {
+    assert_eq!(Scene::default().solver.mode, SolverMode::Published);
+    for (name, mode) in [
+        ("published", SolverMode::Published),
+        ("converged", SolverMode::Converged),
+        ("linear", SolverMode::Linear),
+    ] {
+        let s = valid(&format!("[solver]\nmode = \"{name}\"\ntolerance = 1e-12\n"));
+        assert_eq!((s.solver.mode, s.solver.tolerance), (mode, 1e-12));
+        assert_eq!(mode.name(), name);
+    }
+    for bad in ["0.0", "1.0", "-1e-9"] {
+        let msg = invalid(&format!("[solver]\ntolerance = {bad}\n"));
+        assert!(msg.starts_with("solver.tolerance must be in (0, 1), got"), "{msg}");
+    }
 }
 
 #[test]

@@ -4,7 +4,7 @@
 //! its names ([`ConfigError::UnknownValue`]), each with its table path.
 
 use super::schema::{
-    BackendKind, CellsCfg, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, RawScene,
+    BackendKind, CellsCfg, SolverMode, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, RawScene,
     RunCfg, SolventCfg, SolverCfg, StretchCfg, OUTPUT_DIR_KEY,
 };
 use super::ConfigError;
@@ -89,7 +89,7 @@ impl TableKeys {
             "solvent" => Self::of::<SolventCfg>(vec![("dynamics", serde_names::<Dynamics>())]),
             "stretch" => Self::of::<StretchCfg>(vec![]),
             "cells" => Self::of::<CellsCfg>(vec![]),
-            "solver" => Self::of::<SolverCfg>(vec![]),
+            "solver" => Self::of::<SolverCfg>(vec![("mode", serde_names::<SolverMode>())]),
             "output" => TableKeys {
                 keys: std::iter::once(OUTPUT_DIR_KEY)
                     .chain(serde_names::<OutputCfg>().iter().copied())

@@ -22,7 +22,7 @@ mod validate;
 pub use error::ConfigError;
 pub use schema::{
     BackendKind, CellsCfg, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, RunCfg,
-    Scene, SolventCfg, SolverCfg, StretchCfg,
+    Scene, SolventCfg, SolverCfg, SolverMode, StretchCfg,
 };
 
 use schema::{OutputOut, RawScene, SceneOut, OUTPUT_DIR_KEY};

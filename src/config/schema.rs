@@ -11,6 +11,33 @@ use std::path::PathBuf;
 /// their serde names in [`crate::model`].
 pub use crate::model::{Dynamics, Kinematics, Law};
 
+/// How the implicit Euler steps are solved (`solver.mode`; README, "Solver modes").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SolverMode {
+    /// Newton with fresh factorizations and the published stopping rule (atol, rtol): the
+    /// published code's iterates, step by step.
+    #[serde(rename = "published")]
+    Published,
+    /// Each step solved to `solver.tolerance`, a kept factorization as the preconditioner of
+    /// the iteration, refactorized only when the iteration slows.
+    #[serde(rename = "converged")]
+    Converged,
+    /// One step with the tangent of a base state per solve: the linear response about it.
+    #[serde(rename = "linear")]
+    Linear,
+}
+
+impl SolverMode {
+    /// The name in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            SolverMode::Published => "published",
+            SolverMode::Converged => "converged",
+            SolverMode::Linear => "linear",
+        }
+    }
+}
+
 /// Hydrogel backend (`run.backend`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BackendKind {
@@ -91,9 +118,15 @@ pub struct CellsCfg {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default, expecting = "a table")]
 pub struct SolverCfg {
+    /// How each implicit Euler step is solved (README, "Solver modes").
+    pub mode: SolverMode,
+    /// `published`: Newton stops at ‖R‖ < atol or ‖R‖/‖R₀‖ < rtol (the published code's rule).
     pub atol: f64,
     pub rtol: f64,
+    /// Iteration cap of every mode.
     pub max_iterations: usize,
+    /// `converged`: stop at ‖R‖ ≤ tolerance · max(‖f‖, ‖R₀‖).
+    pub tolerance: f64,
 }
 
 /// `[output]` without `dir` (the directory is [`Scene::output_dir`]).
@@ -188,9 +221,11 @@ impl Default for CellsCfg {
 impl Default for SolverCfg {
     fn default() -> Self {
         SolverCfg {
+            mode: SolverMode::Published,
             atol: 1e-10,
             rtol: 1e-10,
             max_iterations: 25,
+            tolerance: 1e-10,
         }
     }
 }

@@ -68,6 +68,7 @@ impl Scene {
         check_finite("cells.traction", self.cells.traction)?;
         check_finite("solver.atol", self.solver.atol)?;
         check_finite("solver.rtol", self.solver.rtol)?;
+        check_finite("solver.tolerance", self.solver.tolerance)?;
 
         positive("run.dt", self.run.dt, "the implicit Euler time step tau")?;
         at_least(
@@ -148,6 +149,15 @@ impl Scene {
             self.solver.rtol,
             "the relative Newton tolerance on |R|/|R0|",
         )?;
+        let tol = self.solver.tolerance;
+        if !(tol > 0.0 && tol < 1.0) {
+            return Err(out_of_range(
+                "solver.tolerance",
+                "in (0, 1)",
+                tol,
+                "the converged mode's relative residual",
+            ));
+        }
         at_least(
             "solver.max_iterations",
             self.solver.max_iterations,

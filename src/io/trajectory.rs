@@ -15,7 +15,7 @@ pub type LatticeCell = (usize, usize, u8);
 pub type TrajectoryRecord = (usize, Vec<LatticeCell>);
 
 /// The JSON line for one step (without the newline), spaced like Python's `json.dumps`.
-pub fn trajectory_line(step: usize, cells: &[LatticeCell]) -> String {
+pub(crate) fn trajectory_line(step: usize, cells: &[LatticeCell]) -> String {
     let mut s = String::with_capacity(24 + 16 * cells.len());
     s.push_str("{\"step\": ");
     s.push_str(&step.to_string());
@@ -38,7 +38,7 @@ struct Line {
 }
 
 /// Parse one line of a trajectory.
-pub fn parse_trajectory_line(line: &str) -> Result<(usize, Vec<LatticeCell>), String> {
+pub(crate) fn parse_trajectory_line(line: &str) -> Result<(usize, Vec<LatticeCell>), String> {
     let l: Line = serde_json::from_str(line).map_err(|e| e.to_string())?;
     if let Some((i, j, o)) = l.cells.iter().find(|c| !(1..=4).contains(&c.2)) {
         return Err(format!(

@@ -1,0 +1,437 @@
+//! `abm-fenicsx precision SCENE`: the work-precision benchmark of the solver modes (README,
+//! "Solver modes"; docs/performance.md). For each variant (a mode, and for `converged` each
+//! tolerance), in one process:
+//! - **run time**: seconds per ABM step (rows ≥ 1) of `seeds × steps` runs, median and the
+//!   25–75 % range, and the peak heap of the variant's runs (when the binary counts it);
+//! - **field error on identical states**: from the solved states q_k of a reference run (the
+//!   `published` mode, the scene's seed), the solve of step k+1 with the accepted cells of
+//!   row k+1, in the variant and in a tight reference (`converged` at [`REFERENCE_TOLERANCE`]):
+//!   max |u − u_ref| / max |u_ref| over the vertices and the largest relative def error over the
+//!   cells, the worst over the sampled steps;
+//! - **decision agreement**: the replay of a recorded trajectory (given, or the reference run's)
+//!   in the variant: the share of non-tie decisions that agree with the recording;
+//! - **ensemble statistics**: the final vertical / horizontal / diagonal counts and N_dipole of
+//!   each seed's run: mean, standard error, and the difference to the `published` variant in
+//!   units of the combined standard error.
+//!
+//! The ensemble runs are interleaved (seed outer, variant inner) so that a slow moment of a
+//! shared machine hits every variant alike.
+
+use crate::abm::{point_loads, Cell, Lattice};
+use crate::backend::native::Native;
+use crate::backend::{Backend, SolveError};
+use crate::config::{Scene, SolverMode};
+use crate::coupling::{self, CouplingError, StepRecord, StepSink};
+use crate::fem::observables::DipoleCounter;
+use std::sync::atomic::AtomicBool;
+use thiserror::Error;
+
+/// The tolerance of the reference solves the field errors are measured against.
+pub const REFERENCE_TOLERANCE: f64 = 1e-13;
+
+/// One solver configuration of the benchmark.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Variant {
+    pub mode: SolverMode,
+    /// `solver.tolerance` (used by `converged`).
+    pub tolerance: f64,
+}
+
+impl Variant {
+    pub fn label(&self) -> String {
+        match self.mode {
+            SolverMode::Converged => format!("converged {:.0e}", self.tolerance),
+            m => m.name().to_string(),
+        }
+    }
+
+    fn scene(&self, base: &Scene) -> Scene {
+        let mut s = base.clone();
+        s.solver.mode = self.mode;
+        s.solver.tolerance = self.tolerance;
+        s
+    }
+}
+
+/// What the benchmark runs.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub variants: Vec<Variant>,
+    pub steps: usize,
+    pub seeds: Vec<u64>,
+    /// A recorded trajectory (cell lists of steps 0, 1, …) for the decision agreement; `None`:
+    /// the reference run's.
+    pub trajectory: Option<Vec<Vec<(usize, usize, u8)>>>,
+    /// Steps of the reference run whose states the field errors start from.
+    pub field_samples: usize,
+}
+
+/// Mean and standard error of one ensemble statistic.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Estimate {
+    pub mean: f64,
+    pub se: f64,
+}
+
+impl Estimate {
+    /// Mean and standard error (sample standard deviation / √K; 0 for one value).
+    pub fn of(values: &[f64]) -> Estimate {
+        let k = values.len() as f64;
+        if values.is_empty() {
+            return Estimate::default();
+        }
+        let mean = values.iter().sum::<f64>() / k;
+        let var = if values.len() > 1 {
+            values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (k - 1.0)
+        } else {
+            0.0
+        };
+        Estimate {
+            mean,
+            se: (var / k).sqrt(),
+        }
+    }
+
+    /// (self − other) / √(se² + se_other²); 0 when both are exact and equal.
+    pub fn z(&self, other: &Estimate) -> f64 {
+        let d = self.mean - other.mean;
+        let s = (self.se * self.se + other.se * other.se).sqrt();
+        if d == 0.0 {
+            0.0
+        } else {
+            d / s
+        }
+    }
+}
+
+/// The measured figures of one variant.
+#[derive(Debug, Clone, Default)]
+pub struct VariantResult {
+    pub label: String,
+    /// Seconds per ABM step, every step of every seed.
+    pub seconds: Vec<f64>,
+    /// Peak heap bytes during the variant's runs, when measured.
+    pub peak_bytes: Option<u64>,
+    pub field_error_u: f64,
+    pub field_error_def: f64,
+    /// Non-tie decisions that agree with the recording, and all non-tie decisions.
+    pub agree: usize,
+    pub non_tie: usize,
+    /// Per seed: vertical, horizontal, diagonal, N_dipole at the last step.
+    pub finals: Vec<[f64; 4]>,
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let i = ((sorted.len() - 1) as f64 * q).round() as usize;
+    sorted[i]
+}
+
+impl VariantResult {
+    /// Median and the 25 % and 75 % quantiles of the seconds per step.
+    pub fn seconds_quantiles(&self) -> [f64; 3] {
+        let mut s = self.seconds.clone();
+        s.sort_by(|a, b| a.total_cmp(b));
+        [quantile(&s, 0.5), quantile(&s, 0.25), quantile(&s, 0.75)]
+    }
+
+    /// The share of non-tie decisions that agree (1 when there were none).
+    pub fn agreement(&self) -> f64 {
+        if self.non_tie == 0 {
+            1.0
+        } else {
+            self.agree as f64 / self.non_tie as f64
+        }
+    }
+
+    /// The ensemble estimate of statistic `k` (0 vertical, 1 horizontal, 2 diagonal, 3 N_dipole).
+    pub fn estimate(&self, k: usize) -> Estimate {
+        let v: Vec<f64> = self.finals.iter().map(|f| f[k]).collect();
+        Estimate::of(&v)
+    }
+}
+
+/// Why the benchmark could not be completed.
+#[derive(Debug, Error)]
+pub enum PrecisionError {
+    #[error("{variant}: {source}")]
+    Run {
+        variant: String,
+        source: CouplingError,
+    },
+    #[error("{variant}, field error at step {step}: {source}")]
+    Field {
+        variant: String,
+        step: usize,
+        source: SolveError,
+    },
+    #[error("the precision benchmark needs a scene with cells (cells.count > 0)")]
+    NoCells,
+    #[error("the N_dipole normalisation cannot be computed on this mesh")]
+    Dipoles,
+}
+
+/// Keeps the rows, and the solved states of the first `keep_states` rows.
+struct Keep {
+    rows: Vec<StepRecord>,
+    states: Vec<Vec<f64>>,
+    keep_states: usize,
+}
+
+impl StepSink for Keep {
+    fn record(&mut self, rec: &StepRecord, backend: &dyn Backend) -> Result<(), CouplingError> {
+        if rec.step < self.keep_states {
+            let q = backend
+                .save()
+                .map_err(|e| CouplingError::Sink(Box::new(e)))?;
+            self.states.push(q);
+        }
+        self.rows.push(rec.clone());
+        Ok(())
+    }
+}
+
+/// Run `scene` on the native backend; the rows and the first `keep_states` states.
+fn run_native(scene: &Scene, keep_states: usize) -> Result<Keep, CouplingError> {
+    let mut b = Native::new(scene);
+    let mut sink = Keep {
+        rows: Vec::new(),
+        states: Vec::new(),
+        keep_states,
+    };
+    coupling::run(scene, &mut b, &mut sink, &AtomicBool::new(false))?;
+    Ok(sink)
+}
+
+/// The solve of step k+1 from q_k with the cells of row k+1: vertex u.
+fn field_solve(
+    scene: &Scene,
+    b: &mut Native,
+    q_k: &[f64],
+    cells: &[Cell],
+    k: usize,
+) -> Result<Vec<[f64; 2]>, SolveError> {
+    let ramp = coupling::Ramp::of(scene);
+    let strain = ramp.strain(ramp.time(k));
+    b.restore(q_k)?;
+    b.set_loads(&point_loads(cells, scene.mesh.n, scene.cells.traction))?;
+    for _ in 0..scene.run.substeps {
+        b.step(strain, scene.run.dt)?;
+    }
+    b.vertex_u()
+}
+
+/// max |a − b| / max |b| over the vertices.
+fn rel_u(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+    let d = a
+        .iter()
+        .zip(b)
+        .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]))
+        .fold(0.0, f64::max);
+    let s = b.iter().map(|q| q[0].hypot(q[1])).fold(0.0, f64::max);
+    if d == 0.0 {
+        0.0
+    } else {
+        d / s
+    }
+}
+
+/// The largest |def_a − def_b| / max |def_b| over the cells.
+fn rel_def(lat: &Lattice, cells: &[Cell], a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+    let da: Vec<f64> = cells.iter().map(|c| lat.deformation(a, c)).collect();
+    let db: Vec<f64> = cells.iter().map(|c| lat.deformation(b, c)).collect();
+    let d = da.iter().zip(&db).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let s = db.iter().map(|y| y.abs()).fold(0.0, f64::max);
+    if d == 0.0 {
+        0.0
+    } else {
+        d / s
+    }
+}
+
+/// Hooks of the caller: progress (done, total) and the heap probe (reset, then peak bytes).
+pub struct Hooks<'a> {
+    pub progress: &'a mut dyn FnMut(usize, usize),
+    pub reset_peak: &'a dyn Fn(),
+    pub peak: &'a dyn Fn() -> Option<u64>,
+}
+
+/// The whole benchmark (module doc).
+pub fn precision(
+    scene: &Scene,
+    plan: &Plan,
+    hooks: &mut Hooks,
+) -> Result<Vec<VariantResult>, PrecisionError> {
+    if scene.cells.count == 0 {
+        return Err(PrecisionError::NoCells);
+    }
+    let nv = plan.variants.len();
+    let total = nv * (2 + plan.seeds.len()) + 1;
+    let mut done = 0;
+    let mut tick = |hooks: &mut Hooks| {
+        done += 1;
+        (hooks.progress)(done, total);
+    };
+
+    // The reference run: published mode, the scene's seed.
+    let mut reference = scene.clone();
+    reference.run.steps = plan.steps;
+    reference.solver.mode = SolverMode::Published;
+    let samples = plan.field_samples.min(plan.steps);
+    let refrun = run_native(&reference, samples).map_err(|source| PrecisionError::Run {
+        variant: "reference".into(),
+        source,
+    })?;
+    tick(hooks);
+    let recorded: Vec<Vec<(usize, usize, u8)>> = match &plan.trajectory {
+        Some(t) => t.clone(),
+        None => refrun
+            .rows
+            .iter()
+            .map(|r| r.cells.iter().map(|c| c.to_triple()).collect())
+            .collect(),
+    };
+    let tight = Variant {
+        mode: SolverMode::Converged,
+        tolerance: REFERENCE_TOLERANCE,
+    }
+    .scene(&reference);
+    let mut tight_b = Native::new(&tight);
+    let lat = Lattice::new(scene.mesh.n);
+    let mut ref_u = Vec::new();
+    for k in 0..refrun.states.len().min(refrun.rows.len() - 1) {
+        let cells = &refrun.rows[k + 1].cells;
+        let u = field_solve(&tight, &mut tight_b, &refrun.states[k], cells, k).map_err(
+            |source| PrecisionError::Field {
+                variant: "reference".into(),
+                step: k + 1,
+                source,
+            },
+        )?;
+        ref_u.push(u);
+    }
+
+    let mut results: Vec<VariantResult> = plan
+        .variants
+        .iter()
+        .map(|v| VariantResult {
+            label: v.label(),
+            ..VariantResult::default()
+        })
+        .collect();
+    for (v, res) in plan.variants.iter().zip(results.iter_mut()) {
+        let vs = v.scene(&reference);
+        let mut b = Native::new(&vs);
+        for (k, u_ref) in ref_u.iter().enumerate() {
+            let cells = &refrun.rows[k + 1].cells;
+            let u = field_solve(&vs, &mut b, &refrun.states[k], cells, k).map_err(|source| {
+                PrecisionError::Field {
+                    variant: v.label(),
+                    step: k + 1,
+                    source,
+                }
+            })?;
+            res.field_error_u = res.field_error_u.max(rel_u(&u, u_ref));
+            res.field_error_def = res.field_error_def.max(rel_def(&lat, cells, &u, u_ref));
+        }
+        tick(hooks);
+        let mut b = Native::new(&vs);
+        let rep = coupling::replay(&vs, &mut b, &recorded, None, &AtomicBool::new(false))
+            .map_err(|source| PrecisionError::Run {
+                variant: v.label(),
+                source,
+            })?;
+        res.agree = rep.agree();
+        res.non_tie = rep.agree() + rep.differ();
+        tick(hooks);
+    }
+
+    let dipoles =
+        DipoleCounter::new(scene.mesh.n, scene.cells.traction).ok_or(PrecisionError::Dipoles)?;
+    let mut peaks = vec![None::<u64>; nv];
+    for &seed in &plan.seeds {
+        for (i, v) in plan.variants.iter().enumerate() {
+            let mut vs = v.scene(&reference);
+            vs.run.seed = seed;
+            (hooks.reset_peak)();
+            let run = run_native(&vs, 0).map_err(|source| PrecisionError::Run {
+                variant: v.label(),
+                source,
+            })?;
+            if let Some(p) = (hooks.peak)() {
+                peaks[i] = Some(peaks[i].map_or(p, |q: u64| q.max(p)));
+            }
+            let res = &mut results[i];
+            res.seconds
+                .extend(run.rows.iter().skip(1).map(|r| r.wall_seconds));
+            if let Some(last) = run.rows.last() {
+                let n_dipole = dipoles.count(&point_loads(
+                    &last.cells,
+                    scene.mesh.n,
+                    scene.cells.traction,
+                ));
+                res.finals.push([
+                    last.counts.vertical as f64,
+                    last.counts.horizontal as f64,
+                    last.counts.diagonal as f64,
+                    n_dipole,
+                ]);
+            }
+            tick(hooks);
+        }
+    }
+    for (res, p) in results.iter_mut().zip(peaks) {
+        res.peak_bytes = p;
+    }
+    Ok(results)
+}
+
+/// `precision.csv`: one row per variant; the ensemble columns `*_z` are the difference to the
+/// first `published` variant in units of the combined standard error.
+pub fn precision_csv(results: &[VariantResult]) -> String {
+    let published = results.iter().find(|r| r.label == SolverMode::Published.name());
+    let mut out = String::from(
+        "variant,s_per_step_median,s_per_step_q25,s_per_step_q75,peak_heap_mb,field_error_u,field_error_def,decision_agreement,non_tie_decisions,seeds,vertical_mean,vertical_se,vertical_z,horizontal_mean,horizontal_se,horizontal_z,diagonal_mean,diagonal_se,diagonal_z,n_dipole_mean,n_dipole_se,n_dipole_z\n",
+    );
+    for r in results {
+        let [med, q25, q75] = r.seconds_quantiles();
+        let peak = r
+            .peak_bytes
+            .map_or(String::new(), |b| format!("{:.1}", b as f64 / 1e6));
+        out.push_str(&format!(
+            "{},{med:.6},{q25:.6},{q75:.6},{peak},{:e},{:e},{:.6},{},{}",
+            r.label,
+            r.field_error_u,
+            r.field_error_def,
+            r.agreement(),
+            r.non_tie,
+            r.finals.len()
+        ));
+        for k in 0..4 {
+            let e = r.estimate(k);
+            let z = published.map_or(f64::NAN, |p| e.z(&p.estimate(k)));
+            out.push_str(&format!(",{},{},{z:.3}", e.mean, e.se));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Mean and standard error against values worked out by hand: {1, 2, 3, 6}: mean 3,
+    /// sample variance 14/3, SE √(14/3/4).
+    #[test]
+    fn ensemble_estimates() {
+        let e = Estimate::of(&[1.0, 2.0, 3.0, 6.0]);
+        assert!((e.mean - 3.0).abs() < 1e-15);
+        assert!((e.se - (14.0f64 / 3.0 / 4.0).sqrt()).abs() < 1e-15);
+        let f = Estimate { mean: 4.0, se: 0.0 };
+        assert!((e.z(&f) - (-1.0 / e.se)).abs() < 1e-12);
+        assert_eq!(Estimate::of(&[2.0]).se, 0.0);
+    }
+}
