@@ -302,10 +302,7 @@ fn every_option_of_every_command_explains_itself() {
             seen += 1;
             // `  <SCENE>  text` / `      --steps <STEPS>  text`: text after two spaces
             let text = t.split_once("  ").map(|(_, x)| x.trim()).unwrap_or("");
-            assert!(
-                !text.is_empty(),
-                "`{cmd} -h`: no help for `{t}`\n{help}"
-            );
+            assert!(!text.is_empty(), "`{cmd} -h`: no help for `{t}`\n{help}");
         }
         assert!(seen >= 3, "`{cmd} -h` lists {seen} items:\n{help}");
     }

@@ -321,7 +321,10 @@ fn solver_modes_and_the_converged_tolerance() {
     }
     for bad in ["0.0", "1.0", "-1e-9"] {
         let msg = invalid(&format!("[solver]\ntolerance = {bad}\n"));
-        assert!(msg.starts_with("solver.tolerance must be in (0, 1), got"), "{msg}");
+        assert!(
+            msg.starts_with("solver.tolerance must be in (0, 1), got"),
+            "{msg}"
+        );
     }
 }
 

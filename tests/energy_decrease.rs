@@ -2,7 +2,7 @@
 //! Euler step never increases E − ⟨f, u⟩ (without loads: E itself), for every variant. The
 //! expected behaviour is the dissipation inequality of the model, not a stored number.
 
-use abm_fenicsx::backend::{native::Native, Backend, VertexLoad};
+use abm_fenicsx::backend::{native::Native, Backend, Start, VertexLoad};
 use abm_fenicsx::config::Scene;
 
 mod common;
@@ -58,7 +58,7 @@ fn run(mut s: Scene, loaded: bool) {
     };
     let mut last = b.energy().unwrap() - work(&b);
     for step in 0..6 {
-        b.step(0.0, 0.05).unwrap();
+        b.step(0.0, 0.05, Start::Next).unwrap();
         let pi = b.energy().unwrap() - work(&b);
         assert!(
             pi <= last + 1e-13 * last.abs().max(1.0),

@@ -42,7 +42,7 @@
 use abm_fenicsx::app::crosscheck::{crosscheck, CrosscheckReport};
 use abm_fenicsx::backend::fenicsx::Fenicsx;
 use abm_fenicsx::backend::native::Native;
-use abm_fenicsx::backend::{Backend, FemError, SolveError};
+use abm_fenicsx::backend::{Backend, FemError, SolveError, Start};
 use abm_fenicsx::config::{Dynamics, Kinematics, Law, Scene, SolventCfg};
 use abm_fenicsx::coupling::{self, VecSink};
 use std::sync::atomic::AtomicBool;
@@ -327,7 +327,7 @@ fn python_errors_are_typed(failures: &mut Vec<String>) {
         Err(e) => return failures.push(format!("typed errors: {e}")),
     };
     let before = fx.save().unwrap();
-    match fx.step(1.5, 1e-3) {
+    match fx.step(1.5, 1e-3, Start::New) {
         Err(e @ SolveError::Fem(FemError::GentLimit { .. } | FemError::NotConverged { .. })) => {
             println!("typed error: {e:?}");
             if let SolveError::Fem(FemError::GentLimit { trc, jm, x, y }) = e {
@@ -359,7 +359,7 @@ fn python_errors_are_typed(failures: &mut Vec<String>) {
     }
     // The backend still works after the errors.
     fx.reset().unwrap();
-    match fx.step(0.01, 1e-3) {
+    match fx.step(0.01, 1e-3, Start::New) {
         Ok(r) => println!(
             "after errors: step ok in {} iterations",
             r.newton_iterations

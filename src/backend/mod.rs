@@ -52,6 +52,26 @@ pub struct VertexFields {
     pub trc: Vec<f64>,
 }
 
+/// What an implicit Euler step starts from, as the caller knows it (the backend does not
+/// compare states to find out). A *solve* is the `substeps` implicit Euler steps of one load
+/// configuration (MODEL.md §6): its first step is `New`, `Repeat` or `Correct`, the others
+/// `Next`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Start {
+    /// The first step of a solve from the current state (q_old and initial guess); the backend
+    /// keeps this state as the solve's start.
+    New,
+    /// The next step of the same solve, from where the previous step ended.
+    Next,
+    /// The first step of a solve from the start of the last `New` solve again (q_k for the
+    /// final solve of an ABM step): the backend returns to it and may reuse what it computed
+    /// there.
+    Repeat,
+    /// Like `Repeat` (q_old is the start of the last `New` solve), with the current state (the
+    /// tentative result) as the initial guess: a correction of that result.
+    Correct,
+}
+
 /// One hydrogel solver. Every call that can fail returns its error (nothing is deferred to a
 /// later call, no NaN stands in for a failed evaluation); after an error the state is the one
 /// before the call.
@@ -68,9 +88,10 @@ pub trait Backend {
     /// Replace all nodal point loads (several loads on one vertex add up). A load off the
     /// vertex lattice is an error ([`SolveError::LoadOffMesh`]), not dropped.
     fn set_loads(&mut self, loads: &[VertexLoad]) -> Result<(), SolveError>;
-    /// One implicit Euler step of size `dt` from the current state (it is q_old and the initial
-    /// guess), with u = (0, top) on Γ_top and u = 0 on Γ_bot. On error the state is unchanged.
-    fn step(&mut self, top: f64, dt: f64) -> Result<StepReport, SolveError>;
+    /// One implicit Euler step of size `dt` from `start` ([`Start`]), with u = (0, top) on
+    /// Γ_top and u = 0 on Γ_bot. On error the backend holds a solved earlier state: the one
+    /// before the call or, for `Repeat` and `Correct`, the solve's start.
+    fn step(&mut self, top: f64, dt: f64, start: Start) -> Result<StepReport, SolveError>;
     /// Predictor of MODEL.md §6.5: u_y += slope · y on the whole displacement field.
     fn add_predictor(&mut self, slope: f64) -> Result<(), SolveError>;
     /// Vertex values of u.

@@ -1,7 +1,7 @@
 //! The native backend: [`crate::fem`]'s Newton solver behind the [`Backend`] trait, with the
 //! material of the scene ([`material_of`]) and its errors converted to [`SolveError::Fem`].
 
-use super::{check_loads, Backend, SolveError, StepReport, VertexFields, VertexLoad};
+use super::{check_loads, Backend, SolveError, Start, StepReport, VertexFields, VertexLoad};
 use crate::config::Scene;
 use crate::fem::assembly::Assembler;
 use crate::fem::material::{Material, Solvent};
@@ -22,6 +22,8 @@ pub fn material_of(scene: &Scene) -> Material {
 pub struct Native {
     pub newton: Newton,
     x: Vec<f64>,
+    /// The start of the last `Start::New` solve (for `Repeat` and `Correct`).
+    solve_start: Vec<f64>,
     loads: Vec<f64>,
     params: NewtonParams,
 }
@@ -34,6 +36,7 @@ impl Native {
         let loads = vec![0.0; asm.dofs.ndof];
         Native {
             newton: Newton::new(asm),
+            solve_start: x.clone(),
             x,
             loads,
             params: NewtonParams {
@@ -98,16 +101,28 @@ impl Backend for Native {
         }
         Ok(())
     }
-    fn step(&mut self, top: f64, dt: f64) -> Result<StepReport, SolveError> {
-        // q_old is the current state and the initial guess; on failure the state is unchanged.
-        let old = self.x.clone();
+    fn step(&mut self, top: f64, dt: f64, start: Start) -> Result<StepReport, SolveError> {
+        // q_old and the initial guess by `start`; on failure the state is the one before.
+        let before = self.x.clone();
+        let old = match start {
+            Start::New => {
+                self.solve_start.clone_from(&self.x);
+                before.clone()
+            }
+            Start::Next => before.clone(),
+            Start::Repeat => {
+                self.x.clone_from(&self.solve_start);
+                self.solve_start.clone()
+            }
+            Start::Correct => self.solve_start.clone(),
+        };
         let params = self.params;
         let result = self
             .newton
             .solve(&mut self.x, &old, dt, &self.loads, top, &params)
             .map_err(SolveError::from);
         if result.is_err() {
-            self.x = old;
+            self.x = before;
         }
         result
     }

@@ -4,8 +4,8 @@
 //! its names ([`ConfigError::UnknownValue`]), each with its table path.
 
 use super::schema::{
-    BackendKind, CellsCfg, SolverMode, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, RawScene,
-    RunCfg, SolventCfg, SolverCfg, StretchCfg, OUTPUT_DIR_KEY,
+    BackendKind, CellsCfg, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, RawScene,
+    RunCfg, SolventCfg, SolverCfg, SolverMode, StretchCfg, OUTPUT_DIR_KEY,
 };
 use super::ConfigError;
 use serde::de::{self, DeserializeOwned, Deserializer, Visitor};

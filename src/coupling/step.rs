@@ -1,17 +1,19 @@
 //! One ABM step of MODEL.md §6 (steps 1–4) and the initial solve that defines def₀, shared by
 //! [`super::run`], [`super::resume`] and [`super::replay`]:
-//! - save q_k; proposals (step 1);
+//! - proposals (step 1) from q_k, the backend's state;
 //! - loads of the moved configuration, `substeps` implicit Euler steps → q* (step 2);
 //! - acceptance against def(q*) and def_k (step 3), each move's outcome chosen by an
 //!   [`Acceptance`]: our rule in a run, the recorded outcome in a replay;
 //! - if no move was reverted q_{k+1} = q* (the final solve would repeat the same computation),
-//!   else back to q_k, loads of the accepted configuration, `substeps` steps → q_{k+1} (step 4);
+//!   else loads of the accepted configuration and `substeps` steps from q_k → q_{k+1} (step 4):
+//!   [`Start::Repeat`] in the `published` mode (the published iterates start at q_k again),
+//!   [`Start::Correct`] in the others (q_old = q_k, the tentative result as initial guess);
 //! - def_{k+1} from q_{k+1}.
 
 use super::{CouplingError, Ramp};
 use crate::abm::{accept_with, point_loads, propose, Decision, DefMap, Move, Population, PyRandom};
-use crate::backend::{Backend, SolveError};
-use crate::config::Scene;
+use crate::backend::{Backend, SolveError, Start};
+use crate::config::{Scene, SolverMode};
 
 /// The constants of a cell run's steps.
 #[derive(Debug, Clone, Copy)]
@@ -21,6 +23,8 @@ pub(crate) struct CellParams {
     pub substeps: usize,
     pub traction: f64,
     pub ramp: Ramp,
+    /// How the final solve of a step starts ([`Start::Repeat`] or [`Start::Correct`]).
+    pub final_start: Start,
 }
 
 impl CellParams {
@@ -28,10 +32,26 @@ impl CellParams {
         CellParams {
             n: scene.mesh.n,
             dt: scene.run.dt,
-            substeps: scene.run.substeps,
+            substeps: substeps(scene),
             traction: scene.cells.traction,
             ramp: Ramp::of(scene),
+            final_start: match scene.solver.mode {
+                SolverMode::Published => Start::Repeat,
+                SolverMode::Converged | SolverMode::Linear => Start::Correct,
+            },
         }
+    }
+}
+
+/// The implicit Euler steps of one solve: `run.substeps`, except in an elastic scene outside the
+/// `published` mode, where a step from a solved state with the same loads and boundary values
+/// cannot change it (elastic equilibrium does not depend on q_old or τ): one.
+pub(crate) fn substeps(scene: &Scene) -> usize {
+    let elastic = scene.solvent.is_none();
+    if elastic && scene.solver.mode != SolverMode::Published {
+        1
+    } else {
+        scene.run.substeps
     }
 }
 
@@ -73,18 +93,21 @@ pub(crate) fn at(step: usize, strain: f64) -> impl Fn(SolveError) -> CouplingErr
     }
 }
 
-/// `substeps` implicit Euler steps at top value `strain`; the summed Newton iterations.
+/// A solve: `substeps` implicit Euler steps at top value `strain`, the first from `start`, the
+/// others [`Start::Next`]; the summed Newton iterations.
 pub(crate) fn solve(
     backend: &mut dyn Backend,
+    start: Start,
     substeps: usize,
     strain: f64,
     dt: f64,
     step: usize,
 ) -> Result<usize, CouplingError> {
     let mut its = 0;
-    for _ in 0..substeps {
+    for k in 0..substeps {
+        let from = if k == 0 { start } else { Start::Next };
         its += backend
-            .step(strain, dt)
+            .step(strain, dt, from)
             .map_err(at(step, strain))?
             .newton_iterations;
     }
@@ -104,7 +127,7 @@ pub(crate) fn initial_solve(
     backend
         .set_loads(&point_loads(pop.cells(), p.n, p.traction))
         .map_err(&err)?;
-    let its = solve(backend, 1, 0.0, p.dt, 0)?;
+    let its = solve(backend, Start::New, 1, 0.0, p.dt, 0)?;
     Ok((its, backend.vertex_u().map_err(&err)?))
 }
 
@@ -122,22 +145,19 @@ pub(crate) fn abm_step(
     let step = k + 1;
     let strain = p.ramp.strain(p.ramp.time(k));
     let err = at(step, strain);
-    let q_k = backend.save().map_err(&err)?;
-
     let moves = propose(pop, rng)?;
     acceptance.proposed(pop, &moves)?;
     backend
         .set_loads(&point_loads(pop.cells(), p.n, p.traction))
         .map_err(&err)?;
-    let mut its = solve(backend, p.substeps, strain, p.dt, step)?;
+    let mut its = solve(backend, Start::New, p.substeps, strain, p.dt, step)?;
     let u_star = backend.vertex_u().map_err(&err)?;
     let reverted = accept_with(pop, &moves, &u_star, def_k, |i, d| acceptance.revert(i, d))?;
     let u = if reverted > 0 {
-        backend.restore(&q_k).map_err(&err)?;
         backend
             .set_loads(&point_loads(pop.cells(), p.n, p.traction))
             .map_err(&err)?;
-        its += solve(backend, p.substeps, strain, p.dt, step)?;
+        its += solve(backend, p.final_start, p.substeps, strain, p.dt, step)?;
         backend.vertex_u().map_err(&err)?
     } else {
         u_star

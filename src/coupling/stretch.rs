@@ -4,10 +4,10 @@
 //! `stress_strain.csv`: step 1 has t = 0, strain 0), then the predictor if t_{k−1} < t_ramp.
 //! Row 0 is the reset state.
 
-use super::step::{at, predictor, solve};
+use super::step::{at, predictor, solve, substeps};
 use super::{CouplingError, Ramp, RunSummary, StepRecord, StepSink};
 use crate::abm::OrientationCounts;
-use crate::backend::Backend;
+use crate::backend::{Backend, Start};
 use crate::config::Scene;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -69,7 +69,14 @@ pub(crate) fn stretch_loop(
         let started = Instant::now();
         let t = ramp.time(step - 1);
         let strain = ramp.strain(t);
-        let its = solve(backend, scene.run.substeps, strain, scene.run.dt, step)?;
+        let its = solve(
+            backend,
+            Start::New,
+            substeps(scene),
+            strain,
+            scene.run.dt,
+            step,
+        )?;
         let rec = record(backend, step, t, strain, its, started)?;
         summary.add(&rec);
         sink.record(&rec, backend)?;

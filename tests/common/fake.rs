@@ -5,7 +5,9 @@
 //! j = 0 and j = n are clamped exactly to (0, 0) and (0, top) like Dirichlet rows. It counts its
 //! calls and can be told to fail at a given `step` call.
 
-use abm_fenicsx::backend::{Backend, FemError, SolveError, StepReport, VertexFields, VertexLoad};
+use abm_fenicsx::backend::{
+    Backend, FemError, SolveError, Start, StepReport, VertexFields, VertexLoad,
+};
 
 pub struct FakeBackend {
     pub n: usize,
@@ -16,6 +18,10 @@ pub struct FakeBackend {
     pub fail_at_call: Option<usize>,
     pub predictors: Vec<f64>,
     pub tops: Vec<f64>,
+    /// The start of the last `Start::New` solve.
+    pub solve_start: Vec<[f64; 2]>,
+    /// The `Start` of every step call, in order.
+    pub starts: Vec<Start>,
 }
 
 impl FakeBackend {
@@ -29,6 +35,8 @@ impl FakeBackend {
             fail_at_call: None,
             predictors: Vec::new(),
             tops: Vec::new(),
+            solve_start: vec![[0.0; 2]; (n + 1) * (n + 1)],
+            starts: Vec::new(),
         }
     }
 
@@ -95,8 +103,15 @@ impl Backend for FakeBackend {
         self.loads = loads.to_vec();
         Ok(())
     }
-    fn step(&mut self, top: f64, _dt: f64) -> Result<StepReport, SolveError> {
+    fn step(&mut self, top: f64, _dt: f64, start: Start) -> Result<StepReport, SolveError> {
         self.step_calls += 1;
+        self.starts.push(start);
+        match start {
+            Start::New => self.solve_start.clone_from(&self.u),
+            Start::Next => {}
+            // the fake step depends on its start only: a correction is the repeated step
+            Start::Repeat | Start::Correct => self.u.clone_from(&self.solve_start),
+        }
         if self.fail_at_call == Some(self.step_calls) {
             return Err(SolveError::Fem(FemError::NotConverged {
                 iterations: 3,

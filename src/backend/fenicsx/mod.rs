@@ -17,7 +17,7 @@ pub mod python;
 
 pub use python::{built_python_home, locate_fem_py, pin_python_home, PYTHONPATH_ENV};
 
-use super::{check_loads, Backend, SolveError, StepReport, VertexFields, VertexLoad};
+use super::{check_loads, Backend, SolveError, Start, StepReport, VertexFields, VertexLoad};
 use crate::config::{Dynamics, Kinematics, Law, Scene};
 use convert::{describe, optional_field, solve_error, to_pairs, to_vec};
 use numpy::PyArray1;
@@ -34,6 +34,8 @@ pub struct Fenicsx {
     /// `numpy`.
     np: Py<PyAny>,
     n: usize,
+    /// The start of the last `Start::New` solve (for `Repeat` and `Correct`).
+    solve_start: Vec<f64>,
     /// Where `fem_py` was found (None: from the default sys.path).
     pub fem_py_dir: Option<PathBuf>,
     /// Seconds spent importing and building the forms in [`Fenicsx::new`].
@@ -117,6 +119,7 @@ impl Fenicsx {
                 solver: solver.into_any().unbind(),
                 np: np.into_any().unbind(),
                 n: scene.mesh.n,
+                solve_start: Vec::new(),
                 fem_py_dir: dir.clone(),
                 setup_seconds: 0.0,
             })
@@ -214,7 +217,19 @@ impl Backend for Fenicsx {
     }
 
     /// One implicit Euler step (`Hydrogel.step`), exceptions converted by [`convert`].
-    fn step(&mut self, top: f64, dt: f64) -> Result<StepReport, SolveError> {
+    /// `Hydrogel.step` takes q_old as its initial guess, so `Correct` is solved as `Repeat`
+    /// (the same step; only the initial guess differs).
+    fn step(&mut self, top: f64, dt: f64, start: Start) -> Result<StepReport, SolveError> {
+        match start {
+            Start::New => self.solve_start = self.save()?,
+            Start::Next => {}
+            Start::Repeat | Start::Correct => {
+                let q = std::mem::take(&mut self.solve_start);
+                let restored = self.restore(&q);
+                self.solve_start = q;
+                restored?;
+            }
+        }
         let (its, r0, rf) = self.call(|_, h, _| {
             h.call_method1("step", (top, dt))?
                 .extract::<(usize, f64, f64)>()
