@@ -120,9 +120,10 @@ fn residual_is_the_energy_gradient_and_jacobian_its_derivative() {
         for dir in 0..3 {
             let v: Vec<f64> = (0..d.ndof).map(|k| wiggle(k * 3 + dir + 11)).collect();
             let mut jv = vec![0.0; d.ndof];
+            let (col_ptr, row_idx) = (asm.pattern().col_ptr(), asm.pattern().row_idx());
             for (c, vc) in v.iter().enumerate() {
-                for p in asm.col_ptr[c]..asm.col_ptr[c + 1] {
-                    jv[asm.row_idx[p]] += vals[p] * vc;
+                for p in col_ptr[c]..col_ptr[c + 1] {
+                    jv[row_idx[p]] += vals[p] * vc;
                 }
             }
             let h = 1e-6;

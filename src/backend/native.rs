@@ -139,6 +139,11 @@ impl Backend for Native {
         self.asm().stress(&self.x).unwrap_or(f64::NAN)
     }
     fn notes(&self) -> Vec<String> {
-        self.newton.lin.fallbacks.clone()
+        self.newton
+            .lin
+            .fallbacks()
+            .iter()
+            .map(ToString::to_string)
+            .collect()
     }
 }

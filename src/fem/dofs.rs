@@ -7,7 +7,7 @@
 
 use super::mesh::Mesh;
 
-pub const MAX_LOCAL: usize = 21;
+pub(crate) const MAX_LOCAL: usize = 21;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct DofMap {
@@ -18,11 +18,11 @@ pub struct DofMap {
     pub c: Option<usize>,
     pub ndof: usize,
     /// Dofs per element.
-    pub nloc: usize,
+    pub(crate) nloc: usize,
 }
 
 impl DofMap {
-    pub fn new(mesh: &Mesh, plane_strain: bool, hydrogel: bool) -> DofMap {
+    pub(crate) fn new(mesh: &Mesh, plane_strain: bool, hydrogel: bool) -> DofMap {
         let n_u = 2 * mesh.num_p2_nodes();
         let nv = mesh.num_vertices();
         let mut next = n_u;
@@ -49,7 +49,7 @@ impl DofMap {
     }
 
     /// Global dofs of element `e` in local order.
-    pub fn element_dofs(&self, mesh: &Mesh, e: usize) -> ([usize; MAX_LOCAL], usize) {
+    pub(crate) fn element_dofs(&self, mesh: &Mesh, e: usize) -> ([usize; MAX_LOCAL], usize) {
         let mut d = [0usize; MAX_LOCAL];
         let nodes = &mesh.p2[e];
         for a in 0..6 {
@@ -67,13 +67,13 @@ impl DofMap {
     }
 
     /// Local offset of the p, η, c blocks within an element.
-    pub fn local_p(&self) -> Option<usize> {
+    pub(crate) fn local_p(&self) -> Option<usize> {
         self.p.map(|_| 12)
     }
-    pub fn local_eta(&self) -> Option<usize> {
+    pub(crate) fn local_eta(&self) -> Option<usize> {
         self.eta.map(|_| 12 + 3 * self.p.is_some() as usize)
     }
-    pub fn local_c(&self) -> Option<usize> {
+    pub(crate) fn local_c(&self) -> Option<usize> {
         self.c.map(|_| 15 + 3 * self.p.is_some() as usize)
     }
 }

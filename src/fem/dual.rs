@@ -1,7 +1,7 @@
 //! Second-order forward-mode dual numbers (value, gradient, Hessian) over `N` variables.
 //!
 //! The Hessian is symmetric, so only its upper triangle `h[i][j]`, `j ≥ i`, is computed (the
-//! lower one stays 0): read it with [`Dual2::hess`].
+//! lower one stays 0): read it with `Dual2::hess` (in tests).
 //!
 //! Each energy density of MODEL.md §3 is written once, generically over this type; its gradient
 //! gives the residual integrand and its Hessian the tangent. `N = 0` evaluates the value alone.
@@ -9,16 +9,16 @@
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Dual2<const N: usize> {
-    pub v: f64,
-    pub g: [f64; N],
-    pub h: [[f64; N]; N],
+pub(crate) struct Dual2<const N: usize> {
+    pub(crate) v: f64,
+    pub(crate) g: [f64; N],
+    pub(crate) h: [[f64; N]; N],
 }
 
 impl<const N: usize> Dual2<N> {
     /// A constant (no dependence on the variables).
     #[inline]
-    pub fn cst(v: f64) -> Self {
+    pub(crate) fn cst(v: f64) -> Self {
         Dual2 {
             v,
             g: [0.0; N],
@@ -28,7 +28,7 @@ impl<const N: usize> Dual2<N> {
 
     /// The variable number `i` with value `v`; `i >= N` gives a constant.
     #[inline]
-    pub fn var(v: f64, i: usize) -> Self {
+    pub(crate) fn var(v: f64, i: usize) -> Self {
         let mut d = Self::cst(v);
         if i < N {
             d.g[i] = 1.0;
@@ -37,8 +37,8 @@ impl<const N: usize> Dual2<N> {
     }
 
     /// ∂²/∂zᵢ∂zⱼ (from the upper triangle).
-    #[inline]
-    pub fn hess(&self, i: usize, j: usize) -> f64 {
+    #[cfg(test)]
+    pub(crate) fn hess(&self, i: usize, j: usize) -> f64 {
         if i <= j {
             self.h[i][j]
         } else {
@@ -48,7 +48,7 @@ impl<const N: usize> Dual2<N> {
 
     /// f(self) from f, f', f'' at self.v (the chain rule to second order).
     #[inline]
-    pub fn chain(self, f: f64, df: f64, ddf: f64) -> Self {
+    pub(crate) fn chain(self, f: f64, df: f64, ddf: f64) -> Self {
         let mut r = Dual2 {
             v: f,
             g: [0.0; N],
@@ -64,24 +64,24 @@ impl<const N: usize> Dual2<N> {
     }
 
     #[inline]
-    pub fn ln(self) -> Self {
+    pub(crate) fn ln(self) -> Self {
         let x = self.v;
         self.chain(x.ln(), 1.0 / x, -1.0 / (x * x))
     }
 
     #[inline]
-    pub fn recip(self) -> Self {
+    pub(crate) fn recip(self) -> Self {
         let x = self.v;
         self.chain(1.0 / x, -1.0 / (x * x), 2.0 / (x * x * x))
     }
 
     #[inline]
-    pub fn sq(self) -> Self {
+    pub(crate) fn sq(self) -> Self {
         self * self
     }
 
     #[inline]
-    pub fn scale(self, s: f64) -> Self {
+    pub(crate) fn scale(self, s: f64) -> Self {
         let mut r = self;
         r.v *= s;
         for i in 0..N {

@@ -1,7 +1,7 @@
-//! Why a native solve failed: [`FemError`] for Newton and the model's domain (MODEL.md §3: det F
-//! > 0, the Gent limit I₁ < J_m, φ ∈ (0, 1)), [`LinearError`] for the sparse factorizations.
-//! Each is a value for the caller to report (the backend converts it at its boundary), never a
-//! panic.
+//! Why a native solve failed: [`FemError`] for Newton and the model's domain (MODEL.md §3:
+//! det F > 0, the Gent limit I₁ < J_m, φ ∈ (0, 1)), [`LinearError`] for the sparse
+//! factorizations. Each is a value for the caller to report (the backend converts it at its
+//! boundary), never a panic.
 
 use thiserror::Error;
 
@@ -28,17 +28,14 @@ impl std::fmt::Display for Factorization {
 pub enum LinearError {
     /// The symbolic factorization (or the LU's symbolic analysis) failed.
     #[error("symbolic {kind} factorization failed: {detail}")]
-    Symbolic {
-        kind: Factorization,
-        detail: String,
-    },
+    Symbolic { kind: Factorization, detail: String },
     /// The numeric factorization failed (a non-positive pivot for Cholesky, a zero pivot, a
     /// non-finite factor).
     #[error("{kind} factorization failed: {detail}")]
-    Numeric {
-        kind: Factorization,
-        detail: String,
-    },
+    Numeric { kind: Factorization, detail: String },
+    /// The LDLᵀ factors hold a non-finite value.
+    #[error("{kind} factorization failed: non-finite factor")]
+    NonFiniteFactor { kind: Factorization },
     /// Iterative refinement with a fresh LDLᵀ did not reach the required residual.
     #[error("the refinement of the LDLT solve did not converge")]
     Refinement,
@@ -48,6 +45,31 @@ pub enum LinearError {
     /// A kept factorization was asked for that is not there (an internal inconsistency).
     #[error("no {kind} factorization is held")]
     Missing { kind: Factorization },
+}
+
+impl LinearError {
+    /// A failed symbolic factorization, with faer's error.
+    pub(crate) fn symbolic(kind: Factorization, e: impl std::fmt::Debug) -> LinearError {
+        LinearError::Symbolic {
+            kind,
+            detail: format!("{e:?}"),
+        }
+    }
+
+    /// A failed numeric factorization, with faer's error.
+    pub(crate) fn numeric(kind: Factorization, e: impl std::fmt::Debug) -> LinearError {
+        LinearError::Numeric {
+            kind,
+            detail: format!("{e:?}"),
+        }
+    }
+
+    /// Scratch memory that could not be allocated.
+    pub(crate) fn memory(e: impl std::fmt::Debug) -> LinearError {
+        LinearError::Memory {
+            detail: format!("{e:?}"),
+        }
+    }
 }
 
 /// Why a native implicit Euler step failed.

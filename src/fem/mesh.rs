@@ -17,13 +17,13 @@ pub struct Mesh {
     pub triangles: Vec<[usize; 3]>,
     /// P2 node ids of each triangle: vertices 0–2, then the midpoints of the edges opposite
     /// vertex 0, 1, 2 (edges (1,2), (0,2), (0,1)).
-    pub p2: Vec<[usize; 6]>,
+    pub(crate) p2: Vec<[usize; 6]>,
     /// ∇λ_a of the barycentric coordinates, constant per triangle.
-    pub grad_lambda: Vec<[[f64; 2]; 3]>,
+    pub(crate) grad_lambda: Vec<[[f64; 2]; 3]>,
     /// Area of each triangle.
-    pub area: Vec<f64>,
+    pub(crate) area: Vec<f64>,
     /// Triangles with an edge on Γ_top, with the local vertex indices of that edge.
-    pub top_edges: Vec<(usize, [usize; 2])>,
+    pub(crate) top_edges: Vec<(usize, [usize; 2])>,
 }
 
 impl Mesh {
@@ -94,7 +94,7 @@ impl Mesh {
         }
     }
 
-    pub fn num_vertices(&self) -> usize {
+    pub(crate) fn num_vertices(&self) -> usize {
         (self.n + 1) * (self.n + 1)
     }
 
@@ -110,7 +110,7 @@ impl Mesh {
     }
 
     /// Coordinates of vertex `k`.
-    pub fn vertex_coords(&self, k: usize) -> [f64; 2] {
+    pub(crate) fn vertex_coords(&self, k: usize) -> [f64; 2] {
         let nv = self.n + 1;
         [
             (k % nv) as f64 / self.n as f64,
@@ -126,7 +126,7 @@ impl Mesh {
     }
 
     /// Physical point of barycentric coordinates `l` in triangle `e`.
-    pub fn point(&self, e: usize, l: &[f64; 3]) -> [f64; 2] {
+    pub(crate) fn point(&self, e: usize, l: &[f64; 3]) -> [f64; 2] {
         let t = self.triangles[e];
         let mut x = [0.0; 2];
         for a in 0..3 {

@@ -1,19 +1,34 @@
-//! Native finite elements (MODEL.md §1–4, §8): the structured left/right mesh, P2 vector and P1
-//! scalar Lagrange elements, the 7-point degree-5 rule, energy densities over dual numbers,
-//! assembly into a fixed CSC pattern, Newton (no state assembled or factorized twice), and the
-//! linear systems with faer sparse factorizations, kept for reuse as preconditioners.
+//! Native finite elements (MODEL.md §1–4, §8). It imports nothing of the crate but itself and
+//! [`crate::model`].
+//!
+//! - [`mesh`], [`dofs`], `element`, `quadrature`: the structured left/right mesh (§1), the
+//!   unknowns (§2: P2 vector u, P1 p, η, c), the shape functions and the exact P1 mass matrix,
+//!   the 7-point degree-5 rule.
+//! - `dual`, [`material`]: the energy densities of §3 over second-order dual numbers, and their
+//!   hand-derived gradient and Hessian (`material/derivs.rs`).
+//! - [`assembly`]: R and J of one implicit Euler step (§4), the element kernel
+//!   (`assembly/kernel.rs`) scattered into a fixed CSC pattern on two threads (`assembly/mod.rs`),
+//!   and E, σ_eng and the vertex fields of a state (`assembly/post.rs`, §8).
+//! - [`newton`]: Newton's method for one step (§4), with nothing assembled or factorized twice.
+//! - [`linsolve`]: the linear systems, J δ = −R: the pattern and its nested-dissection order
+//!   (`sparsity.rs`, `ordering.rs`), the symmetric Dirichlet elimination (`dirichlet.rs`), the
+//!   per-mesh symbolic factorization (`symbolic.rs`), one file per numeric factorization behind
+//!   one trait (`cholesky.rs`, `ldlt.rs`, `lu.rs`), the kept factorizations (`kept.rs`) and the
+//!   policy that picks, reuses and refines them (`linsolve/mod.rs`).
+//! - [`observables`]: the effective dipole count (§8).
+//! - [`error`]: why a solve failed ([`error::FemError`], [`error::LinearError`]).
 // Element kernels index several arrays by the same local dof or variable number; the loops say
 // so. `!(a > b)` is deliberate wherever a NaN must fail the check.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod assembly;
 pub mod dofs;
-pub mod dual;
-pub mod element;
+pub(crate) mod dual;
+pub(crate) mod element;
 pub mod error;
 pub mod linsolve;
 pub mod material;
 pub mod mesh;
 pub mod newton;
 pub mod observables;
-pub mod quadrature;
+pub(crate) mod quadrature;

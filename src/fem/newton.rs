@@ -17,12 +17,17 @@
 //! assembly and no factorization. The iterates are those without the reuse, to roundoff.
 
 use super::assembly::{Assembler, EvalInput, Located};
-use super::linsolve::{Eliminated, FactorRef, LinearSolver, Reuse};
-pub use super::linsolve::{Factorization, Timings, FACTOR_PARALLELISM};
-use super::material::PointError;
 use super::error::FemError;
+use super::linsolve::{Eliminated, FactorRef, LinearSolver, Reuse};
+pub use super::linsolve::{Factorization, Timings};
+use super::material::PointError;
 use crate::model::StepReport;
 use std::time::Instant;
+
+/// Start entries: the R and J (and the factorization that solved them) at the starting points of
+/// the latest solves. Two: the tentative and the final solve of an ABM step start from the same
+/// state, the second substep from where the first ended.
+const STARTS: usize = 2;
 
 /// Stopping rule and iteration cap.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -85,7 +90,7 @@ pub struct Newton {
     pub asm: Assembler,
     pub lin: LinearSolver,
     work: Assembled,
-    starts: [Assembled; 2],
+    starts: [Assembled; STARTS],
     clock: u64,
     /// R − f with Dirichlet rows x − g at the current iterate.
     res: Vec<f64>,
@@ -93,7 +98,7 @@ pub struct Newton {
 }
 
 /// The solver error for a density undefined at a point (`jm`: the Gent limit, for the message).
-pub fn locate(l: Located, jm: f64) -> FemError {
+pub(crate) fn locate(l: Located, jm: f64) -> FemError {
     let [x, y] = l.x;
     match l.err {
         PointError::DetF(det) => FemError::NonPositiveDetF { det, x, y },
@@ -114,7 +119,13 @@ impl Newton {
             ..Assembled::default()
         };
         Newton {
-            lin: LinearSolver::new(&asm),
+            lin: LinearSolver::new(
+                asm.mesh.n,
+                &asm.mat,
+                &asm.dofs,
+                asm.pattern(),
+                &asm.is_dirichlet,
+            ),
             asm,
             work,
             starts: Default::default(),
@@ -122,11 +133,6 @@ impl Newton {
             res: vec![0.0; ndof],
             timings: Timings::default(),
         }
-    }
-
-    /// Which factorization the solver uses now.
-    pub fn kind(&self) -> Factorization {
-        self.lin.kind
     }
 
     fn solvent(&self) -> bool {
@@ -210,7 +216,7 @@ impl Newton {
         top: f64,
         reps: usize,
     ) -> Result<PhaseMedians, FemError> {
-        self.lin.set_row_scale(&self.asm, dt);
+        self.lin.set_row_scale(dt);
         let median = |mut v: Vec<f64>| {
             v.sort_by(|a, b| a.total_cmp(b));
             v[v.len() / 2]
@@ -245,7 +251,7 @@ impl Newton {
             factorization: median(fac),
             solve: median(sol),
             iteration: median(whole),
-            kind: self.lin.kind,
+            kind: self.lin.kind(),
         })
     }
 
@@ -261,11 +267,11 @@ impl Newton {
         top: f64,
         p: &NewtonParams,
     ) -> Result<StepReport, FemError> {
-        self.lin.set_row_scale(&self.asm, dt);
+        self.lin.set_row_scale(dt);
         let solvent = self.solvent();
         // R at the guess: held by a start entry, by the working buffers, or assembled now (with
         // J unless that is held).
-        let held_r = (0..2).find(|&i| self.starts[i].holds_r(x, x_old, dt, solvent));
+        let held_r = (0..STARTS).find(|&i| self.starts[i].holds_r(x, x_old, dt, solvent));
         if held_r.is_none() && !self.work.holds_r(x, x_old, dt, solvent) {
             let w = &mut self.work;
             if w.has_r && w.dt == dt && w.x == x {
@@ -285,17 +291,16 @@ impl Newton {
             return self.converged(x, 0, r0, r0);
         }
         // The first linear solve, with J(x₀) kept in a start entry.
-        let si = match (0..2).find(|&i| self.starts[i].holds_j(x, dt, solvent)) {
+        let si = match (0..STARTS).find(|&i| self.starts[i].holds_j(x, dt, solvent)) {
             Some(i) => i,
             None => {
                 if !self.work.holds_j(x, dt, solvent) {
                     self.assemble(x, x_old, dt, true)?;
                 }
-                let i = if self.starts[0].last_used <= self.starts[1].last_used {
-                    0
-                } else {
-                    1
-                };
+                // The least recently used start entry (the first of equals).
+                let i = (0..STARTS)
+                    .min_by_key(|&i| self.starts[i].last_used)
+                    .unwrap_or(0);
                 std::mem::swap(&mut self.starts[i], &mut self.work);
                 self.work.has_r = false;
                 self.work.has_j = false;
@@ -307,7 +312,7 @@ impl Newton {
         self.starts[si].last_used = self.clock;
         let entry = &self.starts[si];
         let (delta, used) = self.lin.solve(
-            &self.asm,
+            self.asm.pattern(),
             entry.jacobian(),
             &self.res,
             entry.factor,
@@ -346,7 +351,7 @@ impl Newton {
     /// iteration: no kept factorization fits, see [`Reuse::Never`]).
     fn solve_fresh(&mut self) -> Result<Vec<f64>, FemError> {
         let (delta, _) = self.lin.solve(
-            &self.asm,
+            self.asm.pattern(),
             self.work.jacobian(),
             &self.res,
             None,

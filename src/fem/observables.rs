@@ -5,6 +5,7 @@
 //! overlapping aligned dipoles count less. Every load counts, also those on clamped vertices
 //! (they are the cells' traction, whether or not the sheet there can respond).
 
+use super::element::p1_mass;
 use super::mesh::Mesh;
 use super::quadrature::triangle7;
 use crate::model::VertexLoad;
@@ -27,10 +28,10 @@ impl DipoleCounter {
         let nv = mesh.num_vertices();
         let mut trip = Vec::with_capacity(9 * mesh.triangles.len());
         for (e, t) in mesh.triangles.iter().enumerate() {
+            let m = p1_mass(mesh.area[e]);
             for a in 0..3 {
                 for b in 0..3 {
-                    let m = mesh.area[e] / 12.0 * if a == b { 2.0 } else { 1.0 };
-                    trip.push(Triplet::new(t[a], t[b], m));
+                    trip.push(Triplet::new(t[a], t[b], m[a][b]));
                 }
             }
         }
@@ -59,7 +60,7 @@ impl DipoleCounter {
     }
 
     /// ∫ ‖f_h‖ dx for these loads.
-    pub fn integral(&self, loads: &[VertexLoad]) -> f64 {
+    fn integral(&self, loads: &[VertexLoad]) -> f64 {
         let nv = self.mesh.num_vertices();
         let mut rhs = faer::Mat::<f64>::zeros(nv, 2);
         for l in loads {

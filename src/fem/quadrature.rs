@@ -3,7 +3,7 @@
 //! and 3-point Gauss–Legendre on facets.
 
 /// Barycentric points and weights relative to the triangle area (weights sum to 1).
-pub fn triangle7() -> [([f64; 3], f64); 7] {
+pub(crate) fn triangle7() -> [([f64; 3], f64); 7] {
     let s = 15f64.sqrt();
     let a1 = (6.0 - s) / 21.0;
     let b1 = (9.0 + 2.0 * s) / 21.0;
@@ -23,7 +23,7 @@ pub fn triangle7() -> [([f64; 3], f64); 7] {
 }
 
 /// Gauss–Legendre points on [0, 1] and weights summing to 1 (exact to degree 5).
-pub fn line3() -> [(f64, f64); 3] {
+pub(crate) fn line3() -> [(f64, f64); 3] {
     let r = (0.6f64).sqrt() / 2.0;
     [
         (0.5 - r, 5.0 / 18.0),

@@ -1,8 +1,8 @@
-//! Energy densities of MODEL.md §3, written once over [`Dual2`] ([`Material::density`]: E,
-//! σ_eng and the reference for the derivatives), and their gradient and Hessian hand-derived
-//! from it by the chain rule through the scalar intermediates det F, J̄, I₁ and φ
-//! ([`Material::derivs`]: the residual and tangent integrands of the assembly; with them an
-//! assembly at n = 100 is 1.4–2.7× faster and a residual 2.0–6.2×, docs/performance.md).
+//! Energy densities of MODEL.md §3, written once over dual numbers (`Material::density` over
+//! `Dual2`: E, σ_eng and the reference for the derivatives), and their gradient and Hessian
+//! hand-derived from it by the chain rule through the scalar intermediates det F, J̄, I₁ and φ
+//! (`Material::derivs` in `derivs.rs`: the residual and tangent integrands of the assembly; with
+//! them an assembly at n = 100 is 1.4–2.7× faster and a residual 2.0–6.2×, docs/performance.md).
 //! Tests check the hand derivatives against the dual numbers and those against finite
 //! differences.
 //!
@@ -13,30 +13,33 @@
 //! - Flory–Huggins, φ = αc/J̄: W_ch = (C₀/2 (φ/N ln φ + (1−φ) ln(1−φ) − ln(αc̄)) + γ/2 |∇c|²) J̄
 //! - plane strain: + p (det F − J̄).
 
+mod derivs;
+
+pub(crate) use self::derivs::{Derivs, Z_P};
 use super::dual::Dual2;
 use crate::model::{Dynamics, Kinematics, Law};
 
 /// Material and solvent parameters of one scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Material {
-    pub law: Law,
-    pub mu: f64,
-    pub jm: f64,
-    pub plane_strain: bool,
-    pub solvent: Option<Solvent>,
+    pub(crate) law: Law,
+    pub(crate) mu: f64,
+    pub(crate) jm: f64,
+    pub(crate) plane_strain: bool,
+    pub(crate) solvent: Option<Solvent>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solvent {
-    pub c0: f64,
-    pub alpha: f64,
-    pub c_bar: f64,
-    pub gamma: f64,
-    pub n_mono: f64,
+    pub(crate) c0: f64,
+    pub(crate) alpha: f64,
+    pub(crate) c_bar: f64,
+    pub(crate) gamma: f64,
+    pub(crate) n_mono: f64,
     /// m of MODEL.md §4 (∫ m ∇η·∇δη).
-    pub mobility: f64,
+    pub(crate) mobility: f64,
     /// n of MODEL.md §4 (∫ n η δη): `mobility` for Allen–Cahn, 0 for Cahn–Hilliard.
-    pub reaction: f64,
+    pub(crate) reaction: f64,
 }
 
 impl Solvent {
@@ -88,12 +91,12 @@ pub enum PointError {
 
 /// Field values at one quadrature point (each may carry derivatives).
 #[derive(Debug, Clone, Copy)]
-pub struct PointState<const N: usize> {
+pub(crate) struct PointState<const N: usize> {
     /// F11, F12, F21, F22.
-    pub f: [Dual2<N>; 4],
-    pub c: Dual2<N>,
-    pub grad_c: [Dual2<N>; 2],
-    pub p: Dual2<N>,
+    pub(crate) f: [Dual2<N>; 4],
+    pub(crate) c: Dual2<N>,
+    pub(crate) grad_c: [Dual2<N>; 2],
+    pub(crate) p: Dual2<N>,
 }
 
 impl Material {
@@ -115,7 +118,7 @@ impl Material {
     }
 
     /// J̄ (a constant 1 for elastic sheets).
-    pub fn swelling<const N: usize>(&self, c: Dual2<N>) -> Dual2<N> {
+    pub(crate) fn swelling<const N: usize>(&self, c: Dual2<N>) -> Dual2<N> {
         match &self.solvent {
             Some(s) => (c - s.c_bar) * s.alpha + 1.0,
             None => Dual2::cst(1.0),
@@ -123,7 +126,7 @@ impl Material {
     }
 
     /// tr(C̄ − I₃) and det F at F (plain values), for pictures and checks.
-    pub fn trace_c(&self, f: [f64; 4], c: f64) -> f64 {
+    pub(crate) fn trace_c(&self, f: [f64; 4], c: f64) -> f64 {
         let jb = self.swelling::<0>(Dual2::cst(c)).v;
         let det = f[0] * f[3] - f[1] * f[2];
         let f33 = jb / det;
@@ -131,7 +134,7 @@ impl Material {
     }
 
     /// det F > 0, required of every accepted state (MODEL.md §3).
-    pub fn check_det(&self, f: [f64; 4]) -> Result<(), PointError> {
+    pub(crate) fn check_det(&self, f: [f64; 4]) -> Result<(), PointError> {
         let det = f[0] * f[3] - f[1] * f[2];
         if det > 0.0 {
             Ok(())
@@ -141,7 +144,10 @@ impl Material {
     }
 
     /// The total energy density W_el + W_ch [+ p(J − J̄)].
-    pub fn density<const N: usize>(&self, q: &PointState<N>) -> Result<Dual2<N>, PointError> {
+    pub(crate) fn density<const N: usize>(
+        &self,
+        q: &PointState<N>,
+    ) -> Result<Dual2<N>, PointError> {
         let f = q.f;
         // det F ≤ 0 is not rejected here: like the published code, Newton may pass through such
         // iterates (W is defined off det F = 0); only converged states are checked
@@ -183,143 +189,6 @@ impl Material {
             w = w + q.p * (det - jb);
         }
         Ok(w)
-    }
-}
-
-/// W with its gradient and (full, symmetric) Hessian in the fixed variables
-/// z = (F₁₁, F₁₂, F₂₁, F₂₂, c, ∂ₓc, ∂ᵧc, p) at one point; the variables a scene lacks have zero
-/// entries. See [`Material::derivs`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Derivs {
-    pub v: f64,
-    pub g: [f64; 8],
-    pub h: [[f64; 8]; 8],
-}
-
-/// Index of p in the fixed variables of [`Derivs`].
-pub const Z_P: usize = 7;
-
-impl Material {
-    /// [`Material::density`] and its first and second derivatives at plain values `z` (layout of
-    /// [`Derivs`]), hand-derived by the chain rule through the scalar intermediates of the
-    /// density: det F (∇det = (F₂₂, −F₂₁, −F₁₂, F₁₁)), J̄ (∂J̄/∂c = α), I₁ = |F|² + J̄²/det² − 3,
-    /// φ = αc/J̄ (∂φ/∂c = α(1 − αc̄)/J̄²):
-    /// - W_el = G(I₁) − μ ln J̄ with G = μ/2 I₁ (neo-Hooke) or −μ/2 J_m ln(1 − I₁/J_m) (Gent);
-    /// - W_ch = C₀/2 m(φ) J̄ + γ/2 |∇c|² J̄, m(φ) = φ/N ln φ + (1−φ) ln(1−φ) − ln(αc̄);
-    /// - plane strain: + p (det F − J̄).
-    ///
-    /// The same errors, in the same order, as `density`. This is the assembly's fast path; the
-    /// tests check it against `density` over dual numbers and against finite differences.
-    pub fn derivs(&self, z: &[f64; 8]) -> Result<Derivs, PointError> {
-        let mu = self.mu;
-        let det = z[0] * z[3] - z[1] * z[2];
-        let gdet = [z[3], -z[2], -z[1], z[0]];
-        let (jb, al) = match &self.solvent {
-            Some(s) => (1.0 + s.alpha * (z[4] - s.c_bar), s.alpha),
-            None => (1.0, 0.0),
-        };
-        let f33 = jb / det;
-        let i1 = z[0] * z[0] + z[1] * z[1] + z[2] * z[2] + z[3] * z[3] + f33 * f33 - 3.0;
-        // ∇ and ∇² of I₁ over (F, c).
-        let k = f33 * f33 / det;
-        let mut gi = [0.0; 5];
-        for a in 0..4 {
-            gi[a] = 2.0 * z[a] - 2.0 * k * gdet[a];
-        }
-        gi[4] = 2.0 * f33 * al / det;
-        let mut hi = [[0.0; 5]; 5];
-        let k2 = 6.0 * f33 * f33 / (det * det);
-        let kc = -4.0 * f33 * al / (det * det);
-        for a in 0..4 {
-            for b in 0..4 {
-                hi[a][b] = k2 * gdet[a] * gdet[b];
-            }
-            hi[a][a] += 2.0;
-            hi[a][4] = kc * gdet[a];
-            hi[4][a] = hi[a][4];
-        }
-        // −2 J̄²/det³ ∂²det: ∂²det/∂F₁₁∂F₂₂ = 1, ∂²det/∂F₁₂∂F₂₁ = −1.
-        hi[0][3] -= 2.0 * k;
-        hi[3][0] -= 2.0 * k;
-        hi[1][2] += 2.0 * k;
-        hi[2][1] += 2.0 * k;
-        hi[4][4] = 2.0 * al * al / (det * det);
-        let (mut v, g1, g2) = match self.law {
-            Law::NeoHooke => (0.5 * mu * i1, 0.5 * mu, 0.0),
-            Law::Gent => {
-                let a = 1.0 - i1 / self.jm;
-                if !(a > 0.0) {
-                    return Err(PointError::Gent(i1));
-                }
-                (
-                    -0.5 * mu * self.jm * a.ln(),
-                    0.5 * mu / a,
-                    0.5 * mu / (self.jm * a * a),
-                )
-            }
-        };
-        let mut d = Derivs {
-            v: 0.0,
-            g: [0.0; 8],
-            h: [[0.0; 8]; 8],
-        };
-        for a in 0..5 {
-            d.g[a] = g1 * gi[a];
-            for b in 0..5 {
-                d.h[a][b] = g1 * hi[a][b] + g2 * gi[a] * gi[b];
-            }
-        }
-        if let Some(s) = &self.solvent {
-            if !(jb > 0.0) {
-                return Err(PointError::Phi(f64::NAN));
-            }
-            // −μ ln J̄
-            v -= mu * jb.ln();
-            d.g[4] -= mu * al / jb;
-            d.h[4][4] += mu * al * al / (jb * jb);
-            let phi = z[4] * al / jb;
-            if !(phi > 0.0 && phi < 1.0) {
-                return Err(PointError::Phi(phi));
-            }
-            let nm = s.n_mono;
-            let m = phi / nm * phi.ln() + (1.0 - phi) * (1.0 - phi).ln() - (al * s.c_bar).ln();
-            let m1 = (phi.ln() + 1.0) / nm - (1.0 - phi).ln() - 1.0;
-            let m2 = 1.0 / (nm * phi) + 1.0 / (1.0 - phi);
-            let dphi = al * (1.0 - al * s.c_bar) / (jb * jb);
-            let ddphi = -2.0 * al * dphi / jb;
-            let hc = 0.5 * s.c0;
-            v += hc * m * jb;
-            d.g[4] += hc * (m1 * dphi * jb + m * al);
-            d.h[4][4] += hc * (m2 * dphi * dphi * jb + m1 * ddphi * jb + 2.0 * m1 * dphi * al);
-            let grad2 = z[5] * z[5] + z[6] * z[6];
-            v += 0.5 * s.gamma * grad2 * jb;
-            d.g[4] += 0.5 * s.gamma * grad2 * al;
-            for i in 5..7 {
-                d.g[i] = s.gamma * z[i] * jb;
-                d.h[i][i] = s.gamma * jb;
-                d.h[4][i] = s.gamma * z[i] * al;
-                d.h[i][4] = d.h[4][i];
-            }
-        }
-        if self.plane_strain {
-            let p = z[Z_P];
-            v += p * (det - jb);
-            for a in 0..4 {
-                d.g[a] += p * gdet[a];
-                d.h[a][Z_P] = gdet[a];
-                d.h[Z_P][a] = gdet[a];
-            }
-            d.g[4] -= p * al;
-            d.g[Z_P] = det - jb;
-            d.h[4][Z_P] = -al;
-            d.h[Z_P][4] = -al;
-            d.h[0][3] += p;
-            d.h[3][0] += p;
-            d.h[1][2] -= p;
-            d.h[2][1] -= p;
-        }
-        d.v = v;
-        Ok(d)
     }
 }
 

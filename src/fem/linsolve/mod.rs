@@ -1,0 +1,383 @@
+//! The linear systems of Newton's method (MODEL.md §4): J δ = −R with the Dirichlet dofs
+//! eliminated symmetrically (`dirichlet.rs`), solved with faer sparse factorizations behind one
+//! trait, `Factor`. The pattern of J ([`Pattern`], `sparsity.rs`), its elimination order (a
+//! geometric nested dissection, `ordering.rs`) and the symbolic factorization (`symbolic.rs`) are
+//! computed once per mesh. The numeric factorization follows the system's structure:
+//! - elastic plane stress: J is the Hessian of E, symmetric positive definite near stable states:
+//!   sparse Cholesky, LLᵀ (`cholesky.rs`);
+//! - everything else is symmetric after scaling the η rows by −τ (the c–η coupling becomes −M in
+//!   both blocks) and indefinite: p and η are "negative" unknowns. Sparse LDLᵀ with the expected
+//!   pivot signs and dynamic regularization (`ldlt.rs`), then iterative refinement against the
+//!   unregularized matrix (`refine.rs`);
+//! - sparse LU (`lu.rs`) when either of those fails (not positive definite, refinement not
+//!   converging). Each change is recorded as a [`Fallback`] and holds for the rest of the run.
+//!
+//! **Reusing factorizations.** The last few numeric factorizations are kept (`kept.rs`). Before a
+//! new one is computed, a kept one is tried as the preconditioner of iterative refinement,
+//! x ← x + P⁻¹(b − J x), against the current J:
+//! - at the first linear solve of an implicit Euler step, where J is that of a converged state
+//!   (the previous step's, or the same state again for the final solve of an ABM step) or one a
+//!   tiny Newton update away: the refinement contracts by 1e-5 to 1e-8 per sweep;
+//! - not at later Newton iterations: J has moved further there, the refinement would contract by
+//!   about 1e-2 per sweep and cost more than a new factorization.
+//!
+//! The solution is accepted only when ‖b − J x‖ ≤ 1e-11 ‖b‖ (`EXACT` in `refine.rs`), so the
+//! Newton iterates are those of fresh factorizations to roundoff. A refinement whose first sweep
+//! predicts more sweeps than a new factorization costs (`KEPT_SWEEPS`, a fixed budget, so that
+//! every run makes the same choices) is abandoned for a new one.
+
+mod cholesky;
+mod dirichlet;
+mod kept;
+mod ldlt;
+mod lu;
+mod ordering;
+mod refine;
+mod sparsity;
+mod symbolic;
+#[cfg(test)]
+mod tests;
+
+use self::cholesky::Cholesky;
+use self::dirichlet::Dirichlet;
+pub(crate) use self::dirichlet::Eliminated;
+pub(crate) use self::kept::FactorRef;
+use self::kept::Kept;
+use self::ldlt::{Ldlt, Scaling};
+use self::lu::Lu;
+pub use self::sparsity::Pattern;
+use self::symbolic::Symbolic;
+use super::dofs::DofMap;
+pub use super::error::Factorization;
+use super::error::{FemError, LinearError};
+use super::material::Material;
+use std::time::{Duration, Instant};
+
+/// Parallelism of the sparse factorizations and solves. Sequential: on the 2-core machine of
+/// docs/performance.md ("Sequential faer kernels"), faer's rayon-parallel kernels took 0.35 s per
+/// elastic factorization at n = 100, the sequential ones 0.11–0.17 s. Results do not depend on it.
+pub(crate) const FACTOR_PARALLELISM: faer::Par = faer::Par::Seq;
+
+/// Refinement sweeps (a triangular solve and a product with J) a kept factorization may spend:
+/// about what a new elastic Cholesky factorization costs at n = 100, 0.140–0.145 s against
+/// 0.025 s for its solve (docs/performance.md, "One Newton iteration"; the hydrogel LDLᵀ,
+/// 0.34–0.38 s against a 0.054 s solve, would be worth about 7). A fixed number rather than
+/// timings keeps every run's sequence of solves, hence its output, identical.
+pub(crate) const KEPT_SWEEPS: usize = 5;
+
+/// Whether a linear solve may try kept factorizations before a new one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Reuse {
+    /// The first linear solve of an implicit Euler step: the hinted and the latest one.
+    First,
+    /// Later Newton iterations (J has moved too far: refinement contracts by about 1e-2 per
+    /// sweep, slower than a new factorization), and benchmarks of a new factorization.
+    Never,
+}
+
+/// Accumulated wall time per phase and counts (for benchmarks and `StepReport`s).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Timings {
+    pub assembly: Duration,
+    pub factorization: Duration,
+    pub solve: Duration,
+    pub iterations: usize,
+    /// Numeric factorizations computed.
+    pub factorizations: usize,
+    /// Linear solves done by refinement with a kept factorization instead of a new one.
+    pub reused: usize,
+}
+
+/// What a factorization works on besides J's values: the pattern and the row scaling.
+pub(crate) struct System<'a> {
+    pub pattern: &'a Pattern,
+    pub scaling: &'a Scaling,
+}
+
+/// One numeric factorization of J (or of the row-scaled J), in the per-mesh structures of
+/// [`Symbolic`].
+pub(crate) trait Factor {
+    /// Which factorization this is.
+    fn kind(&self) -> Factorization;
+    /// Factorizes J, values `vals` in `sys.pattern`, replacing the held factorization. The
+    /// per-mesh structures this kind needs must be prepared.
+    fn factorize(
+        &mut self,
+        sys: &System<'_>,
+        sym: &mut Symbolic,
+        vals: &[f64],
+    ) -> Result<(), LinearError>;
+    /// d ← P⁻¹ d with the held factorization P.
+    fn solve_in_place(
+        &self,
+        sys: &System<'_>,
+        sym: &Symbolic,
+        d: &mut [f64],
+    ) -> Result<(), LinearError>;
+}
+
+/// A change of factorization during a run (Cholesky → LDLᵀ → LU), for the user.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fallback {
+    pub from: Factorization,
+    pub to: Factorization,
+    /// The numeric factorizations computed in the run so far, the failed one included.
+    pub at: usize,
+    pub cause: LinearError,
+}
+
+impl std::fmt::Display for Fallback {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // The cause as a failed solve reports it, or the refinement that did not converge.
+        let why = match &self.cause {
+            LinearError::Refinement => "its refinement did not converge".to_string(),
+            cause => FemError::from(cause.clone()).to_string(),
+        };
+        let what = match self.from {
+            Factorization::Cholesky => "the tangent is not positive definite",
+            _ => "ill-conditioned or strongly indefinite tangent",
+        };
+        write!(
+            f,
+            "{} failed at factorization {} ({why}): {what}; {} from now on",
+            self.from, self.at, self.to
+        )
+    }
+}
+
+/// The linear solver of one mesh's Jacobians: which factorization it uses, the per-mesh
+/// structures, the Dirichlet elimination, the row scaling and the kept factorizations.
+pub struct LinearSolver {
+    kind: Factorization,
+    symbolic: Symbolic,
+    scaling: Scaling,
+    dirichlet: Dirichlet,
+    kept: Kept,
+    fallbacks: Vec<Fallback>,
+}
+
+/// A new, empty symmetric factorization of `kind`.
+fn symmetric(kind: Factorization) -> Box<dyn Factor> {
+    match kind {
+        Factorization::Cholesky => Box::new(Cholesky::default()),
+        _ => Box::new(Ldlt::default()),
+    }
+}
+
+impl LinearSolver {
+    /// The solver for J in `pattern` on the `n × n` mesh with unknowns `dofs` of the material
+    /// `mat`, `is_dirichlet` marking the Dirichlet dofs. Nothing is factorized yet.
+    pub(crate) fn new(
+        n: usize,
+        mat: &Material,
+        dofs: &DofMap,
+        pattern: &Pattern,
+        is_dirichlet: &[bool],
+    ) -> LinearSolver {
+        let kind = if mat.solvent.is_none() && !mat.plane_strain {
+            Factorization::Cholesky
+        } else {
+            Factorization::Ldlt
+        };
+        let order = ordering::with_inverse(ordering::nested_dissection(n, dofs));
+        LinearSolver {
+            kind,
+            symbolic: Symbolic::new(order),
+            scaling: Scaling::new(dofs),
+            dirichlet: Dirichlet::new(pattern, is_dirichlet),
+            kept: Kept::new(),
+            fallbacks: Vec::new(),
+        }
+    }
+
+    /// Which factorization the solver uses now.
+    pub(crate) fn kind(&self) -> Factorization {
+        self.kind
+    }
+
+    /// The changes of factorization so far, in order.
+    pub fn fallbacks(&self) -> &[Fallback] {
+        &self.fallbacks
+    }
+
+    /// Eliminates the Dirichlet rows and columns of freshly assembled values in place, keeping
+    /// the column values the right-hand side needs in `dcol`.
+    pub(crate) fn eliminate(&self, vals: &mut [f64], dcol: &mut Vec<f64>) {
+        self.dirichlet.eliminate(vals, dcol);
+    }
+
+    /// The symmetrizing row scaling of the η rows, −τ (MODEL.md §4: the c–η coupling becomes −M
+    /// in both off-diagonal blocks).
+    pub(crate) fn set_row_scale(&mut self, dt: f64) {
+        self.scaling.set_tau(dt);
+    }
+
+    /// Solves J δ = −R (`res` holds R with its Dirichlet rows x − g): the Dirichlet unknowns are
+    /// set to −(x − g) and their columns moved to the right-hand side. `hint` names a kept
+    /// factorization likely to fit J; `at` says which linear solve of a Newton solve this is.
+    /// Returns δ and the kept factorization that solved it (None for LU).
+    pub(crate) fn solve(
+        &mut self,
+        pattern: &Pattern,
+        jac: Eliminated,
+        res: &[f64],
+        hint: Option<FactorRef>,
+        at: Reuse,
+        timings: &mut Timings,
+    ) -> Result<(Vec<f64>, Option<FactorRef>), FemError> {
+        let mut rhs: Vec<f64> = res.iter().map(|r| -r).collect();
+        self.dirichlet.move_columns(&mut rhs, jac.dcol);
+        if at == Reuse::First {
+            let mut tried = [usize::MAX; 2];
+            let hinted = hint.and_then(|h| self.kept.current(h));
+            for (t, s) in [hinted, self.kept.latest()]
+                .into_iter()
+                .flatten()
+                .enumerate()
+            {
+                if tried.contains(&s) || self.kept.held(s) != Some(self.kind) {
+                    continue;
+                }
+                tried[t] = s;
+                let t0 = Instant::now();
+                let x = self.refine(pattern, s, jac.vals, &rhs, Some(KEPT_SWEEPS))?;
+                timings.solve += t0.elapsed();
+                if let Some(x) = x {
+                    timings.reused += 1;
+                    return Ok((x, Some(self.kept.touch(s))));
+                }
+            }
+        }
+        if jac.vals.iter().any(|v| !v.is_finite()) {
+            return Err(FemError::NonFinite { what: "Jacobian" });
+        }
+        let x = self.fresh(pattern, jac.vals, rhs, hint, timings)?;
+        if x.0.iter().any(|v| !v.is_finite()) {
+            return Err(FemError::NonFinite {
+                what: "Newton update",
+            });
+        }
+        Ok(x)
+    }
+
+    /// A new factorization of J (into the least recently used slot other than `keep`'s), then
+    /// the solve; falls back from Cholesky to LDLᵀ to LU.
+    fn fresh(
+        &mut self,
+        pattern: &Pattern,
+        vals: &[f64],
+        mut rhs: Vec<f64>,
+        keep: Option<FactorRef>,
+        timings: &mut Timings,
+    ) -> Result<(Vec<f64>, Option<FactorRef>), FemError> {
+        let slot = self.kept.victim(keep);
+        if self.kind == Factorization::Cholesky {
+            match self.factor(pattern, slot, vals, timings) {
+                Ok(()) => {
+                    let t = Instant::now();
+                    self.apply(pattern, slot, &mut rhs)?;
+                    timings.solve += t.elapsed();
+                    return Ok((rhs, Some(self.kept.touch(slot))));
+                }
+                Err(cause) => self.fall_back(Factorization::Ldlt, timings, cause),
+            }
+        }
+        if self.kind == Factorization::Ldlt {
+            let cause = match self.factor(pattern, slot, vals, timings) {
+                Ok(()) => {
+                    let t = Instant::now();
+                    let x = self.refine(pattern, slot, vals, &rhs, None)?;
+                    timings.solve += t.elapsed();
+                    match x {
+                        Some(x) => return Ok((x, Some(self.kept.touch(slot)))),
+                        None => LinearError::Refinement,
+                    }
+                }
+                Err(cause) => cause,
+            };
+            self.kept.invalidate(slot);
+            self.fall_back(Factorization::Lu, timings, cause);
+        }
+        let t = Instant::now();
+        self.symbolic.prepare_lu(pattern)?;
+        let sys = System {
+            pattern,
+            scaling: &self.scaling,
+        };
+        let mut lu = Lu::default();
+        lu.factorize(&sys, &mut self.symbolic, vals)?;
+        timings.factorization += t.elapsed();
+        timings.factorizations += 1;
+        let t2 = Instant::now();
+        lu.solve_in_place(&sys, &self.symbolic, &mut rhs)?;
+        timings.solve += t2.elapsed();
+        Ok((rhs, None))
+    }
+
+    /// The current factorization failed (`cause`, after `timings.factorizations` of them): `to`
+    /// from now on.
+    fn fall_back(&mut self, to: Factorization, timings: &Timings, cause: LinearError) {
+        self.fallbacks.push(Fallback {
+            from: self.kind,
+            to,
+            at: timings.factorizations,
+            cause,
+        });
+        self.kind = to;
+    }
+
+    /// A new numeric factorization of the current kind (LLᵀ of J, or LDLᵀ of the row-scaled J)
+    /// into `slot`, counted in `timings` once the per-mesh structures are there.
+    fn factor(
+        &mut self,
+        pattern: &Pattern,
+        slot: usize,
+        vals: &[f64],
+        timings: &mut Timings,
+    ) -> Result<(), LinearError> {
+        let t = Instant::now();
+        let kind = self.kind;
+        self.symbolic.prepare_symmetric(pattern, kind)?;
+        let sys = System {
+            pattern,
+            scaling: &self.scaling,
+        };
+        let result = self.kept.begin(slot, kind, || symmetric(kind)).factorize(
+            &sys,
+            &mut self.symbolic,
+            vals,
+        );
+        timings.factorization += t.elapsed();
+        timings.factorizations += 1;
+        result?;
+        self.kept.commit(slot);
+        Ok(())
+    }
+
+    /// d ← P⁻¹ d with the factorization in `slot` (for LDLᵀ, of the row-scaled J: d is scaled
+    /// first).
+    fn apply(&self, pattern: &Pattern, slot: usize, d: &mut [f64]) -> Result<(), LinearError> {
+        let sys = System {
+            pattern,
+            scaling: &self.scaling,
+        };
+        let factor = self
+            .kept
+            .factor(slot)
+            .ok_or(LinearError::Missing { kind: self.kind })?;
+        factor.solve_in_place(&sys, &self.symbolic, d)
+    }
+
+    /// [`refine::refine`] with the factorization in `slot`.
+    fn refine(
+        &self,
+        pattern: &Pattern,
+        slot: usize,
+        vals: &[f64],
+        b: &[f64],
+        budget: Option<usize>,
+    ) -> Result<Option<Vec<f64>>, LinearError> {
+        let apply = |d: &mut [f64]| self.apply(pattern, slot, d);
+        refine::refine(pattern, vals, self.scaling.rows(), b, budget, apply)
+    }
+}
