@@ -157,6 +157,11 @@ impl Backend for Native {
             .map_err(|l| locate(l, self.asm().mat.jm).into())
     }
     fn notes(&self) -> Vec<String> {
-        self.newton.lin.fallbacks.clone()
+        self.newton
+            .lin
+            .fallbacks()
+            .iter()
+            .map(ToString::to_string)
+            .collect()
     }
 }
