@@ -6,7 +6,7 @@
 use abm_fenicsx::app::replay::replay_file;
 use abm_fenicsx::app::resume::resume_point;
 use abm_fenicsx::app::run::{run_in_dir, RunEnd};
-use abm_fenicsx::config::{BackendKind, Scene};
+use abm_fenicsx::config::{BackendKind, Scene, SolverMode};
 use abm_fenicsx::coupling::{RunSummary, StepRecord};
 use anyhow::{anyhow, bail, Result};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -54,6 +54,9 @@ enum Command {
         /// Number of ABM (or load) steps [default: the scene's `run.steps`].
         #[arg(long)]
         steps: Option<usize>,
+        /// Solver mode [default: the scene's `solver.mode`].
+        #[arg(long, value_enum)]
+        mode: Option<ModeArg>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -80,6 +83,37 @@ enum Command {
         #[arg(long)]
         output: Option<PathBuf>,
     },
+    /// Work-precision benchmark of the solver modes: time per step against error, decision
+    /// agreement and ensemble statistics; writes precision.csv and precision.png.
+    Precision {
+        /// The scene file (a scene with cells).
+        scene: PathBuf,
+        /// Modes to compare, comma-separated [default: published,converged,linear].
+        #[arg(long, value_enum, value_delimiter = ',')]
+        modes: Option<Vec<ModeArg>>,
+        /// Tolerances of the converged mode, comma-separated [default: 1e-4,1e-6,1e-8,1e-10,1e-12].
+        #[arg(long, value_delimiter = ',')]
+        tolerances: Option<Vec<f64>>,
+        /// ABM steps per run.
+        #[arg(long, default_value_t = 20)]
+        steps: usize,
+        /// Ensemble size: the scene's seed and the seeds after it.
+        #[arg(long, default_value_t = 4)]
+        seeds: u64,
+        /// Steps of the reference run whose states the field errors start from.
+        #[arg(long, default_value_t = 5)]
+        field_steps: usize,
+        /// A recorded trajectory.jsonl for the decision agreement [default: the published-mode
+        /// run of the scene].
+        #[arg(long)]
+        trajectory: Option<PathBuf>,
+        /// Output directory [default: <scene output directory>/precision].
+        #[arg(long)]
+        output: Option<PathBuf>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Follow a recorded trajectory and compare every acceptance decision.
     Replay {
         /// The scene file of the recorded run.
@@ -92,7 +126,30 @@ enum Command {
         /// Directory for replay.csv [default: <scene output directory>/replay].
         #[arg(long)]
         output: Option<PathBuf>,
+        /// Solver mode [default: the scene's `solver.mode`].
+        #[arg(long, value_enum)]
+        mode: Option<ModeArg>,
     },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ModeArg {
+    /// Newton with the published stopping rule: the published iterates.
+    Published,
+    /// Each step solved to `solver.tolerance` with kept factorizations as preconditioners.
+    Converged,
+    /// One step with the tangent of a base state per solve.
+    Linear,
+}
+
+impl ModeArg {
+    fn mode(self) -> SolverMode {
+        match self {
+            ModeArg::Published => SolverMode::Published,
+            ModeArg::Converged => SolverMode::Converged,
+            ModeArg::Linear => SolverMode::Linear,
+        }
+    }
 }
 
 /// How a command ended when it did not fail.
@@ -105,12 +162,22 @@ enum Outcome {
 }
 
 /// The scene file with the command-line overrides, validated.
-fn load(
-    path: &Path,
+/// Command-line values that override the scene's.
+#[derive(Default)]
+struct Overrides {
     output: Option<PathBuf>,
     backend: Option<BackendArg>,
     steps: Option<usize>,
-) -> Result<Scene> {
+    mode: Option<ModeArg>,
+}
+
+fn load(path: &Path, o: Overrides) -> Result<Scene> {
+    let Overrides {
+        output,
+        backend,
+        steps,
+        mode,
+    } = o;
     let mut scene = Scene::load(path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
     if let Some(o) = output {
         scene.output_dir = o;
@@ -123,6 +190,9 @@ fn load(
     }
     if let Some(s) = steps {
         scene.run.steps = s;
+    }
+    if let Some(m) = mode {
+        scene.solver.mode = m.mode();
     }
     scene
         .validate()
@@ -295,6 +365,98 @@ fn crosscheck(_scene: Scene, _output: Option<PathBuf>) -> Result<Outcome> {
     bail!("crosscheck needs the fenicsx backend: rebuild with the default feature `fenicsx`")
 }
 
+/// The options of `precision`.
+struct PrecisionArgs {
+    modes: Option<Vec<ModeArg>>,
+    tolerances: Option<Vec<f64>>,
+    steps: usize,
+    seeds: u64,
+    field_steps: usize,
+    trajectory: Option<PathBuf>,
+    default_output: bool,
+    quiet: bool,
+}
+
+/// Peak resident memory of this process since the last [`reset_peak_memory`] (Linux
+/// `/proc/self/status`, VmHWM), in bytes.
+fn peak_memory() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Resets the peak resident memory to the current one (Linux: `5` to `/proc/self/clear_refs`).
+fn reset_peak_memory() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+fn precision(mut scene: Scene, a: PrecisionArgs) -> Result<Outcome> {
+    use abm_fenicsx::app::precision::{precision_csv, write_outputs, Hooks, Plan, Variant};
+    if a.default_output {
+        scene.output_dir = scene.output_dir.join("precision");
+    }
+    let modes = a
+        .modes
+        .unwrap_or_else(|| vec![ModeArg::Published, ModeArg::Converged, ModeArg::Linear]);
+    let tolerances = a
+        .tolerances
+        .unwrap_or_else(|| vec![1e-4, 1e-6, 1e-8, 1e-10, 1e-12]);
+    if let Some(t) = tolerances.iter().find(|t| !(**t > 0.0 && **t < 1.0)) {
+        bail!("--tolerances: {t} is not in (0, 1)");
+    }
+    let mut variants = Vec::new();
+    for m in modes {
+        let mode = m.mode();
+        if mode == SolverMode::Converged {
+            variants.extend(
+                tolerances
+                    .iter()
+                    .map(|&tolerance| Variant { mode, tolerance }),
+            );
+        } else {
+            variants.push(Variant {
+                mode,
+                tolerance: scene.solver.tolerance,
+            });
+        }
+    }
+    let trajectory = match &a.trajectory {
+        Some(p) => Some(
+            abm_fenicsx::io::read_trajectory(p)?
+                .into_iter()
+                .map(|(_, c)| c)
+                .collect(),
+        ),
+        None => None,
+    };
+    let plan = Plan {
+        variants,
+        steps: a.steps,
+        seeds: (0..a.seeds.max(1)).map(|k| scene.run.seed + k).collect(),
+        trajectory,
+        field_samples: a.field_steps,
+    };
+    let bar = progress_bar(0, 0, a.quiet);
+    let mut progress = |done: usize, total: usize| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    };
+    let mut hooks = Hooks {
+        progress: &mut progress,
+        reset_peak: &reset_peak_memory,
+        peak: &peak_memory,
+    };
+    let results = abm_fenicsx::app::precision::precision(&scene, &plan, &mut hooks);
+    bar.finish_and_clear();
+    let results = results?;
+    let dir = &scene.output_dir;
+    write_outputs(dir, &results)?;
+    print!("{}", precision_csv(&results));
+    println!("precision.csv and precision.png in {}", dir.display());
+    Ok(Outcome::Done)
+}
+
 fn main() -> ExitCode {
     #[cfg(feature = "fenicsx")]
     abm_fenicsx::backend::fenicsx::pin_python_home();
@@ -305,23 +467,73 @@ fn main() -> ExitCode {
             output,
             backend,
             steps,
+            mode,
             quiet,
-        } => load(&scene, output, backend, steps).and_then(|s| run(s, quiet)),
+        } => {
+            let o = Overrides {
+                output,
+                backend,
+                steps,
+                mode,
+            };
+            load(&scene, o).and_then(|s| run(s, quiet))
+        }
         Command::Resume { dir, steps, quiet } => resume(&dir, steps, quiet),
         Command::Replay {
             scene,
             trajectory,
             backend,
             output,
+            mode,
         } => {
             let default_output = output.is_none();
-            load(&scene, output, backend, None).and_then(|s| replay(s, default_output, &trajectory))
+            let o = Overrides {
+                output,
+                backend,
+                mode,
+                ..Overrides::default()
+            };
+            load(&scene, o).and_then(|s| replay(s, default_output, &trajectory))
         }
         Command::Crosscheck {
             scene,
             steps,
             output,
-        } => load(&scene, None, None, steps).and_then(|s| crosscheck(s, output)),
+        } => {
+            let o = Overrides {
+                steps,
+                ..Overrides::default()
+            };
+            load(&scene, o).and_then(|s| crosscheck(s, output))
+        }
+        Command::Precision {
+            scene,
+            modes,
+            tolerances,
+            steps,
+            seeds,
+            field_steps,
+            trajectory,
+            output,
+            quiet,
+        } => {
+            let default_output = output.is_none();
+            let o = Overrides {
+                output,
+                ..Overrides::default()
+            };
+            let args = PrecisionArgs {
+                modes,
+                tolerances,
+                steps,
+                seeds,
+                field_steps,
+                trajectory,
+                default_output,
+                quiet,
+            };
+            load(&scene, o).and_then(|s| precision(s, args))
+        }
     };
     match outcome {
         Ok(Outcome::Done) => ExitCode::SUCCESS,

@@ -46,7 +46,8 @@ pub struct VertexLoad {
 pub struct StepReport {
     /// Newton iterations (0 when the initial guess already met the stopping rule).
     pub newton_iterations: usize,
-    /// |R| at the initial guess and at the end.
+    /// |R| at the initial guess and at the end (the `linear` solver mode does not evaluate the
+    /// residual after its one step: NaN there; reports are not written to files).
     pub initial_residual: f64,
     pub final_residual: f64,
 }

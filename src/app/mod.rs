@@ -5,10 +5,12 @@
 //! - [`sink`]: the run's output directory as a [`crate::coupling::StepSink`];
 //! - [`resume`]: the scene and resume point of an output directory, checked (`resume DIR`);
 //! - [`replay`]: following a recorded trajectory file and writing `replay.csv`;
+//! - [`precision`]: the work-precision benchmark of the solver modes;
 //! - [`crosscheck`]: both backends through the same steps (with the `fenicsx` feature).
 
 #[cfg(feature = "fenicsx")]
 pub mod crosscheck;
+pub mod precision;
 pub mod replay;
 pub mod resume;
 pub mod run;

@@ -2,7 +2,7 @@
 //! "Solver modes"; docs/performance.md). For each variant (a mode, and for `converged` each
 //! tolerance), in one process:
 //! - **run time**: seconds per ABM step (rows ≥ 1) of `seeds × steps` runs, median and the
-//!   25–75 % range, and the peak heap of the variant's runs (when the binary counts it);
+//!   25–75 % range, and the peak resident memory of the variant's runs (when the binary measures it);
 //! - **field error on identical states**: from the solved states q_k of a reference run (the
 //!   `published` mode, the scene's seed), the solve of step k+1 with the accepted cells of
 //!   row k+1, in the variant and in a tight reference (`converged` at [`REFERENCE_TOLERANCE`]):
@@ -19,10 +19,13 @@
 
 use crate::abm::{point_loads, Cell, Lattice};
 use crate::backend::native::Native;
-use crate::backend::{Backend, SolveError};
+use crate::backend::{Backend, SolveError, Start};
 use crate::config::{Scene, SolverMode};
 use crate::coupling::{self, CouplingError, StepRecord, StepSink};
 use crate::fem::observables::DipoleCounter;
+use crate::io::plots::{plot_work_precision, WorkPrecision};
+use crate::io::{write_atomically, IoError};
+use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use thiserror::Error;
 
@@ -110,7 +113,7 @@ pub struct VariantResult {
     pub label: String,
     /// Seconds per ABM step, every step of every seed.
     pub seconds: Vec<f64>,
-    /// Peak heap bytes during the variant's runs, when measured.
+    /// Peak resident bytes during the variant's runs, when measured.
     pub peak_bytes: Option<u64>,
     pub field_error_u: f64,
     pub field_error_def: f64,
@@ -217,8 +220,9 @@ fn field_solve(
     let strain = ramp.strain(ramp.time(k));
     b.restore(q_k)?;
     b.set_loads(&point_loads(cells, scene.mesh.n, scene.cells.traction))?;
-    for _ in 0..scene.run.substeps {
-        b.step(strain, scene.run.dt)?;
+    for k in 0..coupling::solve_substeps(scene) {
+        let start = if k == 0 { Start::New } else { Start::Next };
+        b.step(strain, scene.run.dt, start)?;
     }
     b.vertex_u()
 }
@@ -242,7 +246,11 @@ fn rel_u(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
 fn rel_def(lat: &Lattice, cells: &[Cell], a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
     let da: Vec<f64> = cells.iter().map(|c| lat.deformation(a, c)).collect();
     let db: Vec<f64> = cells.iter().map(|c| lat.deformation(b, c)).collect();
-    let d = da.iter().zip(&db).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let d = da
+        .iter()
+        .zip(&db)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
     let s = db.iter().map(|y| y.abs()).fold(0.0, f64::max);
     if d == 0.0 {
         0.0
@@ -251,7 +259,7 @@ fn rel_def(lat: &Lattice, cells: &[Cell], a: &[[f64; 2]], b: &[[f64; 2]]) -> f64
     }
 }
 
-/// Hooks of the caller: progress (done, total) and the heap probe (reset, then peak bytes).
+/// Hooks of the caller: progress (done, total) and the memory probe (reset, then peak resident bytes).
 pub struct Hooks<'a> {
     pub progress: &'a mut dyn FnMut(usize, usize),
     pub reset_peak: &'a dyn Fn(),
@@ -303,13 +311,14 @@ pub fn precision(
     let mut ref_u = Vec::new();
     for k in 0..refrun.states.len().min(refrun.rows.len() - 1) {
         let cells = &refrun.rows[k + 1].cells;
-        let u = field_solve(&tight, &mut tight_b, &refrun.states[k], cells, k).map_err(
-            |source| PrecisionError::Field {
-                variant: "reference".into(),
-                step: k + 1,
-                source,
-            },
-        )?;
+        let u =
+            field_solve(&tight, &mut tight_b, &refrun.states[k], cells, k).map_err(|source| {
+                PrecisionError::Field {
+                    variant: "reference".into(),
+                    step: k + 1,
+                    source,
+                }
+            })?;
         ref_u.push(u);
     }
 
@@ -338,11 +347,12 @@ pub fn precision(
         }
         tick(hooks);
         let mut b = Native::new(&vs);
-        let rep = coupling::replay(&vs, &mut b, &recorded, None, &AtomicBool::new(false))
-            .map_err(|source| PrecisionError::Run {
+        let rep = coupling::replay(&vs, &mut b, &recorded, None, &AtomicBool::new(false)).map_err(
+            |source| PrecisionError::Run {
                 variant: v.label(),
                 source,
-            })?;
+            },
+        )?;
         res.agree = rep.agree();
         res.non_tie = rep.agree() + rep.differ();
         tick(hooks);
@@ -391,9 +401,11 @@ pub fn precision(
 /// `precision.csv`: one row per variant; the ensemble columns `*_z` are the difference to the
 /// first `published` variant in units of the combined standard error.
 pub fn precision_csv(results: &[VariantResult]) -> String {
-    let published = results.iter().find(|r| r.label == SolverMode::Published.name());
+    let published = results
+        .iter()
+        .find(|r| r.label == SolverMode::Published.name());
     let mut out = String::from(
-        "variant,s_per_step_median,s_per_step_q25,s_per_step_q75,peak_heap_mb,field_error_u,field_error_def,decision_agreement,non_tie_decisions,seeds,vertical_mean,vertical_se,vertical_z,horizontal_mean,horizontal_se,horizontal_z,diagonal_mean,diagonal_se,diagonal_z,n_dipole_mean,n_dipole_se,n_dipole_z\n",
+        "variant,s_per_step_median,s_per_step_q25,s_per_step_q75,peak_rss_mb,field_error_u,field_error_def,decision_agreement,non_tie_decisions,seeds,vertical_mean,vertical_se,vertical_z,horizontal_mean,horizontal_se,horizontal_z,diagonal_mean,diagonal_se,diagonal_z,n_dipole_mean,n_dipole_se,n_dipole_z\n",
     );
     for r in results {
         let [med, q25, q75] = r.seconds_quantiles();
@@ -417,6 +429,34 @@ pub fn precision_csv(results: &[VariantResult]) -> String {
         out.push('\n');
     }
     out
+}
+
+/// The work-precision diagram: the vertex-u field error of each variant against its median
+/// seconds per step, one curve per mode (the `converged` tolerances along one curve).
+pub fn precision_plots(path: &Path, results: &[VariantResult]) -> Result<(), IoError> {
+    let mut curves: Vec<WorkPrecision> = Vec::new();
+    for r in results {
+        let mode = r.label.split(' ').next().unwrap_or("").to_string();
+        let point = (r.seconds_quantiles()[0], r.field_error_u);
+        match curves.iter_mut().find(|c| c.label == mode) {
+            Some(c) => c.points.push(point),
+            None => curves.push(WorkPrecision {
+                label: mode,
+                points: vec![point],
+            }),
+        }
+    }
+    plot_work_precision(path, &curves, "max |u - u_ref| / max |u_ref|")
+}
+
+/// `precision.csv` and `precision.png` into `dir`.
+pub fn write_outputs(dir: &Path, results: &[VariantResult]) -> Result<(), IoError> {
+    std::fs::create_dir_all(dir).map_err(|e| IoError::io(dir, e))?;
+    write_atomically(
+        &dir.join("precision.csv"),
+        precision_csv(results).as_bytes(),
+    )?;
+    precision_plots(&dir.join("precision.png"), results)
 }
 
 #[cfg(test)]

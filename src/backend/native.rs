@@ -2,8 +2,9 @@
 //! material of the scene ([`material_of`]) and its errors converted to [`SolveError::Fem`].
 
 use super::{check_loads, Backend, SolveError, Start, StepReport, VertexFields, VertexLoad};
-use crate::config::Scene;
+use crate::config::{Scene, SolverMode};
 use crate::fem::assembly::Assembler;
+use crate::fem::chord::{Chord, ChordMode};
 use crate::fem::material::{Material, Solvent};
 use crate::fem::mesh::Mesh;
 use crate::fem::newton::{locate, Newton, NewtonParams};
@@ -26,6 +27,9 @@ pub struct Native {
     solve_start: Vec<f64>,
     loads: Vec<f64>,
     params: NewtonParams,
+    /// `solver.mode`: Newton with the published rule, or the chord solver of `fem::chord`.
+    mode: Option<ChordMode>,
+    chord: Chord,
 }
 
 impl Native {
@@ -44,7 +48,21 @@ impl Native {
                 rtol: scene.solver.rtol,
                 max_iterations: scene.solver.max_iterations,
             },
+            mode: match scene.solver.mode {
+                SolverMode::Published => None,
+                SolverMode::Converged => Some(ChordMode::Converged {
+                    tolerance: scene.solver.tolerance,
+                    max_iterations: scene.solver.max_iterations,
+                }),
+                SolverMode::Linear => Some(ChordMode::Linear),
+            },
+            chord: Chord::default(),
         }
+    }
+
+    /// Factorizations the chord solver (modes `converged`, `linear`) has computed.
+    pub fn chord_refactorizations(&self) -> usize {
+        self.chord.refactorizations
     }
 
     pub fn asm(&self) -> &Assembler {
@@ -117,10 +135,17 @@ impl Backend for Native {
             Start::Correct => self.solve_start.clone(),
         };
         let params = self.params;
-        let result = self
-            .newton
-            .solve(&mut self.x, &old, dt, &self.loads, top, &params)
-            .map_err(SolveError::from);
+        let result = match self.mode {
+            None => self
+                .newton
+                .solve(&mut self.x, &old, dt, &self.loads, top, &params),
+            Some(mode) => {
+                let nt = &mut self.newton;
+                self.chord
+                    .solve(nt, &mut self.x, &old, dt, &self.loads, top, mode)
+            }
+        }
+        .map_err(SolveError::from);
         if result.is_err() {
             self.x = before;
         }

@@ -23,6 +23,7 @@ mod stretch;
 pub use ramp::Ramp;
 pub use replay::{replay, RecordingError, ReplayReport, ReplayStep};
 pub use resume::{resume, ResumeMismatch, ResumePoint};
+pub use step::substeps as solve_substeps;
 
 use crate::abm::{AbmError, Cell, OrientationCounts, PyRandom};
 use crate::backend::{Backend, SolveError};

@@ -46,7 +46,7 @@ impl CellParams {
 /// The implicit Euler steps of one solve: `run.substeps`, except in an elastic scene outside the
 /// `published` mode, where a step from a solved state with the same loads and boundary values
 /// cannot change it (elastic equilibrium does not depend on q_old or τ): one.
-pub(crate) fn substeps(scene: &Scene) -> usize {
+pub fn substeps(scene: &Scene) -> usize {
     let elastic = scene.solvent.is_none();
     if elastic && scene.solver.mode != SolverMode::Published {
         1

@@ -22,6 +22,7 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod assembly;
+pub mod chord;
 pub mod dofs;
 pub(crate) mod dual;
 pub(crate) mod element;

@@ -260,6 +260,74 @@ impl LinearSolver {
         Ok(x)
     }
 
+    /// A new numeric factorization of `jac`, kept for chord steps ([`LinearSolver::chord_step`]),
+    /// falling back from Cholesky to LDLᵀ as [`LinearSolver::solve`] does. `None` once the
+    /// solver has fallen back to LU, which is not kept.
+    pub(crate) fn factorize_kept(
+        &mut self,
+        pattern: &Pattern,
+        vals: &[f64],
+        timings: &mut Timings,
+    ) -> Result<Option<FactorRef>, FemError> {
+        if vals.iter().any(|v| !v.is_finite()) {
+            return Err(FemError::NonFinite { what: "Jacobian" });
+        }
+        while self.kind != Factorization::Lu {
+            let slot = self.kept.victim(None);
+            match self.factor(pattern, slot, vals, timings) {
+                Ok(()) => return Ok(Some(self.kept.touch(slot))),
+                Err(cause) => {
+                    self.kept.invalidate(slot);
+                    let to = match self.kind {
+                        Factorization::Cholesky => Factorization::Ldlt,
+                        _ => Factorization::Lu,
+                    };
+                    self.fall_back(to, timings, cause);
+                }
+            }
+        }
+        Ok(None)
+    }
+
+    /// One chord step δ = −J_b⁻¹R with the kept factorization `p` of the base Jacobian J_b
+    /// (values `base.vals`, eliminated Dirichlet columns `base.dcol`; `res` holds R with its
+    /// Dirichlet rows x − g): a frozen tangent. With `exact`, an LDLᵀ (whose pivots were
+    /// regularized) is refined against J_b as a fresh one is, so that δ solves J_b δ = −R to
+    /// roundoff; without, P⁻¹ is applied once (the outer iteration corrects the difference).
+    /// `None` when `p` is no longer kept.
+    pub(crate) fn chord_step(
+        &mut self,
+        pattern: &Pattern,
+        base: Eliminated,
+        res: &[f64],
+        p: FactorRef,
+        exact: bool,
+        timings: &mut Timings,
+    ) -> Result<Option<Vec<f64>>, FemError> {
+        let Some(slot) = self.kept.current(p) else {
+            return Ok(None);
+        };
+        let t = Instant::now();
+        let mut rhs: Vec<f64> = res.iter().map(|r| -r).collect();
+        self.dirichlet.move_columns(&mut rhs, base.dcol);
+        if exact && self.kept.held(slot) == Some(Factorization::Ldlt) {
+            match self.refine(pattern, slot, base.vals, &rhs, None)? {
+                Some(x) => rhs = x,
+                None => return Err(LinearError::Refinement.into()),
+            }
+        } else {
+            self.apply(pattern, slot, &mut rhs)?;
+        }
+        self.kept.touch(slot);
+        timings.solve += t.elapsed();
+        if rhs.iter().any(|v| !v.is_finite()) {
+            return Err(FemError::NonFinite {
+                what: "Newton update",
+            });
+        }
+        Ok(Some(rhs))
+    }
+
     /// A new factorization of J (into the least recently used slot other than `keep`'s), then
     /// the solve; falls back from Cholesky to LDLᵀ to LU.
     fn fresh(

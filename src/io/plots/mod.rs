@@ -5,6 +5,7 @@
 //!   (bottom panel) against t, like the paper's Figs 10, 13, 16 (`plots/orientation.png`).
 //! - [`plot_final`]: the deformed sheet, triangles at x + u filled by a colour map (viridis) of
 //!   tr(C̄ − I₃), cells as red segments (`plots/final.png`).
+//! - [`plot_work_precision`]: error against seconds per step, log-log (`precision.png`).
 //!
 //! Text needs a TrueType font read at run time: `$ABM_FENICSX_FONT` if set, else DejaVu Sans
 //! (Debian/Ubuntu package `fonts-dejavu-core`, `/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf`)
@@ -14,10 +15,12 @@ mod final_state;
 mod series;
 mod style;
 mod timeseries;
+mod work_precision;
 
 pub use final_state::plot_final;
 pub use series::{plot_stress_strain, Series};
 pub use timeseries::plot_orientation;
+pub use work_precision::{plot_work_precision, WorkPrecision, ERROR_FLOOR};
 
 #[cfg(test)]
 mod tests {
