@@ -82,6 +82,10 @@ enum Command {
         /// Directory for crosscheck.csv [default: none written].
         #[arg(long)]
         output: Option<PathBuf>,
+        /// Relative tolerance of every compared quantity [default: from the scene's solver
+        /// tolerance and mode].
+        #[arg(long)]
+        tolerance: Option<f64>,
     },
     /// Work-precision benchmark of the solver modes: time per step against error, decision
     /// agreement and ensemble statistics; writes precision.csv and precision.png.
@@ -347,9 +351,12 @@ fn replay(mut scene: Scene, default_output: bool, trajectory: &Path) -> Result<O
 }
 
 #[cfg(feature = "fenicsx")]
-fn crosscheck(scene: Scene, output: Option<PathBuf>) -> Result<Outcome> {
+fn crosscheck(scene: Scene, output: Option<PathBuf>, tolerance: Option<f64>) -> Result<Outcome> {
     use abm_fenicsx::app::crosscheck::{crosscheck, step_line};
-    let report = crosscheck(&scene, scene.run.steps, output.as_deref())?;
+    if let Some(t) = tolerance.filter(|t| !(*t > 0.0)) {
+        bail!("--tolerance must be > 0, got {t}");
+    }
+    let report = crosscheck(&scene, scene.run.steps, tolerance, output.as_deref())?;
     for s in &report.steps {
         println!("{}", step_line(s));
     }
@@ -361,7 +368,7 @@ fn crosscheck(scene: Scene, output: Option<PathBuf>) -> Result<Outcome> {
 }
 
 #[cfg(not(feature = "fenicsx"))]
-fn crosscheck(_scene: Scene, _output: Option<PathBuf>) -> Result<Outcome> {
+fn crosscheck(_scene: Scene, _output: Option<PathBuf>, _tolerance: Option<f64>) -> Result<Outcome> {
     bail!("crosscheck needs the fenicsx backend: rebuild with the default feature `fenicsx`")
 }
 
@@ -499,12 +506,13 @@ fn main() -> ExitCode {
             scene,
             steps,
             output,
+            tolerance,
         } => {
             let o = Overrides {
                 steps,
                 ..Overrides::default()
             };
-            load(&scene, o).and_then(|s| crosscheck(s, output))
+            load(&scene, o).and_then(|s| crosscheck(s, output, tolerance))
         }
         Command::Precision {
             scene,

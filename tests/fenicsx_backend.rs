@@ -30,6 +30,8 @@
 //!   through the checkpoint's exact f64 bits).
 //! - `python_errors_are_typed`: a Gent sheet stretched past its limit in one step arrives as
 //!   `SolveError::GentLimit` or `NotConverged` (not a string), with the state unchanged.
+//! - the native `converged` mode (1e-12) against fenicsx's Newton at 1e-12: states to 1e-9,
+//!   the same decisions.
 //!
 //! - opt-in, `FENICSX_TEST_ONLY=timing`: both backends' per-step wall time on a hydrogel scene
 //!   at n = 100. `FENICSX_TEST_ONLY=<part name fragment>` runs only the matching parts.
@@ -43,7 +45,7 @@ use abm_fenicsx::app::crosscheck::{crosscheck, CrosscheckReport};
 use abm_fenicsx::backend::fenicsx::Fenicsx;
 use abm_fenicsx::backend::native::Native;
 use abm_fenicsx::backend::{Backend, FemError, SolveError, Start};
-use abm_fenicsx::config::{Dynamics, Kinematics, Law, Scene, SolventCfg};
+use abm_fenicsx::config::{Dynamics, Kinematics, Law, Scene, SolventCfg, SolverMode};
 use abm_fenicsx::coupling::{self, VecSink};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -116,7 +118,7 @@ fn variants_agree_n16(failures: &mut Vec<String>) {
         // The first variant also writes crosscheck.csv.
         let out = std::env::temp_dir().join(format!("fenicsx_crosscheck_{}", std::process::id()));
         let first = failures.is_empty() && law == NeoHooke && kin == PlaneStress && dy.is_none();
-        match crosscheck(&s, 2, first.then_some(out.as_path())) {
+        match crosscheck(&s, 2, None, first.then_some(out.as_path())) {
             Ok(r) => {
                 if first {
                     let csv =
@@ -140,7 +142,7 @@ fn elastic_plane_stress_n100(failures: &mut Vec<String>) {
     let mut s = scene(100, Law::NeoHooke, Kinematics::PlaneStress, None, 6, 2);
     s.stretch.strain_max = 0.05;
     s.stretch.ramp_time = s.run.dt;
-    match crosscheck(&s, 2, None) {
+    match crosscheck(&s, 2, None, None) {
         Ok(r) => {
             timings("n100 NH plane stress elastic, 6 cells", &r);
             if let Err(e) = check("n100 NeoHooke PlaneStress elastic", &r, 1e-9, 1e-10) {
@@ -158,7 +160,7 @@ fn cell_trajectories_agree_n40(failures: &mut Vec<String>) {
     ] {
         let s = scene(40, law, Kinematics::PlaneStress, dy, 60, 10);
         let label = format!("n40 60 cells 10 steps {law:?} {dy:?}");
-        match crosscheck(&s, 10, None) {
+        match crosscheck(&s, 10, None, None) {
             Ok(r) => {
                 timings(&label, &r);
                 let moved: Vec<usize> = r.steps.iter().map(|s| s.newton_iterations[0]).collect();
@@ -167,6 +169,28 @@ fn cell_trajectories_agree_n40(failures: &mut Vec<String>) {
                     failures.push(format!("{label}: cell lists differ: {}", r.summary_line()));
                 }
                 if let Err(e) = check(&label, &r, 1e-9, 1e-10) {
+                    failures.push(e);
+                }
+            }
+            Err(e) => failures.push(format!("{label}: {e}")),
+        }
+    }
+}
+
+/// The native `converged` mode at 1e-12 against the fenicsx backend's Newton at atol = rtol =
+/// 1e-12 (elastic) on cell runs: the same states to 1e-9 and the same decisions.
+fn converged_mode_agrees_with_fenicsx(failures: &mut Vec<String>) {
+    for (law, kin) in [
+        (Law::NeoHooke, Kinematics::PlaneStress),
+        (Law::Gent, Kinematics::PlaneStrain),
+    ] {
+        let mut s = scene(16, law, kin, None, 12, 4);
+        s.solver.mode = SolverMode::Converged;
+        s.solver.tolerance = 1e-12;
+        let label = format!("n16 converged {law:?} {kin:?}");
+        match crosscheck(&s, 4, None, None) {
+            Ok(r) => {
+                if let Err(e) = check(&label, &r, 1e-9, 1e-9) {
                     failures.push(e);
                 }
             }
@@ -460,7 +484,7 @@ fn timing_hydrogel_n100(failures: &mut Vec<String>) {
         50,
         2,
     );
-    match crosscheck(&s, 2, None) {
+    match crosscheck(&s, 2, None, None) {
         Ok(r) => {
             timings("n100 NH plane stress Allen-Cahn, 50 cells", &r);
             if let Err(e) = check("n100 NH AC", &r, 1e-9, 1e-10) {
@@ -475,8 +499,12 @@ fn timing_hydrogel_n100(failures: &mut Vec<String>) {
 fn fenicsx_backend() {
     let mut failures = Vec::new();
     type Part = fn(&mut Vec<String>);
-    let parts: [(&str, Part); 8] = [
+    let parts: [(&str, Part); 9] = [
         ("python_errors_are_typed", python_errors_are_typed),
+        (
+            "converged_mode_agrees_with_fenicsx",
+            converged_mode_agrees_with_fenicsx,
+        ),
         ("resume_on_fenicsx", resume_on_fenicsx),
         ("variants_agree_n16", variants_agree_n16),
         ("elastic_plane_stress_n100", elastic_plane_stress_n100),
