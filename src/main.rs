@@ -548,7 +548,7 @@ fn main() -> ExitCode {
         Ok(Outcome::Interrupted) => ExitCode::from(EXIT_INTERRUPTED),
         Ok(Outcome::Disagrees) => ExitCode::FAILURE,
         Err(e) => {
-            eprintln!("error: {}", format!("{e:#}").replace('\n', " "));
+            eprintln!("error: {}", format!("{e}").replace('\n', " "));
             ExitCode::FAILURE
         }
     }

@@ -29,8 +29,10 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use thiserror::Error;
 
-/// The tolerance of the reference solves the field errors are measured against.
-pub const REFERENCE_TOLERANCE: f64 = 1e-13;
+/// The tolerance of the reference solves the field errors are measured against (`converged`).
+/// Not 1e-13: on the stretched neo-Hooke Allen–Cahn scene the residual bottoms out at 7e-15
+/// with ‖R₀‖ = 2.6e-2, above 1e-13 of it (measured).
+pub const REFERENCE_TOLERANCE: f64 = 1e-12;
 
 /// One solver configuration of the benchmark.
 #[derive(Debug, Clone, Copy, PartialEq)]

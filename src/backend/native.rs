@@ -7,7 +7,7 @@ use crate::fem::assembly::Assembler;
 use crate::fem::chord::{Chord, ChordMode};
 use crate::fem::material::{Material, Solvent};
 use crate::fem::mesh::Mesh;
-use crate::fem::newton::{locate, Newton, NewtonParams};
+use crate::fem::newton::{locate, Held, Newton, NewtonParams};
 
 /// The material of a scene (MODEL.md §3–4).
 pub fn material_of(scene: &Scene) -> Material {
@@ -27,6 +27,8 @@ pub struct Native {
     solve_start: Vec<f64>,
     loads: Vec<f64>,
     params: NewtonParams,
+    /// The state is where the last successful step ended (nothing set it since).
+    at_last_end: bool,
     /// `solver.mode`: Newton with the published rule, or the chord solver of `fem::chord`.
     mode: Option<ChordMode>,
     chord: Chord,
@@ -57,6 +59,7 @@ impl Native {
                 SolverMode::Linear => Some(ChordMode::Linear),
             },
             chord: Chord::default(),
+            at_last_end: false,
         }
     }
 
@@ -93,6 +96,7 @@ impl Backend for Native {
     }
     fn reset(&mut self) -> Result<(), SolveError> {
         self.x = self.asm().reference_state();
+        self.at_last_end = false;
         Ok(())
     }
     fn save(&self) -> Result<Vec<f64>, SolveError> {
@@ -106,6 +110,7 @@ impl Backend for Native {
             });
         }
         self.x.copy_from_slice(state);
+        self.at_last_end = false;
         Ok(())
     }
     fn set_loads(&mut self, loads: &[VertexLoad]) -> Result<(), SolveError> {
@@ -135,10 +140,16 @@ impl Backend for Native {
             Start::Correct => self.solve_start.clone(),
         };
         let params = self.params;
+        let first = start != Start::Next;
+        let held = match start {
+            Start::Repeat => Held::SolveStart,
+            Start::New | Start::Next if self.at_last_end => Held::LastEnd,
+            _ => Held::Nothing,
+        };
         let result = match self.mode {
             None => self
                 .newton
-                .solve(&mut self.x, &old, dt, &self.loads, top, &params),
+                .solve(&mut self.x, &old, dt, &self.loads, top, &params, held, first),
             Some(mode) => {
                 let nt = &mut self.newton;
                 self.chord
@@ -146,12 +157,14 @@ impl Backend for Native {
             }
         }
         .map_err(SolveError::from);
+        self.at_last_end = result.is_ok();
         if result.is_err() {
             self.x = before;
         }
         result
     }
     fn add_predictor(&mut self, slope: f64) -> Result<(), SolveError> {
+        self.at_last_end = false;
         let asm = &self.newton.asm;
         for m in 0..asm.mesh.num_p2_nodes() {
             self.x[2 * m + 1] += slope * asm.mesh.p2_coords(m)[1];

@@ -5,16 +5,16 @@
 //! R = ∂E/∂q + (solvent terms) − f, f the nodal point loads; the linear systems are
 //! [`super::linsolve`]'s business.
 //!
-//! **Nothing is computed twice.** The coupled loop of MODEL.md §6 solves from the same state more
-//! than once: the final solve of an ABM step starts from q_k like the tentative one, and a solve
-//! starts where the previous one ended (the second substep; the next step when nothing is
-//! stretched). So the solver remembers the residual and Jacobian of its last assembly and of the
-//! starting points of its two latest solves, keyed by the exact state: R(x) (without loads) is
-//! reused when x, and with a solvent q_old and τ, are bitwise the same (and when only q_old
-//! differs, R is updated by the term linear in q_old); J(x) when x (and τ) are, since J does not
-//! depend on q_old. With the kept factorizations of [`super::linsolve`] the
-//! first iteration of a final solve costs one to three triangular solves (refinement), no
-//! assembly and no factorization. The iterates are those without the reuse, to roundoff.
+//! **Nothing is computed twice, by what the caller states.** The coupled loop of MODEL.md §6
+//! solves from the same state more than once: the final solve of an ABM step starts from q_k
+//! like the tentative one, and a solve starts where the previous one ended (the second substep;
+//! the next step when nothing is stretched). The caller says which ([`Held`]), and the solver
+//! reuses what it assembled there instead of comparing states: the residual and Jacobian of its
+//! last assembly ([`Held::LastEnd`]; with a solvent R is updated by the term linear in q_old), or
+//! those of the start of the last solve with its factorization ([`Held::SolveStart`]). With the
+//! kept factorizations of [`super::linsolve`] the first iteration of a final solve costs one to
+//! three triangular solves (refinement), no assembly and no factorization. The iterates are
+//! those without the reuse, to roundoff.
 
 use super::assembly::{Assembler, EvalInput, Located};
 use super::error::FemError;
@@ -28,6 +28,18 @@ use std::time::Instant;
 /// the latest solves. Two: the tentative and the final solve of an ABM step start from the same
 /// state, the second substep from where the first ended.
 const STARTS: usize = 2;
+
+/// What the solver assembled at the initial guess, as the caller knows it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Held {
+    /// Nothing known: the guess was set from outside (reset, restore, predictor).
+    Nothing,
+    /// The guess is where the last successful solve ended, with the same τ (q_old may differ).
+    LastEnd,
+    /// The guess, q_old and τ are those the last solve marked `first` started from (a repeated
+    /// start: the final solve of an ABM step from q_k).
+    SolveStart,
+}
 
 /// Stopping rule and iteration cap.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -62,25 +74,17 @@ struct Assembled {
     has_j: bool,
     factor: Option<FactorRef>,
     last_used: u64,
+    /// The solver's clock when this start entry was filled (0: never).
+    born: u64,
 }
 
 impl Assembled {
-    /// R(x; q_old, τ) is held (an elastic R depends on x alone).
-    fn holds_r(&self, x: &[f64], x_old: &[f64], dt: f64, solvent: bool) -> bool {
-        self.has_r && self.x == x && (!solvent || (self.dt == dt && self.x_old == x_old))
-    }
-
     /// The held J (valid when `has_j`).
     fn jacobian(&self) -> Eliminated<'_> {
         Eliminated {
             vals: &self.vals,
             dcol: &self.dcol,
         }
-    }
-
-    /// J(x; τ) is held (an elastic J depends on x alone; no J depends on q_old).
-    fn holds_j(&self, x: &[f64], dt: f64, solvent: bool) -> bool {
-        self.has_j && self.x == x && (!solvent || self.dt == dt)
     }
 }
 
@@ -92,6 +96,9 @@ pub struct Newton {
     work: Assembled,
     starts: [Assembled; STARTS],
     clock: u64,
+    /// The start entry of the last solve marked `first` and its `born` stamp, for
+    /// [`Held::SolveStart`].
+    solve_start: Option<(usize, u64)>,
     /// R − f with Dirichlet rows x − g at the current iterate.
     res: Vec<f64>,
     pub timings: Timings,
@@ -130,6 +137,7 @@ impl Newton {
             work,
             starts: Default::default(),
             clock: 0,
+            solve_start: None,
             res: vec![0.0; ndof],
             timings: Timings::default(),
         }
@@ -139,8 +147,7 @@ impl Newton {
         self.asm.mat.solvent.is_some()
     }
 
-    /// Assemble R (and, `with_j`, J) at (x, q_old, τ) into the working buffers. An R-only
-    /// assembly at the state of the held J keeps it.
+    /// Assemble R (and, `with_j`, J) at (x, q_old, τ) into the working buffers.
     fn assemble(
         &mut self,
         x: &[f64],
@@ -149,13 +156,10 @@ impl Newton {
         with_j: bool,
     ) -> Result<(), FemError> {
         let t = Instant::now();
-        let keep_j = !with_j && self.work.holds_j(x, dt, self.solvent());
         let w = &mut self.work;
         w.has_r = false;
-        w.has_j &= keep_j;
-        if !keep_j {
-            w.factor = None;
-        }
+        w.has_j = false;
+        w.factor = None;
         w.r.resize(self.asm.dofs.ndof, 0.0);
         w.vals.resize(self.asm.nnz(), 0.0);
         let inp = EvalInput { x, x_old, dt };
@@ -257,7 +261,10 @@ impl Newton {
 
     /// One implicit Euler step: `x` is the initial guess on entry (and `x_old` the previous
     /// state), the solution on success; on failure `x` holds the last iterate (callers keep the
-    /// guess if they need it: the native backend's guess is `x_old` itself).
+    /// guess if they need it). `held` states what was assembled at the guess ([`Held`]);
+    /// `first` marks the first implicit Euler step of a solve, whose start a later
+    /// [`Held::SolveStart`] returns to.
+    #[allow(clippy::too_many_arguments)]
     pub fn solve(
         &mut self,
         x: &mut [f64],
@@ -266,35 +273,47 @@ impl Newton {
         loads: &[f64],
         top: f64,
         p: &NewtonParams,
+        held: Held,
+        first: bool,
     ) -> Result<StepReport, FemError> {
         self.lin.set_row_scale(dt);
         let solvent = self.solvent();
-        // R at the guess: held by a start entry, by the working buffers, or assembled now (with
-        // J unless that is held).
-        let held_r = (0..STARTS).find(|&i| self.starts[i].holds_r(x, x_old, dt, solvent));
-        if held_r.is_none() && !self.work.holds_r(x, x_old, dt, solvent) {
-            let w = &mut self.work;
-            if w.has_r && w.dt == dt && w.x == x {
-                // Only q_old differs (the second substep): it enters R linearly.
-                self.asm.change_old_state(&mut w.r, &w.x_old, x_old, dt);
-                w.x_old.clear();
-                w.x_old.extend_from_slice(x_old);
+        // The start entry of the last solve, if the caller repeats its start and it is still
+        // the one that solve filled.
+        let start_entry = match (held, self.solve_start) {
+            (Held::SolveStart, Some((i, born))) if self.starts[i].born == born => Some(i),
+            _ => None,
+        };
+        // What the working buffers hold at the guess: R (maybe with another q_old) and J.
+        let at_end = held == Held::LastEnd && self.work.has_r && self.work.dt == dt;
+        let held_r = start_entry.filter(|&i| self.starts[i].has_r);
+        if held_r.is_none() {
+            if at_end {
+                if solvent {
+                    // q_old enters R linearly (the second substep, the next step).
+                    let w = &mut self.work;
+                    self.asm.change_old_state(&mut w.r, &w.x_old, x_old, dt);
+                    w.x_old.clear();
+                    w.x_old.extend_from_slice(x_old);
+                }
             } else {
-                let j_held = self.work.holds_j(x, dt, solvent)
-                    || self.starts.iter().any(|s| s.holds_j(x, dt, solvent));
+                let j_held = start_entry.is_some_and(|i| self.starts[i].has_j);
                 self.assemble(x, x_old, dt, !j_held)?;
             }
         }
         let r0 = self.load_residual(held_r, x, loads, top)?;
         let done = |r: f64| r < p.atol || r / r0 < p.rtol;
         if done(r0) {
+            if first {
+                self.solve_start = None;
+            }
             return self.converged(x, 0, r0, r0);
         }
         // The first linear solve, with J(x₀) kept in a start entry.
-        let si = match (0..STARTS).find(|&i| self.starts[i].holds_j(x, dt, solvent)) {
+        let si = match start_entry.filter(|&i| self.starts[i].has_j) {
             Some(i) => i,
             None => {
-                if !self.work.holds_j(x, dt, solvent) {
+                if !self.work.has_j || !(at_end || start_entry.is_some()) {
                     self.assemble(x, x_old, dt, true)?;
                 }
                 // The least recently used start entry (the first of equals).
@@ -305,9 +324,14 @@ impl Newton {
                 self.work.has_r = false;
                 self.work.has_j = false;
                 self.work.factor = None;
+                self.clock += 1;
+                self.starts[i].born = self.clock;
                 i
             }
         };
+        if first {
+            self.solve_start = Some((si, self.starts[si].born));
+        }
         self.clock += 1;
         self.starts[si].last_used = self.clock;
         let entry = &self.starts[si];
