@@ -353,7 +353,7 @@ fn replay(mut scene: Scene, default_output: bool, trajectory: &Path) -> Result<O
 #[cfg(feature = "fenicsx")]
 fn crosscheck(scene: Scene, output: Option<PathBuf>, tolerance: Option<f64>) -> Result<Outcome> {
     use abm_fenicsx::app::crosscheck::{crosscheck, step_line};
-    if let Some(t) = tolerance.filter(|t| !(*t > 0.0)) {
+    if let Some(t) = tolerance.filter(|t| t.is_nan() || *t <= 0.0) {
         bail!("--tolerance must be > 0, got {t}");
     }
     let report = crosscheck(&scene, scene.run.steps, tolerance, output.as_deref())?;
