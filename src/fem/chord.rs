@@ -289,7 +289,7 @@ impl Chord {
         let target = tolerance * norm(loads).max(r0);
         let linear = mode == ChordMode::Linear;
         if !linear && r0 <= target {
-            return self.converged(nt, x, 0, r0, r0);
+            return nt.converged(x, 0, r0, r0);
         }
         if stale {
             self.rebase(nt, x, x_old, dt, top)?;
@@ -304,12 +304,12 @@ impl Chord {
             }
             nt.timings.iterations += 1;
             if linear {
-                return self.converged(nt, x, it, r0, f64::NAN);
+                return nt.converged(x, it, r0, f64::NAN);
             }
             let last = r;
             r = self.residual(nt, x, x_old, dt, loads, top)?;
             if r <= target {
-                return self.converged(nt, x, it, r0, r);
+                return nt.converged(x, it, r0, r);
             }
             if it < max_iterations && !(r <= REFACTOR_CONTRACTION * last) {
                 self.rebase(nt, x, x_old, dt, top)?;
@@ -320,24 +320,6 @@ impl Chord {
             iterations: max_iterations,
             residual: r,
             initial: r0,
-        })
-    }
-
-    fn converged(
-        &self,
-        nt: &Newton,
-        x: &[f64],
-        iterations: usize,
-        r0: f64,
-        r: f64,
-    ) -> Result<StepReport, FemError> {
-        nt.asm
-            .check_state(x)
-            .map_err(|l| locate(l, nt.asm.mat.jm))?;
-        Ok(StepReport {
-            newton_iterations: iterations,
-            initial_residual: r0,
-            final_residual: r,
         })
     }
 }

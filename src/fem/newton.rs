@@ -386,7 +386,7 @@ impl Newton {
     }
 
     /// det F > 0 at every quadrature point of the solution, then the report.
-    fn converged(
+    pub(crate) fn converged(
         &self,
         x: &[f64],
         iterations: usize,
