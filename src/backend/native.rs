@@ -147,9 +147,16 @@ impl Backend for Native {
             _ => Held::Nothing,
         };
         let result = match self.mode {
-            None => self
-                .newton
-                .solve(&mut self.x, &old, dt, &self.loads, top, &params, held, first),
+            None => self.newton.solve(
+                &mut self.x,
+                &old,
+                dt,
+                &self.loads,
+                top,
+                &params,
+                held,
+                first,
+            ),
             Some(mode) => {
                 let nt = &mut self.newton;
                 self.chord
