@@ -19,7 +19,7 @@
 
 use crate::abm::{point_loads, Cell, Lattice};
 use crate::backend::native::Native;
-use crate::backend::{Backend, SolveError, Start};
+use crate::backend::{Backend, Start};
 use crate::config::{Scene, SolverMode};
 use crate::coupling::{self, CouplingError, StepRecord, StepSink};
 use crate::fem::observables::DipoleCounter;
@@ -113,6 +113,7 @@ impl Estimate {
 #[derive(Debug, Clone, Default)]
 pub struct VariantResult {
     pub label: String,
+    pub mode: SolverMode,
     /// Seconds per ABM step, every step of every seed.
     pub seconds: Vec<f64>,
     /// Peak resident bytes during the variant's runs, when measured.
@@ -170,7 +171,7 @@ pub enum PrecisionError {
     Field {
         variant: String,
         step: usize,
-        source: SolveError,
+        source: CouplingError,
     },
     #[error("the precision benchmark needs a scene with cells (cells.count > 0)")]
     NoCells,
@@ -217,16 +218,16 @@ fn field_solve(
     q_k: &[f64],
     cells: &[Cell],
     k: usize,
-) -> Result<Vec<[f64; 2]>, SolveError> {
+) -> Result<Vec<[f64; 2]>, CouplingError> {
     let ramp = coupling::Ramp::of(scene);
     let strain = ramp.strain(ramp.time(k));
-    b.restore(q_k)?;
-    b.set_loads(&point_loads(cells, scene.mesh.n, scene.cells.traction))?;
-    for k in 0..coupling::solve_substeps(scene) {
-        let start = if k == 0 { Start::New } else { Start::Next };
-        b.step(strain, scene.run.dt, start)?;
-    }
-    b.vertex_u()
+    let err = coupling::at(k + 1, strain);
+    b.restore(q_k).map_err(&err)?;
+    b.set_loads(&point_loads(cells, scene.mesh.n, scene.cells.traction))
+        .map_err(&err)?;
+    let substeps = coupling::solve_substeps(scene);
+    coupling::solve(b, Start::New, substeps, strain, scene.run.dt, k + 1)?;
+    b.vertex_u().map_err(&err)
 }
 
 /// max |a − b| / max |b| over the vertices.
@@ -329,6 +330,7 @@ pub fn precision(
         .iter()
         .map(|v| VariantResult {
             label: v.label(),
+            mode: v.mode,
             ..VariantResult::default()
         })
         .collect();
@@ -438,7 +440,7 @@ pub fn precision_csv(results: &[VariantResult]) -> String {
 pub fn precision_plots(path: &Path, results: &[VariantResult]) -> Result<(), IoError> {
     let mut curves: Vec<WorkPrecision> = Vec::new();
     for r in results {
-        let mode = r.label.split(' ').next().unwrap_or("").to_string();
+        let mode = r.mode.name().to_string();
         let point = (r.seconds_quantiles()[0], r.field_error_u);
         match curves.iter_mut().find(|c| c.label == mode) {
             Some(c) => c.points.push(point),

@@ -63,11 +63,6 @@ impl Native {
         }
     }
 
-    /// Factorizations the chord solver (modes `converged`, `linear`) has computed.
-    pub fn chord_refactorizations(&self) -> usize {
-        self.chord.refactorizations
-    }
-
     pub fn asm(&self) -> &Assembler {
         &self.newton.asm
     }
@@ -127,17 +122,14 @@ impl Backend for Native {
     fn step(&mut self, top: f64, dt: f64, start: Start) -> Result<StepReport, SolveError> {
         // q_old and the initial guess by `start`; on failure the state is the one before.
         let before = self.x.clone();
-        let old = match start {
-            Start::New => {
-                self.solve_start.clone_from(&self.x);
-                before.clone()
-            }
-            Start::Next => before.clone(),
-            Start::Repeat => {
-                self.x.clone_from(&self.solve_start);
-                self.solve_start.clone()
-            }
-            Start::Correct => self.solve_start.clone(),
+        match start {
+            Start::New => self.solve_start.clone_from(&self.x),
+            Start::Repeat => self.x.clone_from(&self.solve_start),
+            Start::Next | Start::Correct => {}
+        }
+        let old: &[f64] = match start {
+            Start::Next => &before,
+            Start::New | Start::Repeat | Start::Correct => &self.solve_start,
         };
         let params = self.params;
         let first = start != Start::Next;
@@ -147,20 +139,13 @@ impl Backend for Native {
             _ => Held::Nothing,
         };
         let result = match self.mode {
-            None => self.newton.solve(
-                &mut self.x,
-                &old,
-                dt,
-                &self.loads,
-                top,
-                &params,
-                held,
-                first,
-            ),
+            None => self
+                .newton
+                .solve(&mut self.x, old, dt, &self.loads, top, &params, held, first),
             Some(mode) => {
                 let nt = &mut self.newton;
                 self.chord
-                    .solve(nt, &mut self.x, &old, dt, &self.loads, top, mode)
+                    .solve(nt, &mut self.x, old, dt, &self.loads, top, mode)
             }
         }
         .map_err(SolveError::from);

@@ -12,10 +12,11 @@ use std::path::PathBuf;
 pub use crate::model::{Dynamics, Kinematics, Law};
 
 /// How the implicit Euler steps are solved (`solver.mode`; README, "Solver modes").
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum SolverMode {
     /// Newton with fresh factorizations and the published stopping rule (atol, rtol): the
     /// published code's iterates, step by step.
+    #[default]
     #[serde(rename = "published")]
     Published,
     /// Each step solved to `solver.tolerance`, a kept factorization as the preconditioner of

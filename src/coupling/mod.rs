@@ -24,6 +24,7 @@ pub use ramp::Ramp;
 pub use replay::{replay, RecordingError, ReplayReport, ReplayStep};
 pub use resume::{resume, ResumeMismatch, ResumePoint};
 pub use step::substeps as solve_substeps;
+pub(crate) use step::{at, solve};
 
 use crate::abm::{AbmError, Cell, OrientationCounts, PyRandom};
 use crate::backend::{Backend, SolveError};

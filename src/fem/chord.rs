@@ -20,7 +20,7 @@
 //! system that falls back to LU is solved with a new factorization per sweep.
 
 use super::assembly::EvalInput;
-use super::error::FemError;
+use super::error::{FemError, LinearError};
 use super::linsolve::FactorRef;
 use super::newton::{locate, Newton};
 use crate::model::StepReport;
@@ -154,12 +154,37 @@ pub struct Chord {
     base: Option<Base>,
     r: Vec<f64>,
     res: Vec<f64>,
-    /// Bases taken (factorizations for the chord), for the benchmarks.
-    pub refactorizations: usize,
 }
 
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// δ = −J_b⁻¹R for the residual `res` with the base `b` (`exact`: see
+/// `LinearSolver::chord_step`; a new factorization per call under LU, which is not kept).
+fn sweep(nt: &mut Newton, b: &Base, res: &[f64], exact: bool) -> Result<Vec<f64>, FemError> {
+    let jac = super::linsolve::Eliminated {
+        vals: &b.vals,
+        dcol: &b.dcol,
+    };
+    if let Some(p) = b.factor {
+        let pattern = nt.asm.pattern();
+        if let Some(d) = nt
+            .lin
+            .chord_step(pattern, jac, res, p, exact, &mut nt.timings)?
+        {
+            return Ok(d);
+        }
+    }
+    let (d, _) = nt.lin.solve(
+        nt.asm.pattern(),
+        jac,
+        res,
+        None,
+        super::linsolve::Reuse::Never,
+        &mut nt.timings,
+    )?;
+    Ok(d)
 }
 
 impl Chord {
@@ -219,7 +244,6 @@ impl Chord {
         let factor = nt
             .lin
             .factorize_kept(nt.asm.pattern(), &vals, &mut nt.timings)?;
-        self.refactorizations += 1;
         self.base = Some(Base {
             top,
             dt,
@@ -228,36 +252,6 @@ impl Chord {
             vals,
         });
         Ok(())
-    }
-
-    /// δ = −J_b⁻¹R for the residual in `self.res` (`exact`: see
-    /// `LinearSolver::chord_step`; a new factorization per call under LU).
-    fn sweep(&mut self, nt: &mut Newton, exact: bool) -> Result<Vec<f64>, FemError> {
-        let Some(base) = self.base.as_ref() else {
-            return Err(FemError::NonFinite { what: "chord base" });
-        };
-        let jac = super::linsolve::Eliminated {
-            vals: &base.vals,
-            dcol: &base.dcol,
-        };
-        if let Some(p) = base.factor {
-            let pattern = nt.asm.pattern();
-            if let Some(d) =
-                nt.lin
-                    .chord_step(pattern, jac, &self.res, p, exact, &mut nt.timings)?
-            {
-                return Ok(d);
-            }
-        }
-        let (d, _) = nt.lin.solve(
-            nt.asm.pattern(),
-            jac,
-            &self.res,
-            None,
-            super::linsolve::Reuse::Never,
-            &mut nt.timings,
-        )?;
-        Ok(d)
     }
 
     /// One implicit Euler step from the guess `x` (q_old = `x_old`) in `mode`; `x` holds the
@@ -294,10 +288,18 @@ impl Chord {
         if stale {
             self.rebase(nt, x, x_old, dt, top)?;
         }
+
         let mut r = r0;
         let mut aa = Anderson::new(ANDERSON_DEPTH);
         for it in 1..=max_iterations {
-            let d = self.sweep(nt, linear)?;
+            // `rebase` above leaves a base; none here would be an internal inconsistency.
+            let Some(b) = self.base.as_ref() else {
+                return Err(LinearError::Missing {
+                    kind: nt.lin.kind(),
+                }
+                .into());
+            };
+            let d = sweep(nt, b, &self.res, linear)?;
             let step = if linear { d } else { aa.step(x, d) };
             for (xi, di) in x.iter_mut().zip(&step) {
                 *xi += di;
