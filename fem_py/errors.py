@@ -9,7 +9,8 @@ the interface.
 What they guard (MODEL.md §3, §4):
 
 - the Newton stopping rule ‖R‖₂ < atol or ‖R‖₂/‖R₀‖₂ < rtol within ``max_iterations``
-  (:class:`NewtonDivergence`);
+  (:class:`NewtonDivergence`), or a residual that stagnates at roundoff first
+  (:class:`Stagnation`);
 - the domain of the energy density W: tr(C̄ − I₃) < J_m for Gent (:class:`GentLimit`),
   0 < φ = αc/J̄ < 1 and J̄ = 1 + α(c − c̄) > 0 with a solvent (:class:`PhiOutOfRange`), and
   det F > 0 at the converged state (:class:`NonPositiveJacobian`);
@@ -21,7 +22,7 @@ Whenever one of them leaves ``Hydrogel.step``, the state is what it was before t
 from __future__ import annotations
 
 __all__ = [
-    "SolveError", "NewtonDivergence", "GentLimit", "NonPositiveJacobian", "PhiOutOfRange",
+    "SolveError", "NewtonDivergence", "Stagnation", "LineSearchFailure", "GentLimit", "NonPositiveJacobian", "PhiOutOfRange",
     "NonFinite", "LinearSolverError",
 ]
 
@@ -40,6 +41,34 @@ class NewtonDivergence(SolveError):
         self.iterations, self.residual, self.initial = iterations, residual, initial
         super().__init__(f"Newton did not converge in {iterations} iterations "
                          f"(|R| = {residual:.3e}, |R0| = {initial:.3e})")
+
+
+class Stagnation(SolveError):
+    """‖R‖ stopped decreasing far below ‖R₀‖, at the roundoff of its evaluation: the stopping
+    rule asks for less than the scene attains in double precision (the rule of
+    :func:`fem_py.newton.stagnated`).
+
+    Attributes: ``iterations``, ``residual`` (‖R‖₂ at the last iterate), ``initial`` (‖R₀‖₂),
+    ``atol``, ``rtol``."""
+
+    def __init__(self, iterations: int, residual: float, initial: float, atol: float,
+                 rtol: float):
+        self.iterations, self.residual, self.initial = iterations, residual, initial
+        self.atol, self.rtol = atol, rtol
+        super().__init__(f"Newton stagnated at |R| = {residual:.3e} after {iterations} "
+                         f"iterations (|R0| = {initial:.3e})")
+
+
+class LineSearchFailure(SolveError):
+    """The recovery's line-search Newton found no step length that decreases ‖R‖ and keeps
+    the state in the domain of W (a singular tangent).
+
+    Attributes: ``iteration``, ``residual``, ``initial``."""
+
+    def __init__(self, iteration: int, residual: float, initial: float):
+        self.iteration, self.residual, self.initial = iteration, residual, initial
+        super().__init__(f"the line search found no admissible decrease of |R| = "
+                         f"{residual:.3e} at iteration {iteration} (|R0| = {initial:.3e})")
 
 
 class GentLimit(SolveError):

@@ -30,7 +30,8 @@ from typing import Callable, Dict, Optional, Tuple
 import numpy as np
 from petsc4py import PETSc
 
-from .errors import LinearSolverError, NewtonDivergence, NonFinite
+from .errors import (LineSearchFailure, LinearSolverError, NewtonDivergence, NonFinite,
+                     SolveError, Stagnation)
 
 #: Number of starting points (state, τ) whose Jacobian and LU factors are kept: two, the
 #: tentative/final pair of solves of one ABM step (MODEL.md §6); the least recently used goes.
@@ -42,6 +43,35 @@ DEFAULT_LU_PACKAGE = "mumps"
 
 #: The wall-time counters of :class:`Timings` (seconds inside ``Hydrogel.step``).
 TIMING_KEYS = ("residual", "jacobian", "solve", "checks", "step")
+
+
+#: The stagnation rule of src/fem/newton.rs (``STAGNATION_WINDOW``, ``STAGNATION_DECREASE``,
+#: ``STAGNATION_FLOOR``; the same values, checked by tests/fenicsx_backend.rs): Newton stops
+#: with :class:`~fem_py.errors.Stagnation` after STAGNATION_WINDOW successive iterations that did
+#: not bring ‖R‖ below STAGNATION_DECREASE × the best residual before them, once ‖R‖ is below
+#: STAGNATION_FLOOR · ‖R₀‖.
+STAGNATION_WINDOW = 3
+STAGNATION_DECREASE = 0.5
+STAGNATION_FLOOR = 1e-6
+
+
+#: The line-search Newton of the recovery (src/fem/newton.rs, the same values): at least
+#: DAMPED_MIN_ITERATIONS iterations (or max_iterations), at most LINE_SEARCH_HALVINGS halvings
+#: of θ, accepted when ‖R(q − θδ)‖ ≤ (1 − ARMIJO θ) ‖R(q)‖ and the trial lies in the domain
+#: of W with det F > 0.
+DAMPED_MIN_ITERATIONS = 30
+LINE_SEARCH_HALVINGS = 12
+ARMIJO = 1e-4
+
+
+def stagnated(history, r0: float) -> bool:
+    """The stagnation rule above on the residuals after each iteration, ``history``."""
+    best, stalled = r0, 0
+    for r in history:
+        stalled = 0 if r < STAGNATION_DECREASE * best else stalled + 1
+        best = min(best, r)
+    return (stalled >= STAGNATION_WINDOW and bool(history)
+            and history[-1] < STAGNATION_FLOOR * r0)
 
 
 def converged(r: float, r0: float, atol: float, rtol: float) -> bool:
@@ -193,9 +223,12 @@ class Newton:
         self._timed_check_state(False)
         r0 = r = self._residual_norm()
         it = 0
+        history = []
         while not converged(r, r0, self.atol, self.rtol):
             if it >= self.max_iterations:
                 raise NewtonDivergence(it, r, r0)
+            if stagnated(history, r0):
+                raise Stagnation(it, r, r0, self.atol, self.rtol)
             if it == 0:
                 ksp = self._start_ksp(tau)
             else:
@@ -217,5 +250,55 @@ class Newton:
             it += 1
             self._timed_check_state(False)
             r = self._residual_norm()
+            history.append(r)
+        self._timed_check_state(True)
+        return it, r0, r
+
+    def solve_damped(self, tau: float) -> Tuple[int, float, float]:
+        """The recovery's globalized Newton from the current state: a new LU factorization at
+        every iterate and a backtracking line search on ‖R‖ (the constants above), the stopping
+        rule of :meth:`solve`.  Returns and raises like :meth:`solve`
+        (:class:`~fem_py.errors.LineSearchFailure` when no step length is admissible)."""
+        self._timed_check_state(False)
+        r0 = r = self._residual_norm()
+        history = []
+        it = 0
+        iterations = max(self.max_iterations, DAMPED_MIN_ITERATIONS)
+        while not converged(r, r0, self.atol, self.rtol):
+            if it >= iterations:
+                raise NewtonDivergence(it, r, r0)
+            if stagnated(history, r0):
+                raise Stagnation(it, r, r0, self.atol, self.rtol)
+            t0 = time.perf_counter()
+            self._assemble_jacobian(self._A)
+            self._add_time("jacobian", t0)
+            self._ksp.setOperators(self._A)
+            t1 = time.perf_counter()
+            self._ksp.solve(self._b, self._dx)
+            self._add_time("solve", t1)
+            if self._ksp.getConvergedReason() < 0 or not np.all(np.isfinite(self._dx.array)):
+                raise LinearSolverError("LU solve failed in the line-search Newton")
+            x = self._q.x.array.copy()
+            dx = self._dx.array.copy()
+            theta, accepted = 1.0, None
+            for _ in range(LINE_SEARCH_HALVINGS + 1):
+                self._q.x.array[:] = x - theta * dx
+                self._q.x.scatter_forward()
+                try:
+                    self._timed_check_state(True)
+                    rt = self._residual_norm()
+                except SolveError:
+                    rt = None
+                if rt is not None and rt <= (1.0 - ARMIJO * theta) * r:
+                    accepted = rt
+                    break
+                theta *= 0.5
+            if accepted is None:
+                self._q.x.array[:] = x
+                self._q.x.scatter_forward()
+                raise LineSearchFailure(it + 1, r, r0)
+            it += 1
+            r = accepted
+            history.append(r)
         self._timed_check_state(True)
         return it, r0, r

@@ -35,12 +35,12 @@ import dolfinx.fem.petsc as fpetsc
 from . import forms
 from .checks import StateChecks
 from .dofs import TOP, DofMaps, boundary_conditions
-from .errors import (GentLimit, LinearSolverError, NewtonDivergence, NonFinite,
-                     NonPositiveJacobian, PhiOutOfRange, SolveError)
+from .errors import (GentLimit, LinearSolverError, LineSearchFailure, NewtonDivergence,
+                     NonFinite, NonPositiveJacobian, PhiOutOfRange, SolveError, Stagnation)
 from .newton import DEFAULT_LU_PACKAGE, Newton, Timings
 
 __all__ = [
-    "Hydrogel", "SolveError", "NewtonDivergence", "GentLimit", "NonPositiveJacobian",
+    "Hydrogel", "SolveError", "NewtonDivergence", "Stagnation", "LineSearchFailure", "GentLimit", "NonPositiveJacobian",
     "PhiOutOfRange", "NonFinite", "LinearSolverError",
 ]
 
@@ -81,7 +81,8 @@ class Hydrogel:
     """
 
     def __init__(self, n: int, law: str, kinematics: str, *, mu: float, jm: float,
-                 atol: float, rtol: float, max_iterations: int, solvent: Optional[dict] = None,
+                 atol: float, rtol: float, max_iterations: int, recover: bool,
+                 solvent: Optional[dict] = None,
                  comm=MPI.COMM_SELF, linear_solver: str = DEFAULT_LU_PACKAGE):
         if comm.size != 1:
             raise ValueError("fem_py.Hydrogel runs on a single process (communicator size 1)")
@@ -153,6 +154,10 @@ class Hydrogel:
         self._b = fpetsc.create_vector(self._R)
         self._f = np.zeros(self.q.x.array.size)
         self._timings = Timings()
+        #: a step whose Newton fails is retried with the line-search Newton (README,
+        #: "Recovery"); ``damped``: the last step needed it
+        self.recover = bool(recover)
+        self.damped = False
         self._newton = Newton(
             comm=comm, q=self.q, b=self._b, A=self._A,
             new_matrix=lambda: fpetsc.create_matrix(self._J),
@@ -289,8 +294,19 @@ class Hydrogel:
         self.q_old.x.array[:] = backup
         self.top.value = float(top)
         self.dt.value = float(dt)
+        self.damped = False
         try:
-            return self._newton.solve(float(dt))
+            try:
+                return self._newton.solve(float(dt))
+            except (SolveError, PETSc.Error) as e:
+                if not self.recover or isinstance(e, Stagnation):
+                    raise
+                # the recovery starts where the first attempt did
+                self.q.x.array[:] = backup
+                self.q.x.scatter_forward()
+                result = self._newton.solve_damped(float(dt))
+                self.damped = True
+                return result
         except BaseException as e:
             self.q.x.array[:] = backup
             self.q.x.scatter_forward()

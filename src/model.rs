@@ -1,6 +1,6 @@
 //! The model's plain vocabulary, shared by every layer (a leaf module: it imports nothing of the
 //! crate): the material law, the kinematics and the solvent dynamics of MODEL.md §3–4, a nodal
-//! point load, and what one implicit Euler step cost.
+//! point load, what one implicit Euler step cost, and how close a state is to the model's limits.
 
 use serde::{Deserialize, Serialize};
 
@@ -50,4 +50,52 @@ pub struct StepReport {
     /// residual after its one step: NaN there; reports are not written to files).
     pub initial_residual: f64,
     pub final_residual: f64,
+    /// The step's first attempt failed and the line-search Newton of the recovery solved it
+    /// (MODEL.md §4 as in the published code first, README "Recovery").
+    pub damped: bool,
+}
+
+/// A value of the state at a point of the sheet (a quadrature point).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extreme {
+    pub value: f64,
+    pub at: [f64; 2],
+}
+
+/// How close a state is to the limits of the model's energy (MODEL.md §3): det F > 0, the Gent
+/// lock I₁ − 3 < J_m, φ ∈ (0, 1); the extreme values over the quadrature points.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extremes {
+    /// The smallest det F.
+    pub det_f: Extreme,
+    /// The largest (I₁ − 3)/J_m (Gent sheets; 1 is the lock).
+    pub gent: Option<Extreme>,
+    /// The smallest and the largest φ (sheets with a solvent).
+    pub phi: Option<[Extreme; 2]>,
+}
+
+impl std::fmt::Display for Extremes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let at = |e: &Extreme| format!("({:.4}, {:.4})", e.at[0], e.at[1]);
+        write!(
+            f,
+            "min det F = {:.4e} at {}",
+            self.det_f.value,
+            at(&self.det_f)
+        )?;
+        if let Some(g) = &self.gent {
+            write!(f, ", max (I1 - 3)/J_m = {:.6} at {}", g.value, at(g))?;
+        }
+        if let Some([lo, hi]) = &self.phi {
+            write!(
+                f,
+                ", phi in [{:.6}, {:.6}] (min at {}, max at {})",
+                lo.value,
+                hi.value,
+                at(lo),
+                at(hi)
+            )?;
+        }
+        Ok(())
+    }
 }

@@ -74,7 +74,11 @@ fields_every = 100
     let o = run_scene(&scene, &out, &["--quiet"]).output().unwrap();
     assert!(!o.status.success(), "the run should fail");
     let stderr = String::from_utf8_lossy(&o.stderr);
-    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    // one error line, after the notes (the recovery's summary among them)
+    let lines: Vec<&str> = stderr
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with("note: "))
+        .collect();
     assert_eq!(lines.len(), 1, "one line expected, got: {stderr}");
     assert!(
         lines[0].contains("step ") && lines[0].contains("strain"),

@@ -239,7 +239,7 @@ fn round_trip_awkward_floats() {
 fn unknown_keys_name_the_table_path() {
     assert_eq!(
         load_err("[solver]\nmaxiter = 3\n"),
-        "unknown key 'solver.maxiter' (allowed: mode, atol, rtol, max_iterations, tolerance)"
+        "unknown key 'solver.maxiter' (allowed: mode, atol, rtol, max_iterations, tolerance, max_cutbacks)"
     );
     assert_eq!(
         load_err("foo = 1\n"),
@@ -275,7 +275,7 @@ fn unknown_keys_name_the_table_path() {
     );
     assert_eq!(
         load_err("[solver.deep]\nx = 3\n"),
-        "unknown key 'solver.deep' (allowed: mode, atol, rtol, max_iterations, tolerance)"
+        "unknown key 'solver.deep' (allowed: mode, atol, rtol, max_iterations, tolerance, max_cutbacks)"
     );
     assert!(matches!(
         load(FULL.replace("[cells]", "[cell]").as_str()),
@@ -326,6 +326,21 @@ fn solver_modes_and_the_converged_tolerance() {
             "{msg}"
         );
     }
+}
+
+#[test]
+fn recovery_depth_is_bounded() {
+    assert_eq!(Scene::default().solver.max_cutbacks, 8);
+    assert_eq!(valid("[solver]\nmax_cutbacks = 0\n").solver.max_cutbacks, 0);
+    assert_eq!(
+        valid("[solver]\nmax_cutbacks = 30\n").solver.max_cutbacks,
+        30
+    );
+    let msg = invalid("[solver]\nmax_cutbacks = 31\n");
+    assert!(
+        msg.starts_with("solver.max_cutbacks must be at most 30, got 31"),
+        "{msg}"
+    );
 }
 
 #[test]

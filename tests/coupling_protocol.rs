@@ -49,7 +49,16 @@ fn solve_count_and_rows() {
 
 #[test]
 fn solve_error_names_the_step_and_keeps_rows() {
-    let sc = cell_scene(12, 50, 40);
+    let mut sc = cell_scene(12, 50, 40);
+    // With recovery (the default) the one failure is cut into two halves that pass.
+    let mut b = FakeBackend::new(12);
+    b.fail_at_call = Some(2);
+    let mut sink = VecSink::default();
+    run(&sc, &mut b, &mut sink, &AtomicBool::new(false)).unwrap();
+    let cut: Vec<usize> = sink.rows.iter().map(|r| r.cutbacks).collect();
+    assert_eq!(cut[..3], [0, 1, 0], "step 1 needed one cutback");
+    // Without recovery the failure ends the run.
+    sc.solver.max_cutbacks = 0;
     let mut b = FakeBackend::new(12);
     // call 1: initial solve; calls 2,3: step 1 tentative; a failure at call 2 is step 1.
     b.fail_at_call = Some(2);

@@ -32,6 +32,11 @@
 //!   `SolveError::GentLimit` or `NotConverged` (not a string), with the state unchanged.
 //! - the native `converged` mode (1e-12) against fenicsx's Newton at 1e-12: states to 1e-9,
 //!   the same decisions.
+//! - `recovery_on_fenicsx`: a tolerance below roundoff (Gent Cahn–Hilliard plane strain, n = 16,
+//!   atol = rtol = 1e-11) is a stagnation on both backends, after the same number of
+//!   iterations (one rule, written in src/fem/newton.rs and fem_py/newton.py); and a Gent
+//!   plane-stress stretch (n = 8) to the lock stops on fenicsx with the model-limit message,
+//!   past where its plain Newton stops (the cutbacks of `coupling` work on any backend).
 //!
 //! - opt-in, `FENICSX_TEST_ONLY=timing`: both backends' per-step wall time on a hydrogel scene
 //!   at n = 100. `FENICSX_TEST_ONLY=<part name fragment>` runs only the matching parts.
@@ -392,6 +397,75 @@ fn python_errors_are_typed(failures: &mut Vec<String>) {
     }
 }
 
+fn recovery_on_fenicsx(failures: &mut Vec<String>) {
+    let text = "[run]\nsteps = 3\ndt = 0.02\nsubsteps = 1\n[mesh]\nn = 16\n\
+        [material]\nlaw = \"gent\"\nkinematics = \"plane-strain\"\njm = 2.0\n\
+        [solvent]\ndynamics = \"cahn-hilliard\"\nc0 = 0.01\nmobility = 1e5\n\
+        [stretch]\nstrain_max = 1.0\nramp_time = 1.0\n[cells]\ncount = 0\n\
+        [solver]\natol = 1e-11\nrtol = 1e-11\nmax_iterations = 30\n";
+    let s = Scene::from_toml_str(text, "stagnation").unwrap();
+    let stagnation = |b: &mut dyn Backend| {
+        let r = coupling::run(&s, b, &mut VecSink::default(), &AtomicBool::new(false));
+        match r {
+            Err(coupling::CouplingError::Solve {
+                step,
+                source:
+                    SolveError::Fem(FemError::Stagnated {
+                        iterations,
+                        residual,
+                        ..
+                    }),
+                ..
+            }) => Ok((step, iterations, residual)),
+            r => Err(format!("{r:?}")),
+        }
+    };
+    let mut fx = match Fenicsx::new(&s) {
+        Ok(b) => b,
+        Err(e) => return failures.push(format!("recovery: {e}")),
+    };
+    match (stagnation(&mut Native::new(&s)), stagnation(&mut fx)) {
+        (Ok(a), Ok(b)) => {
+            println!("stagnation (step, iterations, |R|): native {a:?}, fenicsx {b:?}");
+            if (a.0, a.1) != (b.0, b.1) {
+                failures.push(format!("stagnation differs: native {a:?}, fenicsx {b:?}"));
+            }
+        }
+        (a, b) => failures.push(format!("stagnation expected: native {a:?}, fenicsx {b:?}")),
+    }
+    // The Gent lock through the cutbacks on fenicsx.
+    let lock = |cutbacks: usize| {
+        let text = format!(
+            "[run]\nsteps = 100\ndt = 0.01\nsubsteps = 1\n[mesh]\nn = 8\n\
+             [material]\nlaw = \"gent\"\njm = 2.0\n[stretch]\nstrain_max = 1.0\n\
+             ramp_time = 1.0\n[cells]\ncount = 0\n[solver]\natol = 1e-6\nrtol = 1e-9\n\
+             max_iterations = 10\nmax_cutbacks = {cutbacks}\n"
+        );
+        Scene::from_toml_str(&text, "lock").unwrap()
+    };
+    let ends = |s: &Scene| -> Result<(usize, String, bool), String> {
+        let mut fx = Fenicsx::new(s).map_err(|e| e.to_string())?;
+        match coupling::run(s, &mut fx, &mut VecSink::default(), &AtomicBool::new(false)) {
+            Err(coupling::CouplingError::Solve { step, source, .. }) => {
+                Ok((step, source.to_string(), false))
+            }
+            Err(e @ coupling::CouplingError::Unrecovered { step, model, .. }) => {
+                Ok((step, e.to_string(), model))
+            }
+            r => Err(format!("the lock expected: {r:?}")),
+        }
+    };
+    match (ends(&lock(0)), ends(&lock(6))) {
+        (Ok((plain, _, _)), Ok((cut, msg, model))) => {
+            println!("fenicsx Gent stretch: plain Newton stops at step {plain}, recovery at {cut}: {msg}");
+            if !(model && cut > plain) {
+                failures.push(format!("fenicsx recovery: plain {plain}, cut {cut}: {msg}"));
+            }
+        }
+        (a, b) => failures.push(format!("fenicsx lock: {a:?} / {b:?}")),
+    }
+}
+
 fn resume_on_fenicsx(failures: &mut Vec<String>) {
     use abm_fenicsx::app::sink::OutputSink;
     use abm_fenicsx::io::{read_timeseries, Checkpoint};
@@ -499,8 +573,9 @@ fn timing_hydrogel_n100(failures: &mut Vec<String>) {
 fn fenicsx_backend() {
     let mut failures = Vec::new();
     type Part = fn(&mut Vec<String>);
-    let parts: [(&str, Part); 9] = [
+    let parts: [(&str, Part); 10] = [
         ("python_errors_are_typed", python_errors_are_typed),
+        ("recovery_on_fenicsx", recovery_on_fenicsx),
         (
             "converged_mode_agrees_with_fenicsx",
             converged_mode_agrees_with_fenicsx,

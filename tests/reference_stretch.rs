@@ -11,9 +11,10 @@
 //!   floor of 1e-8 for the zero-strain rows whose value is 0 or tiny) at every step both reach.
 //!
 //! The published runs end early (elastic: last row step 89, AC: step 92) where the published
-//! Newton failed to converge in 10 iterations. Our run may go on (Ok) or fail with a typed
-//! `CouplingError::Solve` at a step after the last reference row; both are accepted, and which
-//! one happened is printed, along with the rows past the reference and the timings.
+//! Newton failed to converge in 10 iterations. Ours runs to [`PAST`] steps beyond the last
+//! reference row: with the recovery (README, "Recovery") it must get there, or stop after the
+//! last reference row with the model-limit message (`CouplingError::Unrecovered` with
+//! `model`); how far the whole curve goes is tests/stability.rs's and docs/stability.md's.
 
 use abm_fenicsx::backend::native::Native;
 use abm_fenicsx::coupling::{run, CouplingError, StepRecord, VecSink};
@@ -24,6 +25,9 @@ use std::time::Instant;
 mod common;
 
 const REFERENCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
+
+/// Load steps run past the last row of the published curve.
+const PAST: usize = 3;
 
 /// One row of stress_strain.csv.
 #[derive(Debug, Clone, Copy)]
@@ -60,13 +64,14 @@ fn read_stress_strain(path: &Path) -> Vec<RefRow> {
 
 fn check_folder(dir: &Path) {
     let name = dir.file_name().unwrap().to_string_lossy().into_owned();
-    let scene = common::scene_file::load_scene(&dir.join("scene.toml"));
+    let mut scene = common::scene_file::load_scene(&dir.join("scene.toml"));
     assert_eq!(
         scene.cells.count, 0,
         "{name}: a stretching scene has no cells"
     );
     let reference = read_stress_strain(&dir.join("stress_strain.csv"));
     let last_ref = reference.last().expect("rows").step;
+    scene.run.steps = scene.run.steps.min(last_ref + PAST);
 
     let t0 = Instant::now();
     let mut backend = Native::new(&scene);
@@ -87,10 +92,12 @@ fn check_folder(dir: &Path) {
                 summary.steps, summary.newton_iterations
             );
         }
-        Err(CouplingError::Solve {
+        Err(CouplingError::Unrecovered {
             step,
             strain,
             source,
+            model: true,
+            ..
         }) => {
             assert!(
                 *step > last_ref,
@@ -101,7 +108,7 @@ fn check_folder(dir: &Path) {
                 *step,
                 "{name}: every row before the failing step delivered"
             );
-            eprintln!("{name}: CouplingError::Solve at step {step} (strain {strain}): {source} (the published run stopped after step {last_ref})");
+            eprintln!("{name}: the model's limit at step {step} (strain {strain}): {source} (the published run stopped after step {last_ref})");
         }
         Err(e) => panic!("{name}: unexpected error {e}"),
     }

@@ -12,7 +12,7 @@ MATERIAL = dict(mu=1.0, jm=2.0)
 SOLVENT = dict(c0=1.0, alpha=4.0, c_bar=0.2, gamma=5e-4, mobility=1e5, n_mono=1.0)
 # ... and the Newton rule of the load-free stretching runs (MODEL.md §4, §6), unless a test
 # says otherwise.
-STRETCH_NEWTON = dict(atol=1e-6, rtol=1e-9, max_iterations=10)
+STRETCH_NEWTON = dict(atol=1e-6, rtol=1e-9, max_iterations=10, recover=False)
 
 
 def solvent(dynamics):

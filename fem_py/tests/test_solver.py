@@ -6,7 +6,7 @@ import basix
 import numpy as np
 import pytest
 
-from fem_py.solver import GentLimit, NewtonDivergence, PhiOutOfRange, SolveError
+from fem_py.solver import GentLimit, NewtonDivergence, PhiOutOfRange, SolveError, Stagnation
 from conftest import VARIANTS, variant_id, hydrogel
 from reference import read_csv, run_stretch
 
@@ -155,6 +155,33 @@ def test_newton_divergence_when_too_few_iterations():
         h.step(0.2, 0.01)
     assert e.value.iterations == 1 and e.value.residual > 0
     assert np.array_equal(h.save(), before)
+
+
+def test_line_search_recovers_what_full_steps_cannot():
+    """A stretch to ε = 0.5 in one step of a Gent sheet: Newton with 2 full steps fails; with
+    ``recover`` the line-search Newton converges to the equilibrium a plain Newton with enough
+    iterations finds (the same stopping rule, so to its tolerance)."""
+    kw = dict(atol=1e-10, rtol=1e-12)
+    plain = hydrogel(6, "gent", "plane-stress", max_iterations=2, **kw)
+    with pytest.raises(NewtonDivergence):
+        plain.step(0.5, 0.01)
+    damped = hydrogel(6, "gent", "plane-stress", max_iterations=2, recover=True, **kw)
+    its, r0, r = damped.step(0.5, 0.01)
+    assert damped.damped and (r < 1e-10 or r / r0 < 1e-12)
+    ref = hydrogel(6, "gent", "plane-stress", max_iterations=50, **kw)
+    ref.step(0.5, 0.01)
+    assert not ref.damped
+    assert np.max(np.abs(damped.save() - ref.save())) < 1e-8
+
+
+def test_stagnation_below_roundoff():
+    """A tolerance below roundoff (Gent Cahn–Hilliard plane strain, mobility 1e5) stops early
+    with Stagnation, far below |R0|, instead of running to max_iterations."""
+    h = hydrogel(8, "gent", "plane-strain", "cahn-hilliard", atol=1e-13, rtol=1e-13,
+                 max_iterations=40)
+    with pytest.raises(Stagnation) as e:
+        h.step(0.02, 0.02)
+    assert e.value.iterations < 40 and 1e-13 < e.value.residual < 1e-6 * e.value.initial
 
 
 def test_phi_out_of_range():

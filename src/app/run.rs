@@ -32,15 +32,18 @@ pub struct RunEnd {
     pub notes: Vec<String>,
 }
 
-/// The output sink, and every row handed to the caller too.
+/// The output sink, and every row handed to the caller too; the rows' recovery counted (for
+/// the end-of-run note, also when the loop fails).
 struct Tee<'a> {
     out: &'a mut OutputSink,
     on_row: &'a mut dyn FnMut(&StepRecord),
+    seen: RunSummary,
 }
 
 impl StepSink for Tee<'_> {
     fn record(&mut self, rec: &StepRecord, backend: &dyn Backend) -> Result<(), CouplingError> {
         self.out.record(rec, backend)?;
+        self.seen.add(rec);
         (self.on_row)(rec);
         Ok(())
     }
@@ -60,17 +63,17 @@ pub fn run_in_dir(
         None => OutputSink::create(scene)?,
         Some(at) => OutputSink::resume(scene, at.step)?,
     };
-    let result = {
-        let mut tee = Tee {
-            out: &mut out,
-            on_row,
-        };
-        match from {
-            None => coupling::run(scene, backend.as_mut(), &mut tee, stop),
-            Some(at) => coupling::resume(scene, backend.as_mut(), &mut tee, stop, at),
-        }
+    let mut tee = Tee {
+        out: &mut out,
+        on_row,
+        seen: RunSummary::default(),
     };
-    let notes = backend.notes();
+    let result = match from {
+        None => coupling::run(scene, backend.as_mut(), &mut tee, stop),
+        Some(at) => coupling::resume(scene, backend.as_mut(), &mut tee, stop, at),
+    };
+    let mut notes = backend.notes();
+    notes.extend(tee.seen.recovery_note());
     let finish = out.finish(backend.as_mut());
     Ok(RunEnd {
         result,

@@ -215,6 +215,8 @@ impl StepSink for OutputSink {
             energy: rec.energy,
             stress: rec.stress,
             newton_iterations: rec.newton_iterations,
+            line_searches: rec.line_searches,
+            cutbacks: rec.cutbacks,
             wall_seconds: rec.wall_seconds,
         };
         self.timeseries.write_row(&row).map_err(out)?;

@@ -10,7 +10,7 @@ pub mod fenicsx;
 pub mod native;
 
 pub use crate::fem::error::FemError;
-pub use crate::model::{StepReport, VertexLoad};
+pub use crate::model::{Extremes, StepReport, VertexLoad};
 use thiserror::Error;
 
 /// Why a backend call failed. Each one is a result for the caller to report, never a panic.
@@ -101,6 +101,11 @@ pub trait Backend {
     fn energy(&self) -> Result<f64, SolveError>;
     /// σ_eng of MODEL.md §8 at the current state.
     fn stress(&self) -> Result<f64, SolveError>;
+    /// How close the current state is to the limits of the model (MODEL.md §3), for the
+    /// message of a solve that failed for good; None where the backend cannot tell.
+    fn extremes(&self) -> Result<Option<Extremes>, SolveError> {
+        Ok(None)
+    }
     /// Things the user should know about how the solves went (e.g. a change of linear solver
     /// after a factorization failed), in the order they happened.
     fn notes(&self) -> Vec<String> {

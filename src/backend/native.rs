@@ -1,7 +1,9 @@
 //! The native backend: [`crate::fem`]'s Newton solver behind the [`Backend`] trait, with the
 //! material of the scene ([`material_of`]) and its errors converted to [`SolveError::Fem`].
 
-use super::{check_loads, Backend, SolveError, Start, StepReport, VertexFields, VertexLoad};
+use super::{
+    check_loads, Backend, Extremes, SolveError, Start, StepReport, VertexFields, VertexLoad,
+};
 use crate::config::{Scene, SolverMode};
 use crate::fem::assembly::Assembler;
 use crate::fem::chord::{Chord, ChordMode};
@@ -31,6 +33,9 @@ pub struct Native {
     at_last_end: bool,
     /// `solver.mode`: Newton with the published rule, or the chord solver of `fem::chord`.
     mode: Option<ChordMode>,
+    /// Recovery is on (`solver.max_cutbacks > 0`): a step whose first attempt fails is retried
+    /// from the same guess with the line-search Newton ([`Newton::solve_damped`]).
+    recover: bool,
     chord: Chord,
 }
 
@@ -60,6 +65,7 @@ impl Native {
             },
             chord: Chord::default(),
             at_last_end: false,
+            recover: scene.solver.max_cutbacks > 0,
         }
     }
 
@@ -148,6 +154,23 @@ impl Backend for Native {
                     .solve(nt, &mut self.x, old, dt, &self.loads, top, mode)
             }
         }
+        .or_else(|e| {
+            if !(self.recover && e.is_recoverable()) {
+                return Err(e);
+            }
+            // The recovery starts where the first attempt did.
+            let guess = match start {
+                Start::Repeat => &self.solve_start,
+                Start::New | Start::Next | Start::Correct => &before,
+            };
+            self.x.copy_from_slice(guess);
+            let old: &[f64] = match start {
+                Start::Next => &before,
+                Start::New | Start::Repeat | Start::Correct => &self.solve_start,
+            };
+            self.newton
+                .solve_damped(&mut self.x, old, dt, &self.loads, top, &params)
+        })
         .map_err(SolveError::from);
         self.at_last_end = result.is_ok();
         if result.is_err() {
@@ -185,6 +208,9 @@ impl Backend for Native {
         self.asm()
             .stress(&self.x)
             .map_err(|l| locate(l, self.asm().mat.jm).into())
+    }
+    fn extremes(&self) -> Result<Option<Extremes>, SolveError> {
+        Ok(Some(self.asm().extremes(&self.x)))
     }
     fn notes(&self) -> Vec<String> {
         self.newton

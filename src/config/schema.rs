@@ -128,6 +128,10 @@ pub struct SolverCfg {
     pub max_iterations: usize,
     /// `converged`: stop at ‖R‖ ≤ tolerance · max(‖f‖, ‖R₀‖).
     pub tolerance: f64,
+    /// Recovery of a failed solve (README, "Recovery"): a line-search Newton, then the load
+    /// increment and time step halved, at most this many times in a row; 0 turns recovery off
+    /// (a failed solve ends the run, as in the published code).
+    pub max_cutbacks: usize,
 }
 
 /// `[output]` without `dir` (the directory is [`Scene::output_dir`]).
@@ -227,6 +231,7 @@ impl Default for SolverCfg {
             rtol: 1e-10,
             max_iterations: 25,
             tolerance: 1e-10,
+            max_cutbacks: 8,
         }
     }
 }

@@ -3,6 +3,10 @@
 
 use super::{ConfigError, Scene};
 
+/// The most halvings `solver.max_cutbacks` may ask for: an increment of 2⁻³⁰ of a step is far
+/// below anything a solve can resolve.
+pub const MAX_CUTBACKS: usize = 30;
+
 fn check_finite(key: &str, value: f64) -> Result<(), ConfigError> {
     if value.is_finite() {
         Ok(())
@@ -164,6 +168,14 @@ impl Scene {
             1,
             "Newton iterations per solve",
         )?;
+        if self.solver.max_cutbacks > MAX_CUTBACKS {
+            return Err(out_of_range(
+                "solver.max_cutbacks",
+                &format!("at most {MAX_CUTBACKS}"),
+                self.solver.max_cutbacks as f64,
+                "halvings of a failed step's increment",
+            ));
+        }
         at_least(
             "output.fields_every",
             self.output.fields_every,

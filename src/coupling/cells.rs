@@ -5,7 +5,7 @@
 //! - step k+1 at t_k = kτ, ε = ε(t_k): [`super::step::abm_step`] with our acceptance rule, the
 //!   row recorded on q_{k+1}, then the predictor (step 5).
 
-use super::step::{abm_step, at, initial_solve, predictor, CellParams, OurRule};
+use super::step::{abm_step, at, initial_solve, predictor, CellParams, OurRule, Solved};
 use super::{CouplingError, RunSummary, StepRecord, StepSink};
 use crate::abm::{DefMap, Population, PyRandom};
 use crate::backend::Backend;
@@ -30,7 +30,7 @@ struct Head {
     strain: f64,
     proposed: usize,
     reverted: usize,
-    newton_iterations: usize,
+    solved: Solved,
 }
 
 /// The row of `h.step` on the backend's (solved) state.
@@ -52,7 +52,9 @@ fn record(
         reverted: h.reverted,
         energy: backend.energy().map_err(&err)?,
         stress: backend.stress().map_err(&err)?,
-        newton_iterations: h.newton_iterations,
+        newton_iterations: h.solved.iterations,
+        line_searches: h.solved.damped,
+        cutbacks: h.solved.cutbacks,
         wall_seconds: started.elapsed().as_secs_f64(),
         cells: pop.cells().to_vec(),
         rng: Some(rng.clone()),
@@ -69,7 +71,7 @@ pub(crate) fn run_cells(
     let started = Instant::now();
     let mut rng = PyRandom::new(scene.run.seed);
     let pop = Population::seed(p.n, scene.cells.count, &mut rng)?;
-    let (its, u0) = initial_solve(&p, backend, &pop)?;
+    let (solved0, u0) = initial_solve(&p, backend, &pop)?;
     let def_k = DefMap::compute(&pop, &u0);
     let head = Head {
         step: 0,
@@ -77,7 +79,7 @@ pub(crate) fn run_cells(
         strain: 0.0,
         proposed: 0,
         reverted: 0,
-        newton_iterations: its,
+        solved: solved0,
     };
     let row0 = record(backend, head, &pop, &rng, started)?;
     sink.record(&row0, backend)?;
@@ -89,7 +91,7 @@ pub(crate) fn run_cells(
         def_k,
     };
     let mut summary = cells_loop(scene, backend, sink, stop, at)?;
-    summary.newton_iterations += its;
+    summary.add_row0(&row0);
     Ok(summary)
 }
 
@@ -120,7 +122,7 @@ pub(crate) fn cells_loop(
             strain: p.ramp.strain(p.ramp.time(k)),
             proposed: out.proposed,
             reverted: out.reverted,
-            newton_iterations: out.newton_iterations,
+            solved: out.solved,
         };
         let rec = record(backend, head, &pop, &rng, started)?;
         summary.add(&rec);

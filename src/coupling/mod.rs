@@ -15,19 +15,21 @@
 
 mod cells;
 mod ramp;
+mod recovery;
 mod replay;
 mod resume;
 mod step;
 mod stretch;
 
 pub use ramp::Ramp;
+pub use recovery::{near_limit, NEAR_LIMIT};
 pub use replay::{replay, RecordingError, ReplayReport, ReplayStep};
 pub use resume::{resume, ResumeMismatch, ResumePoint};
 pub use step::substeps as solve_substeps;
 pub(crate) use step::{at, solve};
 
 use crate::abm::{AbmError, Cell, OrientationCounts, PyRandom};
-use crate::backend::{Backend, SolveError};
+use crate::backend::{Backend, Extremes, SolveError};
 use crate::config::Scene;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -41,6 +43,18 @@ pub enum CouplingError {
         step: usize,
         strain: f64,
         source: SolveError,
+    },
+    /// A solve that still failed after the recovery (line search, `cutbacks` halvings of the
+    /// increment): `model` says whether the model reached a limit of its energy or the solver
+    /// gave up; `extremes` describe the last solved state.
+    #[error("solve failed at step {step} (strain {strain}) after {cutbacks} cutbacks: {}: {source}{}", recovery::kind(*model), extremes.as_ref().map(|e| format!("; last solved state: {e}")).unwrap_or_default())]
+    Unrecovered {
+        step: usize,
+        strain: f64,
+        cutbacks: usize,
+        model: bool,
+        source: Box<SolveError>,
+        extremes: Option<Box<Extremes>>,
     },
     #[error("the scene has mesh.n = {scene} but the backend was built with n = {backend}")]
     MeshMismatch { scene: usize, backend: usize },
@@ -75,6 +89,10 @@ pub struct StepRecord {
     pub stress: f64,
     /// Newton iterations summed over every implicit Euler step of this row's solves.
     pub newton_iterations: usize,
+    /// Implicit Euler steps of this row that the recovery's line-search Newton solved, and
+    /// halvings of increments this row needed (README, "Recovery").
+    pub line_searches: usize,
+    pub cutbacks: usize,
     /// Wall-clock seconds spent on this row (solves, rules and observables, not the sink).
     pub wall_seconds: f64,
     /// Cells in list order (empty without cells).
@@ -113,17 +131,53 @@ pub struct RunSummary {
     pub moved: usize,
     pub reverted: usize,
     pub newton_iterations: usize,
+    /// Line-search retries and cutbacks in all (README, "Recovery"), the rows that needed
+    /// cutbacks, and the row that needed the most with their number.
+    pub line_searches: usize,
+    pub cutbacks: usize,
+    pub rows_cut: usize,
+    pub most_cut: Option<(usize, usize)>,
     pub wall_seconds: f64,
 }
 
 impl RunSummary {
     /// Count a finished row.
-    fn add(&mut self, rec: &StepRecord) {
+    pub fn add(&mut self, rec: &StepRecord) {
         self.steps = rec.step;
         self.proposed += rec.proposed;
         self.moved += rec.moved;
         self.reverted += rec.reverted;
         self.newton_iterations += rec.newton_iterations;
+        self.line_searches += rec.line_searches;
+        self.cutbacks += rec.cutbacks;
+        if rec.cutbacks > 0 {
+            self.rows_cut += 1;
+            if self.most_cut.is_none_or(|(_, c)| rec.cutbacks > c) {
+                self.most_cut = Some((rec.step, rec.cutbacks));
+            }
+        }
+    }
+
+    /// Count row 0's solve (the initial solve of a cell run), which is not a step.
+    fn add_row0(&mut self, rec: &StepRecord) {
+        let steps = self.steps;
+        self.add(rec);
+        self.steps = steps;
+    }
+
+    /// The end-of-run note on the recovery, if any solve needed it.
+    pub fn recovery_note(&self) -> Option<String> {
+        if self.line_searches == 0 && self.cutbacks == 0 {
+            return None;
+        }
+        let mut s = format!(
+            "recovery: {} implicit Euler steps solved by the line-search Newton, {} cutbacks in {} rows",
+            self.line_searches, self.cutbacks, self.rows_cut
+        );
+        if let Some((step, c)) = self.most_cut {
+            s.push_str(&format!(" (most: {c} at step {step})"));
+        }
+        Some(s)
     }
 }
 

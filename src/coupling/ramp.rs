@@ -34,6 +34,18 @@ impl Ramp {
         self.strain_max * t.min(self.ramp_time) / self.ramp_time
     }
 
+    /// What the step at t_k starts from: the top value q_k was solved at (ε(t_{k−1}); 0 for the
+    /// reference state at k = 0) and the predictor slope already added to it.
+    pub fn start_of(&self, k: usize) -> (f64, f64) {
+        match k.checked_sub(1) {
+            None => (0.0, 0.0),
+            Some(j) => (
+                self.strain(self.time(j)),
+                self.predictor_after(j).unwrap_or(0.0),
+            ),
+        }
+    }
+
     /// The predictor slope to add after the step that started at t_k, if any.
     pub fn predictor_after(&self, k: usize) -> Option<f64> {
         (self.strain_max != 0.0 && self.ramp_time > 0.0 && self.time(k) < self.ramp_time)
@@ -58,6 +70,11 @@ mod tests {
         assert_eq!(r.strain(r.time(150)), 1.0);
         assert_eq!(r.predictor_after(99), Some(0.01));
         assert_eq!(r.predictor_after(100), None);
+        // step 3 (k = 2) starts from q_2, solved at ε(t_1) = 0.01 with the predictor 0.01 added
+        assert_eq!(r.start_of(0), (0.0, 0.0));
+        let (top, slope) = r.start_of(2);
+        assert!((top - 0.01).abs() < 1e-15 && (slope - 0.01).abs() < 1e-15);
+        assert_eq!(r.start_of(150).1, 0.0);
         let flat = Ramp {
             strain_max: 0.0,
             ramp_time: 1.0,

@@ -9,7 +9,12 @@
 //!   [`Start::Repeat`] in the `published` mode (the published iterates start at q_k again),
 //!   [`Start::Correct`] in the others (q_old = q_k, the tentative result as initial guess);
 //! - def_{k+1} from q_{k+1}.
+//!
+//! Each solve is an [`Increment`] from q_k, cut into halves when it fails
+//! ([`super::recovery`]); after a tentative solve that needed cutbacks, the final solve starts
+//! from q_k restored ([`Start::New`]), since the backend's solve start is then a cut's.
 
+use super::recovery::{solve_plain, solve_recovering, Increment};
 use super::{CouplingError, Ramp};
 use crate::abm::{accept_with, point_loads, propose, Decision, DefMap, Move, Population, PyRandom};
 use crate::backend::{Backend, SolveError, Start};
@@ -25,6 +30,8 @@ pub(crate) struct CellParams {
     pub ramp: Ramp,
     /// How the final solve of a step starts ([`Start::Repeat`] or [`Start::Correct`]).
     pub final_start: Start,
+    /// `solver.max_cutbacks`.
+    pub max_cutbacks: usize,
 }
 
 impl CellParams {
@@ -39,6 +46,7 @@ impl CellParams {
                 SolverMode::Published => Start::Repeat,
                 SolverMode::Converged | SolverMode::Linear => Start::Correct,
             },
+            max_cutbacks: scene.solver.max_cutbacks,
         }
     }
 }
@@ -74,12 +82,31 @@ impl Acceptance for OurRule {
     }
 }
 
+/// What the solves of a row cost: Newton iterations, steps the line-search retry solved, and
+/// halvings of increments (with the deepest level one needed).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Solved {
+    pub iterations: usize,
+    pub damped: usize,
+    pub cutbacks: usize,
+    pub depth: usize,
+}
+
+impl std::ops::AddAssign for Solved {
+    fn add_assign(&mut self, o: Solved) {
+        self.iterations += o.iterations;
+        self.damped += o.damped;
+        self.cutbacks += o.cutbacks;
+        self.depth = self.depth.max(o.depth);
+    }
+}
+
 /// What one ABM step did.
 #[derive(Debug, Clone)]
 pub(crate) struct StepOutcome {
     pub proposed: usize,
     pub reverted: usize,
-    pub newton_iterations: usize,
+    pub solved: Solved,
     /// Vertex values of u at q_{k+1}.
     pub u: Vec<[f64; 2]>,
 }
@@ -93,8 +120,8 @@ pub(crate) fn at(step: usize, strain: f64) -> impl Fn(SolveError) -> CouplingErr
     }
 }
 
-/// A solve: `substeps` implicit Euler steps at top value `strain`, the first from `start`, the
-/// others [`Start::Next`]; the summed Newton iterations.
+/// A solve without recovery: `substeps` implicit Euler steps at top value `strain`, the first
+/// from `start`, the others [`Start::Next`].
 pub(crate) fn solve(
     backend: &mut dyn Backend,
     start: Start,
@@ -102,16 +129,29 @@ pub(crate) fn solve(
     strain: f64,
     dt: f64,
     step: usize,
-) -> Result<usize, CouplingError> {
-    let mut its = 0;
-    for k in 0..substeps {
-        let from = if k == 0 { start } else { Start::Next };
-        its += backend
-            .step(strain, dt, from)
-            .map_err(at(step, strain))?
-            .newton_iterations;
+) -> Result<Solved, CouplingError> {
+    let inc = Increment {
+        loads: [Vec::new(), Vec::new()],
+        top: [strain, strain],
+        predicted: 0.0,
+        dt,
+        substeps,
+    };
+    solve_plain(backend, start, &inc).map_err(at(step, strain))
+}
+
+/// The state q_k of a step with its predictor, from which a failed solve is cut
+/// ([`super::recovery`]); None when recovery is off.
+fn origin(
+    p: &CellParams,
+    backend: &dyn Backend,
+    step: usize,
+) -> Result<Option<Vec<f64>>, CouplingError> {
+    if p.max_cutbacks == 0 {
+        return Ok(None);
     }
-    Ok(its)
+    let strain = p.ramp.strain(p.ramp.time(step - 1));
+    backend.save().map(Some).map_err(at(step, strain))
 }
 
 /// The initial solve of MODEL.md §6 (before step 1): from the reset state with the loads of
@@ -121,14 +161,32 @@ pub(crate) fn initial_solve(
     p: &CellParams,
     backend: &mut dyn Backend,
     pop: &Population,
-) -> Result<(usize, Vec<[f64; 2]>), CouplingError> {
+) -> Result<(Solved, Vec<[f64; 2]>), CouplingError> {
     let err = at(0, 0.0);
     backend.reset().map_err(&err)?;
-    backend
-        .set_loads(&point_loads(pop.cells(), p.n, p.traction))
-        .map_err(&err)?;
-    let its = solve(backend, Start::New, 1, 0.0, p.dt, 0)?;
-    Ok((its, backend.vertex_u().map_err(&err)?))
+    let loads = point_loads(pop.cells(), p.n, p.traction);
+    backend.set_loads(&loads).map_err(&err)?;
+    let inc = Increment {
+        loads: [Vec::new(), loads],
+        top: [0.0, 0.0],
+        predicted: 0.0,
+        dt: p.dt,
+        substeps: 1,
+    };
+    let origin = if p.max_cutbacks > 0 {
+        Some(backend.save().map_err(&err)?)
+    } else {
+        None
+    };
+    let solved = solve_recovering(
+        backend,
+        Start::New,
+        &inc,
+        origin.as_deref(),
+        p.max_cutbacks,
+        0,
+    )?;
+    Ok((solved, backend.vertex_u().map_err(&err)?))
 }
 
 /// Step k+1 of MODEL.md §6 from q_k (the backend's state, the predictor of step k applied):
@@ -145,19 +203,40 @@ pub(crate) fn abm_step(
     let step = k + 1;
     let strain = p.ramp.strain(p.ramp.time(k));
     let err = at(step, strain);
+    let (top_k, predicted) = p.ramp.start_of(k);
+    // q_k was solved with the loads of the cells before the proposals (none at k = 0: the
+    // reference state).
+    let loads_k = if k == 0 {
+        Vec::new()
+    } else {
+        point_loads(pop.cells(), p.n, p.traction)
+    };
+    let origin = origin(p, backend, step)?;
     let moves = propose(pop, rng)?;
     acceptance.proposed(pop, &moves)?;
-    backend
-        .set_loads(&point_loads(pop.cells(), p.n, p.traction))
-        .map_err(&err)?;
-    let mut its = solve(backend, Start::New, p.substeps, strain, p.dt, step)?;
+    let mut inc = Increment {
+        loads: [loads_k, point_loads(pop.cells(), p.n, p.traction)],
+        top: [top_k, strain],
+        predicted,
+        dt: p.dt,
+        substeps: p.substeps,
+    };
+    backend.set_loads(&inc.loads[1]).map_err(&err)?;
+    let o = origin.as_deref();
+    let mut solved = solve_recovering(backend, Start::New, &inc, o, p.max_cutbacks, step)?;
     let u_star = backend.vertex_u().map_err(&err)?;
     let reverted = accept_with(pop, &moves, &u_star, def_k, |i, d| acceptance.revert(i, d))?;
     let u = if reverted > 0 {
-        backend
-            .set_loads(&point_loads(pop.cells(), p.n, p.traction))
-            .map_err(&err)?;
-        its += solve(backend, p.final_start, p.substeps, strain, p.dt, step)?;
+        inc.loads[1] = point_loads(pop.cells(), p.n, p.traction);
+        backend.set_loads(&inc.loads[1]).map_err(&err)?;
+        let start = match o {
+            Some(q_k) if solved.cutbacks > 0 => {
+                backend.restore(q_k).map_err(&err)?;
+                Start::New
+            }
+            _ => p.final_start,
+        };
+        solved += solve_recovering(backend, start, &inc, o, p.max_cutbacks, step)?;
         backend.vertex_u().map_err(&err)?
     } else {
         u_star
@@ -166,7 +245,7 @@ pub(crate) fn abm_step(
     Ok(StepOutcome {
         proposed: moves.len(),
         reverted,
-        newton_iterations: its,
+        solved,
         u,
     })
 }

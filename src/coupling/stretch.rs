@@ -4,7 +4,8 @@
 //! `stress_strain.csv`: step 1 has t = 0, strain 0), then the predictor if t_{k−1} < t_ramp.
 //! Row 0 is the reset state.
 
-use super::step::{at, predictor, solve, substeps};
+use super::recovery::{solve_recovering, Increment};
+use super::step::{at, predictor, substeps, Solved};
 use super::{CouplingError, Ramp, RunSummary, StepRecord, StepSink};
 use crate::abm::OrientationCounts;
 use crate::backend::{Backend, Start};
@@ -18,7 +19,7 @@ fn record(
     step: usize,
     t: f64,
     strain: f64,
-    its: usize,
+    solved: Solved,
     started: Instant,
 ) -> Result<StepRecord, CouplingError> {
     let err = at(step, strain);
@@ -32,7 +33,9 @@ fn record(
         reverted: 0,
         energy: backend.energy().map_err(&err)?,
         stress: backend.stress().map_err(&err)?,
-        newton_iterations: its,
+        newton_iterations: solved.iterations,
+        line_searches: solved.damped,
+        cutbacks: solved.cutbacks,
         wall_seconds: started.elapsed().as_secs_f64(),
         cells: Vec::new(),
         rng: None,
@@ -48,7 +51,7 @@ pub(crate) fn run_stretch(
     let err = at(0, 0.0);
     backend.reset().map_err(&err)?;
     backend.set_loads(&[]).map_err(&err)?;
-    let mut row0 = record(backend, 0, 0.0, 0.0, 0, Instant::now())?;
+    let mut row0 = record(backend, 0, 0.0, 0.0, Solved::default(), Instant::now())?;
     row0.wall_seconds = 0.0;
     sink.record(&row0, backend)?;
     stretch_loop(scene, backend, sink, stop, 0)
@@ -69,15 +72,23 @@ pub(crate) fn stretch_loop(
         let started = Instant::now();
         let t = ramp.time(step - 1);
         let strain = ramp.strain(t);
-        let its = solve(
-            backend,
-            Start::New,
-            substeps(scene),
-            strain,
-            scene.run.dt,
-            step,
-        )?;
-        let rec = record(backend, step, t, strain, its, started)?;
+        let (top, predicted) = ramp.start_of(step - 1);
+        let inc = Increment {
+            loads: [Vec::new(), Vec::new()],
+            top: [top, strain],
+            predicted,
+            dt: scene.run.dt,
+            substeps: substeps(scene),
+        };
+        let max_cutbacks = scene.solver.max_cutbacks;
+        let origin = if max_cutbacks > 0 {
+            Some(backend.save().map_err(at(step, strain))?)
+        } else {
+            None
+        };
+        let o = origin.as_deref();
+        let solved = solve_recovering(backend, Start::New, &inc, o, max_cutbacks, step)?;
+        let rec = record(backend, step, t, strain, solved, started)?;
         summary.add(&rec);
         sink.record(&rec, backend)?;
         predictor(backend, &ramp, step - 1)?;

@@ -81,6 +81,24 @@ pub enum FemError {
         residual: f64,
         initial: f64,
     },
+    /// The residual stopped decreasing far below ‖R₀‖, at the roundoff of its evaluation: the
+    /// stopping rule asks for less than the discretization can attain in double precision.
+    #[error("Newton stagnated at |R| = {residual:.3e} after {iterations} iterations (|R0| = {initial:.3e}): the stopping rule (|R| < {atol:e} or |R|/|R0| < {rtol:e}) asks for less than this scene attains in double precision (|R| about {residual:.1e})")]
+    Stagnated {
+        iterations: usize,
+        residual: f64,
+        initial: f64,
+        atol: f64,
+        rtol: f64,
+    },
+    /// The line-search Newton of the recovery found no step length that decreases ‖R‖ and keeps
+    /// the state admissible (det F > 0, the density defined).
+    #[error("the line search found no admissible decrease of |R| = {residual:.3e} at iteration {iteration} (|R0| = {initial:.3e}): the tangent is singular or nearly so, a limit or bifurcation point of the load path (an instability of the sheet) that load stepping cannot pass")]
+    LineSearch {
+        iteration: usize,
+        residual: f64,
+        initial: f64,
+    },
     #[error(
         "Gent network beyond its limit: tr(C - I) = {trc:.6} >= J_m = {jm} at x = ({x:.4}, {y:.4})"
     )]
@@ -93,4 +111,22 @@ pub enum FemError {
     NonFinite { what: &'static str },
     #[error("linear solver failed: {0}")]
     Linear(#[from] LinearError),
+}
+
+impl FemError {
+    /// The solution left the domain of the model's energy (det F ≤ 0, the Gent lock, φ ∉ (0, 1)).
+    pub fn is_domain(&self) -> bool {
+        matches!(
+            self,
+            FemError::GentLimit { .. }
+                | FemError::NonPositiveDetF { .. }
+                | FemError::PhiOutOfRange { .. }
+        )
+    }
+
+    /// Whether a retry (line search, a smaller increment) can help: every failure but a
+    /// stagnation at roundoff, which no smaller step moves.
+    pub fn is_recoverable(&self) -> bool {
+        !matches!(self, FemError::Stagnated { .. })
+    }
 }

@@ -29,6 +29,63 @@ use std::time::Instant;
 /// state, the second substep from where the first ended.
 const STARTS: usize = 2;
 
+/// Newton is *stagnated* (and stops early, [`FemError::Stagnated`]) after this many successive
+/// iterations that did not bring ‖R‖ below [`STAGNATION_DECREASE`] × the best residual before
+/// them, once ‖R‖ is below [`STAGNATION_FLOOR`] · ‖R₀‖: far past the decrease Newton makes from
+/// its guess, at the roundoff of the residual's evaluation (the Cahn–Hilliard rows scaled by the
+/// mobility stagnate at about 1e-8 ‖R₀‖, tests/stability.rs).
+pub const STAGNATION_WINDOW: usize = 3;
+/// An iteration makes progress when ‖R‖ falls below this share of the best residual before it.
+pub const STAGNATION_DECREASE: f64 = 0.5;
+/// Stagnation is only declared below this share of ‖R₀‖.
+pub const STAGNATION_FLOOR: f64 = 1e-6;
+
+/// The line-search Newton of the recovery ([`Newton::solve_damped`]) takes at least this many
+/// iterations (or `max_iterations` if larger): damped steps converge more slowly than full ones.
+pub const DAMPED_MIN_ITERATIONS: usize = 30;
+/// Halvings of the step length before the line search gives up (θ ≥ 2⁻¹²).
+pub const LINE_SEARCH_HALVINGS: usize = 12;
+/// Armijo constant of the line search: θ is accepted when ‖R(x + θδ)‖ ≤ (1 − c θ) ‖R(x)‖.
+pub const ARMIJO: f64 = 1e-4;
+
+/// The residual history of one solve, for the stagnation rule.
+struct Progress {
+    r0: f64,
+    best: f64,
+    stalled: usize,
+}
+
+impl Progress {
+    fn new(r0: f64) -> Progress {
+        Progress {
+            r0,
+            best: r0,
+            stalled: 0,
+        }
+    }
+
+    /// Record ‖R‖ after an iteration; true when the solve is stagnated.
+    fn stagnated(&mut self, r: f64) -> bool {
+        if r < STAGNATION_DECREASE * self.best {
+            self.stalled = 0;
+        } else {
+            self.stalled += 1;
+        }
+        self.best = self.best.min(r);
+        self.stalled >= STAGNATION_WINDOW && r < STAGNATION_FLOOR * self.r0
+    }
+
+    fn error(&self, iterations: usize, r: f64, p: &NewtonParams) -> FemError {
+        FemError::Stagnated {
+            iterations,
+            residual: r,
+            initial: self.r0,
+            atol: p.atol,
+            rtol: p.rtol,
+        }
+    }
+}
+
 /// What the solver assembled at the initial guess, as the caller knows it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Held {
@@ -346,6 +403,7 @@ impl Newton {
         self.starts[si].factor = used;
         let mut delta = delta;
         let mut r = r0;
+        let mut progress = Progress::new(r0);
         for it in 1..=p.max_iterations {
             for (xi, di) in x.iter_mut().zip(&delta) {
                 *xi += di;
@@ -359,6 +417,9 @@ impl Newton {
             if done(r) {
                 return self.converged(x, it, r0, r);
             }
+            if progress.stagnated(r) {
+                return Err(progress.error(it, r, p));
+            }
             if !more {
                 break;
             }
@@ -369,6 +430,95 @@ impl Newton {
             residual: r,
             initial: r0,
         })
+    }
+
+    /// The recovery's globalized Newton (README, "Recovery"): the step of [`Newton::solve`] with
+    /// a new factorization at every iterate and a backtracking line search on ‖R‖: θ = 1, ½, ¼, …
+    /// until x + θδ keeps det F > 0 and the density defined and ‖R(x + θδ)‖ ≤ (1 − [`ARMIJO`] θ)
+    /// ‖R(x)‖, at most [`LINE_SEARCH_HALVINGS`] halvings. Same stopping rule as `solve`, at most
+    /// max([`DAMPED_MIN_ITERATIONS`], `max_iterations`) iterations. Nothing is reused from or
+    /// kept for other solves but the last assembly ([`Held::LastEnd`] holds after success).
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve_damped(
+        &mut self,
+        x: &mut [f64],
+        x_old: &[f64],
+        dt: f64,
+        loads: &[f64],
+        top: f64,
+        p: &NewtonParams,
+    ) -> Result<StepReport, FemError> {
+        self.lin.set_row_scale(dt);
+        self.solve_start = None;
+        self.assemble(x, x_old, dt, true)?;
+        let r0 = self.load_residual(None, x, loads, top)?;
+        let done = |r: f64| r < p.atol || r / r0 < p.rtol;
+        if done(r0) {
+            return self.converged(x, 0, r0, r0).map(|rep| StepReport {
+                damped: true,
+                ..rep
+            });
+        }
+        let mut r = r0;
+        let mut progress = Progress::new(r0);
+        let mut trial = x.to_vec();
+        let iterations = p.max_iterations.max(DAMPED_MIN_ITERATIONS);
+        for it in 1..=iterations {
+            let delta = self.solve_fresh()?;
+            let mut theta = 1.0;
+            let mut accepted = None;
+            for _ in 0..=LINE_SEARCH_HALVINGS {
+                for ((t, xi), di) in trial.iter_mut().zip(x.iter()).zip(&delta) {
+                    *t = xi + theta * di;
+                }
+                if let Some(rt) = self.admissible(&trial, x_old, dt, loads, top) {
+                    if rt <= (1.0 - ARMIJO * theta) * r {
+                        accepted = Some(rt);
+                        break;
+                    }
+                }
+                theta *= 0.5;
+            }
+            let Some(rt) = accepted else {
+                return Err(FemError::LineSearch {
+                    iteration: it,
+                    residual: r,
+                    initial: r0,
+                });
+            };
+            x.copy_from_slice(&trial);
+            self.timings.iterations += 1;
+            r = rt;
+            if done(r) {
+                return self.converged(x, it, r0, r).map(|rep| StepReport {
+                    damped: true,
+                    ..rep
+                });
+            }
+            if progress.stagnated(r) {
+                return Err(progress.error(it, r, p));
+            }
+        }
+        Err(FemError::NotConverged {
+            iterations,
+            residual: r,
+            initial: r0,
+        })
+    }
+
+    /// ‖R‖ at a line-search trial, with R and J assembled there; None where the trial leaves the
+    /// model's domain (the density undefined, det F ≤ 0) or R is not finite.
+    fn admissible(
+        &mut self,
+        x: &[f64],
+        x_old: &[f64],
+        dt: f64,
+        loads: &[f64],
+        top: f64,
+    ) -> Option<f64> {
+        self.assemble(x, x_old, dt, true).ok()?;
+        self.asm.check_state(x).ok()?;
+        self.load_residual(None, x, loads, top).ok()
     }
 
     /// δ for the Jacobian and residual just assembled, with a new factorization (a later Newton
@@ -400,6 +550,7 @@ impl Newton {
             newton_iterations: iterations,
             initial_residual: r0,
             final_residual: r,
+            damped: false,
         })
     }
 }

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 /// The header line (without the newline).
 pub const TIMESERIES_HEADER: &str = "step,t,strain,vertical,horizontal,diagonal,n_dipole,moved,\
-reverted,energy,stress,newton_iterations,wall_seconds";
+reverted,energy,stress,newton_iterations,line_searches,cutbacks,wall_seconds";
 
 /// One row of `timeseries.csv`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -34,6 +34,10 @@ pub struct TimeseriesRow {
     pub stress: f64,
     /// Newton iterations spent in this step (all solves).
     pub newton_iterations: usize,
+    /// Implicit Euler steps the recovery's line-search Newton solved, and halvings of
+    /// increments, in this step (README, "Recovery").
+    pub line_searches: usize,
+    pub cutbacks: usize,
     /// Wall-clock seconds spent on this step.
     pub wall_seconds: f64,
 }
@@ -42,7 +46,7 @@ impl TimeseriesRow {
     /// The CSV line for this row (without the newline).
     pub fn to_csv(&self) -> String {
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             self.step,
             fmt_f64(self.t),
             fmt_f64(self.strain),
@@ -55,6 +59,8 @@ impl TimeseriesRow {
             fmt_f64(self.energy),
             fmt_f64(self.stress),
             self.newton_iterations,
+            self.line_searches,
+            self.cutbacks,
             fmt_f64(self.wall_seconds),
         )
     }
@@ -62,10 +68,14 @@ impl TimeseriesRow {
     /// Parse one CSV line (the inverse of [`TimeseriesRow::to_csv`]).
     pub fn from_csv(line: &str) -> Result<TimeseriesRow, String> {
         let f: Vec<&str> = line.trim_end().split(',').map(str::trim).collect();
-        if f.len() != 13 {
-            return Err(format!("expected 13 columns, found {}", f.len()));
-        }
         let names: Vec<&str> = TIMESERIES_HEADER.split(',').collect();
+        if f.len() != names.len() {
+            return Err(format!(
+                "expected {} columns, found {}",
+                names.len(),
+                f.len()
+            ));
+        }
         let int = |k: usize| -> Result<usize, String> {
             f[k].parse()
                 .map_err(|_| format!("column {}: not an integer: '{}'", names[k], f[k]))
@@ -87,7 +97,9 @@ impl TimeseriesRow {
             energy: float(9)?,
             stress: float(10)?,
             newton_iterations: int(11)?,
-            wall_seconds: float(12)?,
+            line_searches: int(12)?,
+            cutbacks: int(13)?,
+            wall_seconds: float(14)?,
         })
     }
 }
@@ -188,6 +200,8 @@ mod tests {
             energy: 1.25e-7,
             stress: -3.0,
             newton_iterations: 4,
+            line_searches: 1,
+            cutbacks: 2,
             wall_seconds: 0.5,
         }
     }
@@ -197,11 +211,11 @@ mod tests {
         assert_eq!(
             TIMESERIES_HEADER,
             "step,t,strain,vertical,horizontal,diagonal,n_dipole,moved,reverted,energy,stress,\
-newton_iterations,wall_seconds"
+newton_iterations,line_searches,cutbacks,wall_seconds"
         );
         assert_eq!(
             row(3).to_csv(),
-            "3,0.003,0.30000000000000004,10,20,30,55.5,7,2,1.25e-7,-3,4,0.5"
+            "3,0.003,0.30000000000000004,10,20,30,55.5,7,2,1.25e-7,-3,4,1,2,0.5"
         );
         let nan = TimeseriesRow {
             energy: f64::NAN,
@@ -226,7 +240,7 @@ newton_iterations,wall_seconds"
         drop(w);
         std::fs::write(&path, format!("{TIMESERIES_HEADER}\n1,2,3\n")).unwrap();
         let e = read_timeseries(&path).unwrap_err().to_string();
-        assert!(e.ends_with(":2: expected 13 columns, found 3"), "{e}");
+        assert!(e.ends_with(":2: expected 15 columns, found 3"), "{e}");
         let _ = std::fs::remove_dir_all(dir);
     }
 }

@@ -136,6 +136,7 @@ impl Backend for FakeBackend {
             newton_iterations: 2,
             initial_residual: 1.0,
             final_residual: 1e-9,
+            damped: false,
         })
     }
     fn add_predictor(&mut self, slope: f64) -> Result<(), SolveError> {

@@ -2,7 +2,7 @@
 //! class, arrays cross as numpy arrays of f64 / i64.
 //!
 //! `fem_py.errors` classes (re-exported by `fem_py.solver`) and their variants:
-//! `NewtonDivergence` → [`FemError::NotConverged`], `GentLimit` → [`FemError::GentLimit`],
+//! `NewtonDivergence` → [`FemError::NotConverged`], `Stagnation` → [`FemError::Stagnated`], `LineSearchFailure` → [`FemError::LineSearch`], `GentLimit` → [`FemError::GentLimit`],
 //! `NonPositiveJacobian` → [`FemError::NonPositiveDetF`], `PhiOutOfRange` →
 //! [`FemError::PhiOutOfRange`], `NonFinite` → [`FemError::NonFinite`], `LinearSolverError` →
 //! [`SolveError::Petsc`]; any other exception, or one of these without the attributes it must
@@ -64,6 +64,20 @@ fn typed(py: Python<'_>, solver: &Bound<'_, PyAny>, err: &PyErr) -> Option<Solve
     let e = if is("NewtonDivergence") {
         FemError::NotConverged {
             iterations: v.getattr("iterations").ok()?.extract::<usize>().ok()?,
+            residual: f("residual")?,
+            initial: f("initial")?,
+        }
+    } else if is("Stagnation") {
+        FemError::Stagnated {
+            iterations: v.getattr("iterations").ok()?.extract::<usize>().ok()?,
+            residual: f("residual")?,
+            initial: f("initial")?,
+            atol: f("atol")?,
+            rtol: f("rtol")?,
+        }
+    } else if is("LineSearchFailure") {
+        FemError::LineSearch {
+            iteration: v.getattr("iteration").ok()?.extract::<usize>().ok()?,
             residual: f("residual")?,
             initial: f("initial")?,
         }

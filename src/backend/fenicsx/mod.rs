@@ -86,6 +86,7 @@ fn hydrogel_kwargs<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'py, P
     kw.set_item("atol", scene.solver.atol)?;
     kw.set_item("rtol", scene.solver.rtol)?;
     kw.set_item("max_iterations", scene.solver.max_iterations)?;
+    kw.set_item("recover", scene.solver.max_cutbacks > 0)?;
     Ok(kw)
 }
 
@@ -230,14 +231,17 @@ impl Backend for Fenicsx {
                 restored?;
             }
         }
-        let (its, r0, rf) = self.call(|_, h, _| {
-            h.call_method1("step", (top, dt))?
-                .extract::<(usize, f64, f64)>()
+        let (its, r0, rf, damped) = self.call(|_, h, _| {
+            let (its, r0, rf) = h
+                .call_method1("step", (top, dt))?
+                .extract::<(usize, f64, f64)>()?;
+            Ok((its, r0, rf, h.getattr("damped")?.extract::<bool>()?))
         })?;
         Ok(StepReport {
             newton_iterations: its,
             initial_residual: r0,
             final_residual: rf,
+            damped,
         })
     }
 

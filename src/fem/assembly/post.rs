@@ -9,6 +9,7 @@ use crate::fem::dual::Dual2;
 use crate::fem::element::p2_values;
 use crate::fem::material::{PointState, Z_P};
 use crate::fem::quadrature::{line3, triangle7};
+use crate::model::{Extreme, Extremes};
 
 impl Assembler {
     /// The point values as `Dual2` variables for E (N = 0: all constants) and σ_eng (N = 4: the
@@ -40,6 +41,48 @@ impl Assembler {
             }
         }
         Ok(())
+    }
+
+    /// The extreme values of det F, (I₁ − 3)/J_m and φ over the 7-point quadrature points, and
+    /// where they are: how close `x` is to the limits of the model (reported when a solve
+    /// fails for good).
+    pub fn extremes(&self, x: &[f64]) -> Extremes {
+        let worse = |e: &mut Option<Extreme>, value: f64, at: [f64; 2], lower: bool| {
+            let replace = match e {
+                None => true,
+                Some(old) => (lower && value < old.value) || (!lower && value > old.value),
+            };
+            if replace {
+                *e = Some(Extreme { value, at });
+            }
+        };
+        let (mut det_f, mut gent, mut lo, mut hi) = (None, None, None, None);
+        for e in 0..self.mesh.triangles.len() {
+            let (d, _) = self.dofs.element_dofs(&self.mesh, e);
+            let xl = self.gather(&d, x);
+            for (l, _) in triangle7() {
+                let z = self.point_values(e, &xl, &l);
+                let at = self.mesh.point(e, &l);
+                let (det, g, phi) = self.mat.limits_at([z[0], z[1], z[2], z[3]], z[4]);
+                worse(&mut det_f, det, at, true);
+                if let Some(g) = g {
+                    worse(&mut gent, g, at, false);
+                }
+                if let Some(phi) = phi {
+                    worse(&mut lo, phi, at, true);
+                    worse(&mut hi, phi, at, false);
+                }
+            }
+        }
+        let none = Extreme {
+            value: f64::NAN,
+            at: [f64::NAN; 2],
+        };
+        Extremes {
+            det_f: det_f.unwrap_or(none),
+            gent,
+            phi: lo.zip(hi).map(|(a, b)| [a, b]),
+        }
     }
 
     /// E = ∫ W (MODEL.md §3).

@@ -133,6 +133,18 @@ impl Material {
         f.iter().map(|x| x * x).sum::<f64>() + f33 * f33 - 3.0
     }
 
+    /// det F, (I₁ − 3)/J_m (Gent) and φ (with a solvent) at F and c (plain values): how close a
+    /// point is to the limits of the density (MODEL.md §3).
+    pub(crate) fn limits_at(&self, f: [f64; 4], c: f64) -> (f64, Option<f64>, Option<f64>) {
+        let det = f[0] * f[3] - f[1] * f[2];
+        let gent = (self.law == Law::Gent).then(|| self.trace_c(f, c) / self.jm);
+        let phi = self.solvent.as_ref().map(|s| {
+            let jb = self.swelling::<0>(Dual2::cst(c)).v;
+            c * s.alpha / jb
+        });
+        (det, gent, phi)
+    }
+
     /// det F > 0, required of every accepted state (MODEL.md §3).
     pub(crate) fn check_det(&self, f: [f64; 4]) -> Result<(), PointError> {
         let det = f[0] * f[3] - f[1] * f[2];

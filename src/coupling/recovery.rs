@@ -1,0 +1,394 @@
+//! Recovery of a failed solve (README, "Recovery"): cutbacks of the increment.
+//!
+//! A solve is an increment from a solved state q (solved with loads f₀ at top value ε₀; the
+//! predictor of MODEL.md §6 step 5 may already be in the initial guess) to the loads f₁ at ε₁,
+//! `substeps` implicit Euler steps of τ. When it fails in a way a smaller step can help (every
+//! failure but a stagnation at roundoff, [`crate::backend::FemError::is_recoverable`]), after
+//! the backend's own retry (the native line-search Newton), the increment is cut in two:
+//! from q, half the predictor, loads ½(f₀ + f₁) at ½(ε₀ + ε₁) with steps of τ/2, then from that
+//! result the other half of the predictor, loads f₁ at ε₁, steps of τ/2 — each half cut again
+//! if it fails, at most `solver.max_cutbacks` halvings deep. Two halves are exactly two load
+//! steps of half the size (tests/stability.rs). With a solvent the cut changes the time
+//! discretization of that step (two implicit Euler steps of τ/2 instead of one of τ); an
+//! elastic equilibrium does not depend on it.
+//!
+//! When the deepest cut still fails, the run stops with [`super::CouplingError::Unrecovered`]:
+//! the cause, and whether the model reached a limit of its energy (the failure is a domain
+//! error, or the last solved state is within [`NEAR_LIMIT`] of det F = 0, of the Gent lock
+//! (I₁ − 3)/J_m = 1 or of φ ∈ {0, 1}) or the solver gave up.
+
+use super::step::{at, solve, Solved};
+
+use super::CouplingError;
+use crate::backend::{Backend, Extremes, SolveError, Start, VertexLoad};
+
+/// A state is *near a limit* of the model when det F < NEAR_LIMIT, (I₁ − 3)/J_m > 1 − NEAR_LIMIT
+/// or φ is within NEAR_LIMIT of 0 or 1 somewhere (a stop there is the model's, not the solver's).
+pub const NEAR_LIMIT: f64 = 0.01;
+
+/// One solve as an increment from a solved state.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Increment {
+    /// The loads the starting state was solved with, and the target's.
+    pub loads: [Vec<VertexLoad>; 2],
+    /// The top boundary value of the starting state, and the target's.
+    pub top: [f64; 2],
+    /// The predictor slope already added to the initial guess (u_y += slope · y).
+    pub predicted: f64,
+    pub dt: f64,
+    pub substeps: usize,
+}
+
+impl Increment {
+    /// The two halves of the increment.
+    fn halves(&self) -> [Increment; 2] {
+        let mid: Vec<VertexLoad> = self.loads[0]
+            .iter()
+            .chain(&self.loads[1])
+            .map(|v| VertexLoad {
+                f: [0.5 * v.f[0], 0.5 * v.f[1]],
+                ..*v
+            })
+            .collect();
+        let tm = 0.5 * (self.top[0] + self.top[1]);
+        let part = |loads: [Vec<VertexLoad>; 2], top: [f64; 2]| Increment {
+            loads,
+            top,
+            predicted: 0.5 * self.predicted,
+            dt: 0.5 * self.dt,
+            substeps: self.substeps,
+        };
+        [
+            part([self.loads[0].clone(), mid.clone()], [self.top[0], tm]),
+            part([mid, self.loads[1].clone()], [tm, self.top[1]]),
+        ]
+    }
+}
+
+/// A solve that failed for good: the deepest cause and the cutbacks tried.
+struct Failure {
+    source: SolveError,
+    depth: usize,
+}
+
+fn recoverable(e: &SolveError) -> bool {
+    match e {
+        SolveError::Fem(f) => f.is_recoverable(),
+        SolveError::Petsc(_) => true,
+        _ => false,
+    }
+}
+
+/// The solve of `inc` from `start` (the backend holds its initial guess and the target loads),
+/// cut into halves on failure down to `max_cutbacks` levels. `origin` is the state the
+/// increment starts from with its predictor (for `Repeat` and `Correct`, the start of the
+/// last `New` solve). On success the backend holds the solved state; on failure a solved
+/// earlier state.
+pub(crate) fn solve_recovering(
+    backend: &mut dyn Backend,
+    start: Start,
+    inc: &Increment,
+    origin: Option<&[f64]>,
+    max_cutbacks: usize,
+    step: usize,
+) -> Result<Solved, CouplingError> {
+    let strain = inc.top[1];
+    let Some(origin) = origin.filter(|_| max_cutbacks > 0) else {
+        return solve(backend, start, inc.substeps, strain, inc.dt, step);
+    };
+    cut(backend, start, inc, origin, 0, max_cutbacks).map_err(|f| {
+        let extremes = backend.extremes().ok().flatten();
+        let model = match &f.source {
+            SolveError::Fem(e) if e.is_domain() => true,
+            _ => extremes.as_ref().is_some_and(near_limit),
+        };
+        if f.depth == 0 && !recoverable(&f.source) {
+            return at(step, strain)(f.source);
+        }
+        CouplingError::Unrecovered {
+            step,
+            strain,
+            cutbacks: f.depth,
+            model,
+            source: Box::new(f.source),
+            extremes: extremes.map(Box::new),
+        }
+    })
+}
+
+/// Whether a state is near a limit of the model ([`NEAR_LIMIT`]).
+pub fn near_limit(e: &Extremes) -> bool {
+    e.det_f.value < NEAR_LIMIT
+        || e.gent.is_some_and(|g| g.value > 1.0 - NEAR_LIMIT)
+        || e.phi
+            .is_some_and(|[lo, hi]| lo.value < NEAR_LIMIT || hi.value > 1.0 - NEAR_LIMIT)
+}
+
+fn cut(
+    backend: &mut dyn Backend,
+    start: Start,
+    inc: &Increment,
+    origin: &[f64],
+    depth: usize,
+    max_cutbacks: usize,
+) -> Result<Solved, Failure> {
+    let fail = |depth| move |source| Failure { source, depth };
+    let source = match solve_plain(backend, start, inc) {
+        Ok(s) => return Ok(s),
+        Err(e) => e,
+    };
+    if depth >= max_cutbacks || !recoverable(&source) {
+        // Back to the solved state the increment starts from (the backend holds the guess),
+        // whose extremes the message reports.
+        if depth > 0 && inc.predicted != 0.0 {
+            backend.add_predictor(-inc.predicted).map_err(fail(depth))?;
+        }
+        return Err(Failure { source, depth });
+    }
+    let [first, second] = inc.halves();
+    backend.restore(origin).map_err(fail(depth))?;
+    if inc.predicted != 0.0 {
+        backend
+            .add_predictor(-first.predicted)
+            .map_err(fail(depth))?;
+    }
+    backend.set_loads(&first.loads[1]).map_err(fail(depth))?;
+    let o1 = backend.save().map_err(fail(depth))?;
+    let a = cut(backend, Start::New, &first, &o1, depth + 1, max_cutbacks)?;
+    if second.predicted != 0.0 {
+        backend
+            .add_predictor(second.predicted)
+            .map_err(fail(depth))?;
+    }
+    backend.set_loads(&second.loads[1]).map_err(fail(depth))?;
+    let o2 = backend.save().map_err(fail(depth))?;
+    let b = cut(backend, Start::New, &second, &o2, depth + 1, max_cutbacks)?;
+    Ok(Solved {
+        iterations: a.iterations + b.iterations,
+        damped: a.damped + b.damped,
+        cutbacks: a.cutbacks + b.cutbacks + 1,
+        depth: a.depth.max(b.depth).max(depth + 1),
+    })
+}
+
+/// The increment's `substeps` steps without cutbacks, the backend's error as it came.
+pub(crate) fn solve_plain(
+    backend: &mut dyn Backend,
+    start: Start,
+    inc: &Increment,
+) -> Result<Solved, SolveError> {
+    let mut s = Solved::default();
+    for k in 0..inc.substeps {
+        let from = if k == 0 { start } else { Start::Next };
+        let rep = backend.step(inc.top[1], inc.dt, from)?;
+        s.iterations += rep.newton_iterations;
+        s.damped += usize::from(rep.damped);
+    }
+    Ok(s)
+}
+
+/// The failure kinds a message names (for [`super::CouplingError::Unrecovered`]).
+pub(crate) fn kind(model: bool) -> &'static str {
+    if model {
+        "the model reached a limit of its energy"
+    } else {
+        "the solver gave up"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The cut arithmetic against independent computations: two halves of a stretching step
+    //! equal two backend steps of half the size done by hand (same loads, tops, τ/2), and an
+    //! elastic step cut in two ends at the equilibrium of the uncut step (path independence) to
+    //! the solver tolerance. Failures are injected by a wrapper that refuses every step of a τ
+    //! above a threshold, so the cut depth is known in advance.
+    use super::*;
+    use crate::backend::native::Native;
+    use crate::backend::FemError;
+    use crate::backend::{StepReport, VertexFields};
+    use crate::config::Scene;
+
+    /// The native backend, failing every step with τ > `fail_above` (as a Newton failure).
+    struct Refusing {
+        inner: Native,
+        fail_above: f64,
+        calls: usize,
+    }
+
+    impl Backend for Refusing {
+        fn name(&self) -> &'static str {
+            "refusing"
+        }
+        fn n(&self) -> usize {
+            self.inner.n()
+        }
+        fn reset(&mut self) -> Result<(), SolveError> {
+            self.inner.reset()
+        }
+        fn save(&self) -> Result<Vec<f64>, SolveError> {
+            self.inner.save()
+        }
+        fn restore(&mut self, s: &[f64]) -> Result<(), SolveError> {
+            self.inner.restore(s)
+        }
+        fn set_loads(&mut self, l: &[VertexLoad]) -> Result<(), SolveError> {
+            self.inner.set_loads(l)
+        }
+        fn step(&mut self, top: f64, dt: f64, start: Start) -> Result<StepReport, SolveError> {
+            self.calls += 1;
+            if dt > self.fail_above {
+                return Err(SolveError::Fem(FemError::NotConverged {
+                    iterations: 1,
+                    residual: 1.0,
+                    initial: 1.0,
+                }));
+            }
+            self.inner.step(top, dt, start)
+        }
+        fn add_predictor(&mut self, slope: f64) -> Result<(), SolveError> {
+            self.inner.add_predictor(slope)
+        }
+        fn vertex_u(&self) -> Result<Vec<[f64; 2]>, SolveError> {
+            self.inner.vertex_u()
+        }
+        fn vertex_fields(&self) -> Result<VertexFields, SolveError> {
+            self.inner.vertex_fields()
+        }
+        fn energy(&self) -> Result<f64, SolveError> {
+            self.inner.energy()
+        }
+        fn stress(&self) -> Result<f64, SolveError> {
+            self.inner.stress()
+        }
+        fn extremes(&self) -> Result<Option<Extremes>, SolveError> {
+            self.inner.extremes()
+        }
+    }
+
+    fn scene(solvent: bool) -> Scene {
+        let text = format!(
+            "[run]\nsteps = 4\ndt = 0.01\n[mesh]\nn = 6\n[material]\nlaw = \"gent\"\njm = 2.0\n\
+             {}[stretch]\nstrain_max = 0.3\nramp_time = 0.04\n[cells]\ncount = 0\n\
+             [solver]\natol = 1e-13\nrtol = 1e-13\n",
+            if solvent {
+                "[solvent]\ndynamics = \"allen-cahn\"\nmobility = 1.0\n"
+            } else {
+                ""
+            }
+        );
+        Scene::from_toml_str(&text, "cut").unwrap()
+    }
+
+    /// A load step ε 0.075 → 0.15 from the state solved at 0.075 with the predictor added.
+    fn start(scene: &Scene) -> (Native, Increment) {
+        let mut b = Native::new(scene);
+        b.step(0.075, 0.01, Start::New).unwrap();
+        b.add_predictor(0.075).unwrap();
+        let inc = Increment {
+            loads: [Vec::new(), Vec::new()],
+            top: [0.075, 0.15],
+            predicted: 0.075,
+            dt: 0.01,
+            substeps: 1,
+        };
+        (b, inc)
+    }
+
+    fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn two_halves_are_two_steps_of_half_the_size() {
+        let s = scene(true);
+        let (inner, inc) = start(&s);
+        let origin = inner.save().unwrap();
+        let mut cut_b = Refusing {
+            inner,
+            fail_above: 0.006,
+            calls: 0,
+        };
+        let solved = solve_recovering(&mut cut_b, Start::New, &inc, Some(&origin), 3, 1).unwrap();
+        assert_eq!((solved.cutbacks, solved.depth), (1, 1));
+        assert_eq!(cut_b.calls, 3, "the full step, then two halves");
+        // By hand: half the predictor back, a step of τ/2 to the middle, the other half, a step
+        // of τ/2 to the end.
+        let (mut by_hand, _) = start(&s);
+        by_hand.add_predictor(-0.0375).unwrap();
+        by_hand.step(0.1125, 0.005, Start::New).unwrap();
+        by_hand.add_predictor(0.0375).unwrap();
+        by_hand.step(0.15, 0.005, Start::New).unwrap();
+        let d = max_diff(&cut_b.save().unwrap(), &by_hand.save().unwrap());
+        assert!(d < 1e-12, "cut vs by hand: {d:e}");
+        // With a solvent the cut is another time discretization: it differs from the full step.
+        let (mut full, _) = start(&s);
+        full.step(0.15, 0.01, Start::New).unwrap();
+        assert!(max_diff(&full.save().unwrap(), &by_hand.save().unwrap()) > 1e-8);
+    }
+
+    #[test]
+    fn an_elastic_cut_ends_at_the_uncut_equilibrium() {
+        let s = scene(false);
+        let (inner, inc) = start(&s);
+        let origin = inner.save().unwrap();
+        let mut cut_b = Refusing {
+            inner,
+            fail_above: 0.003,
+            calls: 0,
+        };
+        let solved = solve_recovering(&mut cut_b, Start::New, &inc, Some(&origin), 3, 1).unwrap();
+        // τ = 0.01 and 0.005 fail, 0.0025 passes: two levels, 1 + 2 halvings
+        assert_eq!((solved.cutbacks, solved.depth), (3, 2));
+        let (mut full, _) = start(&s);
+        full.step(0.15, 0.01, Start::New).unwrap();
+        let d = max_diff(&cut_b.save().unwrap(), &full.save().unwrap());
+        assert!(d < 1e-9, "cut vs uncut elastic equilibrium: {d:e}");
+    }
+
+    #[test]
+    fn the_depth_limit_ends_the_solve_with_its_cause() {
+        let s = scene(false);
+        let (inner, inc) = start(&s);
+        let origin = inner.save().unwrap();
+        let mut b = Refusing {
+            inner,
+            fail_above: 0.0,
+            calls: 0,
+        };
+        let e = solve_recovering(&mut b, Start::New, &inc, Some(&origin), 2, 7).unwrap_err();
+        match e {
+            CouplingError::Unrecovered {
+                step: 7,
+                cutbacks: 2,
+                model: false,
+                ..
+            } => {}
+            e => panic!("unexpected {e}"),
+        }
+        // the full step, one half at depth 1, one quarter at depth 2: then the limit
+        assert_eq!(b.calls, 3);
+        let msg = e_text(&solve_recovering(
+            &mut b,
+            Start::New,
+            &inc,
+            Some(&origin),
+            2,
+            7,
+        ));
+        assert!(
+            msg.contains("after 2 cutbacks: the solver gave up"),
+            "{msg}"
+        );
+        assert!(!msg.contains('\n'));
+    }
+
+    fn e_text(r: &Result<Solved, CouplingError>) -> String {
+        r.as_ref()
+            .map(|_| String::new())
+            .unwrap_or_else(|e| e.to_string())
+    }
+}
