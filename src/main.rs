@@ -6,9 +6,10 @@
 use abm_fenicsx::app::replay::replay_file;
 use abm_fenicsx::app::resume::resume_point;
 use abm_fenicsx::app::run::{run_in_dir, RunEnd};
+use abm_fenicsx::app::scene::load_scene;
 use abm_fenicsx::config::{BackendKind, Scene, SolverMode};
 use abm_fenicsx::coupling::{RunSummary, StepRecord};
-use anyhow::{anyhow, bail, Result};
+use anyhow::{bail, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -165,7 +166,6 @@ enum Outcome {
     Disagrees,
 }
 
-/// The scene file with the command-line overrides, validated.
 /// Command-line values that override the scene's.
 #[derive(Default)]
 struct Overrides {
@@ -175,6 +175,8 @@ struct Overrides {
     mode: Option<ModeArg>,
 }
 
+/// The scene file with the command-line overrides, validated and checked against the memory
+/// this machine has.
 fn load(path: &Path, o: Overrides) -> Result<Scene> {
     let Overrides {
         output,
@@ -182,25 +184,23 @@ fn load(path: &Path, o: Overrides) -> Result<Scene> {
         steps,
         mode,
     } = o;
-    let mut scene = Scene::load(path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
-    if let Some(o) = output {
-        scene.output_dir = o;
-    }
-    if let Some(b) = backend {
-        scene.run.backend = match b {
-            BackendArg::Native => BackendKind::Native,
-            BackendArg::Fenicsx => BackendKind::Fenicsx,
-        };
-    }
-    if let Some(s) = steps {
-        scene.run.steps = s;
-    }
-    if let Some(m) = mode {
-        scene.solver.mode = m.mode();
-    }
-    scene
-        .validate()
-        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let scene = load_scene(path, |scene| {
+        if let Some(o) = output {
+            scene.output_dir = o;
+        }
+        if let Some(b) = backend {
+            scene.run.backend = match b {
+                BackendArg::Native => BackendKind::Native,
+                BackendArg::Fenicsx => BackendKind::Fenicsx,
+            };
+        }
+        if let Some(s) = steps {
+            scene.run.steps = s;
+        }
+        if let Some(m) = mode {
+            scene.solver.mode = m.mode();
+        }
+    })?;
     Ok(scene)
 }
 

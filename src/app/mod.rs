@@ -3,6 +3,7 @@
 //!
 //! - [`run`]: `run` and `resume`, the coupled loop into an output directory;
 //! - [`sink`]: the run's output directory as a [`crate::coupling::StepSink`];
+//! - [`scene`]: a command's scene file loaded, validated and checked against the memory there is;
 //! - [`resume`]: the scene and resume point of an output directory, checked (`resume DIR`);
 //! - [`replay`]: following a recorded trajectory file and writing `replay.csv`;
 //! - [`precision`]: the work-precision benchmark of the solver modes;
@@ -14,6 +15,7 @@ pub mod precision;
 pub mod replay;
 pub mod resume;
 pub mod run;
+pub mod scene;
 pub mod sink;
 
 use crate::backend::native::Native;

@@ -4,6 +4,7 @@
 //! iterations after a solve that did not converge) and `[output]`; the checkpoint must come from
 //! the scene's backend and mesh, and hold a valid random stream.
 
+use super::scene::{available_memory, check_memory, MemoryShortfall};
 use crate::abm::PyRandom;
 use crate::config::{ConfigError, Scene};
 use crate::coupling::ResumePoint;
@@ -16,6 +17,11 @@ use thiserror::Error;
 pub enum ResumeError {
     #[error("{}: {source}", path.display())]
     Scene { path: PathBuf, source: ConfigError },
+    #[error("{}: {source}", path.display())]
+    Memory {
+        path: PathBuf,
+        source: MemoryShortfall,
+    },
     #[error("{}: no checkpoint (is {} the output directory of a run?)", path.display(), dir.display())]
     NoCheckpoint { path: PathBuf, dir: PathBuf },
     #[error(transparent)]
@@ -74,6 +80,10 @@ pub fn resume_point(dir: &Path, steps: Option<usize>) -> Result<(Scene, ResumePo
         scene.run.steps = s;
     }
     scene.validate().map_err(scene_err)?;
+    check_memory(&scene, available_memory()).map_err(|source| ResumeError::Memory {
+        path: scene_path.clone(),
+        source,
+    })?;
     let ck_path = dir.join("checkpoint.bin");
     if !ck_path.exists() {
         return Err(ResumeError::NoCheckpoint {

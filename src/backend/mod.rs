@@ -9,6 +9,8 @@
 pub mod fenicsx;
 pub mod native;
 
+use crate::config::{Kinematics, Scene};
+use crate::fem::dofs::DofMap;
 pub use crate::fem::error::FemError;
 pub use crate::model::{StepReport, VertexLoad};
 use thiserror::Error;
@@ -106,6 +108,23 @@ pub trait Backend {
     fn notes(&self) -> Vec<String> {
         Vec::new()
     }
+}
+
+/// Peak resident memory of a native run at n = 0 (the binary, its libraries and buffers), bytes.
+pub const MEMORY_BASE: f64 = 20e6;
+/// Bytes per unit of (nloc/12)·N·log₂N of a native run's peak (N dofs, nloc dofs per element):
+/// the sparse factorization's fill of a 2-d mesh grows like N log N, with more couplings per
+/// row for the mixed elements.
+pub const MEMORY_PER_DOF_LOG: f64 = 245.0;
+
+/// About how much memory a run of `scene` needs at its peak, in bytes: the native backend's
+/// matrix, factorization and state for the scene's dofs (u, and p, η, c where the scene has
+/// them), [`MEMORY_BASE`] + [`MEMORY_PER_DOF_LOG`]·(nloc/12)·N·log₂N, fitted to measured peaks
+/// (tests/memory_estimate.rs). Never overflows: `mesh.n = 100000` gives hundreds of TB.
+pub fn memory_estimate(scene: &Scene) -> f64 {
+    let plane_strain = scene.material.kinematics == Kinematics::PlaneStrain;
+    let (ndof, nloc) = DofMap::count(scene.mesh.n, plane_strain, scene.solvent.is_some());
+    MEMORY_BASE + MEMORY_PER_DOF_LOG * (nloc as f64 / 12.0) * ndof * ndof.max(2.0).log2()
 }
 
 /// The loads' vertices must lie on the lattice of `n` squares per side.

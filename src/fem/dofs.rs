@@ -48,6 +48,17 @@ impl DofMap {
         }
     }
 
+    /// `(ndof, nloc)` (all dofs, dofs per element) of the dof map on the `n`×`n` unit-square
+    /// mesh, computed without building the mesh; `ndof` as a float so that any `n` fits (for
+    /// memory estimates).
+    pub fn count(n: usize, plane_strain: bool, hydrogel: bool) -> (f64, usize) {
+        let n = n as f64;
+        let blocks = plane_strain as usize + 2 * hydrogel as usize;
+        let p2_nodes = (2.0 * n + 1.0).powi(2);
+        let vertices = (n + 1.0).powi(2);
+        (2.0 * p2_nodes + blocks as f64 * vertices, 12 + 3 * blocks)
+    }
+
     /// Global dofs of element `e` in local order.
     pub(crate) fn element_dofs(&self, mesh: &Mesh, e: usize) -> ([usize; MAX_LOCAL], usize) {
         let mut d = [0usize; MAX_LOCAL];
@@ -99,6 +110,7 @@ mod tests {
             assert_eq!((d.ndof, d.nloc), (ndof, nloc));
             assert_eq!(d.eta.is_some() || d.c.is_some(), hyd);
             assert_eq!(d.p.is_some(), ps);
+            assert_eq!(DofMap::count(5, ps, hyd), (ndof as f64, nloc));
         }
     }
 }

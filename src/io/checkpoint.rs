@@ -7,14 +7,20 @@
 //! the random stream after the step (MODEL.md §7). Everything else a step needs follows from
 //! these: def_k from the state and the cells, the predictor from the scene's ramp.
 //!
-//! Layout: one line of JSON (the header below, `state_len` included), a newline, then the state
-//! as `state_len` little-endian f64 — exact bits, no decimal round trip.
-
+//! Layout (format version 2): one line of JSON (the header below, `state_len` included), a
+//! newline, the state as `state_len` little-endian f64 (exact bits, no decimal round trip), and
+//! last the CRC-32 (IEEE, little-endian u32) of every byte before it, header included.
+//! Version 1 files had no checksum; they, and any other version's, are refused with a line that
+//! names both versions. A file that is truncated anywhere or has any byte altered is an error
+//! naming the file: a damaged checkpoint is never resumed. The header's version is read first,
+//! then the length and the checksum, then the header as a whole.
 use super::{write_atomically, IoError, LatticeCell};
 use std::path::Path;
 
 const FORMAT: &str = "abm-fenicsx checkpoint";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
+/// Bytes of the CRC-32 trailer.
+const CRC_LEN: usize = 4;
 
 /// A run's state after one recorded row.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,6 +37,15 @@ pub struct Checkpoint {
     pub cells: Vec<LatticeCell>,
     /// The random stream after the step: 624 words and the position (None without cells).
     pub rng: Option<(Vec<u32>, usize)>,
+}
+
+/// The fields of the header that are read before the checksum is checked (any version's).
+#[derive(serde::Deserialize)]
+struct Tag {
+    format: String,
+    version: u32,
+    #[serde(default)]
+    state_len: usize,
 }
 
 #[derive(serde::Serialize, serde::Deserialize)]
@@ -74,39 +89,66 @@ impl Checkpoint {
         for x in &self.state {
             bytes.extend_from_slice(&x.to_le_bytes());
         }
+        let crc = crc32fast::hash(&bytes);
+        bytes.extend_from_slice(&crc.to_le_bytes());
         write_atomically(path, &bytes)
     }
 
-    /// Read a checkpoint written by [`Checkpoint::write`]; a truncated or foreign file is a
-    /// [`IoError::Parse`] naming the file.
+    /// Read a checkpoint written by [`Checkpoint::write`] of this format version; a truncated,
+    /// altered or foreign file or another version's is an [`IoError::Checkpoint`] naming the file.
     pub fn read(path: &Path) -> Result<Checkpoint, IoError> {
         let bytes = std::fs::read(path).map_err(|e| IoError::io(path, e))?;
-        let bad = |reason: String| IoError::Parse {
+        let bad = |reason: String| IoError::Checkpoint {
             path: path.to_path_buf(),
-            line: 1,
             reason,
         };
         let nl = bytes
             .iter()
             .position(|&b| b == b'\n')
-            .ok_or_else(|| bad("not a checkpoint (no header line)".into()))?;
-        let h: Header = serde_json::from_slice(&bytes[..nl])
+            .ok_or_else(|| bad("not a checkpoint (no header line): truncated or foreign".into()))?;
+        let head = bytes.get(..nl).unwrap_or_default();
+        let tag: Tag = serde_json::from_slice(head)
+            .map_err(|e| bad(format!("not a checkpoint header (damaged or foreign): {e}")))?;
+        if tag.format != FORMAT {
+            return Err(bad(format!(
+                "not a checkpoint: format \"{}\", expected \"{FORMAT}\"",
+                tag.format
+            )));
+        }
+        if tag.version != VERSION {
+            return Err(bad(format!(
+                "written by format version {}, this build reads {VERSION}",
+                tag.version
+            )));
+        }
+        let rest = bytes.get(nl + 1..).unwrap_or_default();
+        let expected = tag
+            .state_len
+            .checked_mul(8)
+            .and_then(|b| b.checked_add(CRC_LEN));
+        if expected != Some(rest.len()) {
+            return Err(bad(format!(
+                "{} bytes after the header, expected {} (state_len = {}, then the checksum): the file is truncated or damaged",
+                rest.len(),
+                expected.map_or_else(|| "more than can exist".to_string(), |b| b.to_string()),
+                tag.state_len
+            )));
+        }
+        let (covered, trailer) = bytes.split_at(bytes.len() - CRC_LEN);
+        let stored = <[u8; CRC_LEN]>::try_from(trailer)
+            .map(u32::from_le_bytes)
+            .map_err(|_| bad("no checksum: the file is truncated".into()))?;
+        let crc = crc32fast::hash(covered);
+        if crc != stored {
+            return Err(bad(format!(
+                "checksum {crc:08x} of the contents, the file says {stored:08x}: the file is damaged"
+            )));
+        }
+        let h: Header = serde_json::from_slice(head)
             .map_err(|e| bad(format!("not a checkpoint header: {e}")))?;
-        if h.format != FORMAT || h.version != VERSION {
-            return Err(bad(format!(
-                "format \"{}\" version {}, expected \"{FORMAT}\" version {VERSION}",
-                h.format, h.version
-            )));
-        }
-        let body = &bytes[nl + 1..];
-        if body.len() != 8 * h.state_len {
-            return Err(bad(format!(
-                "state of {} bytes, expected {} (state_len = {}): the file is truncated",
-                body.len(),
-                8 * h.state_len,
-                h.state_len
-            )));
-        }
+        let body = rest
+            .get(..h.state_len.saturating_mul(8))
+            .ok_or_else(|| bad("state_len differs between two readings of the header".into()))?;
         let state = body
             .chunks_exact(8)
             .map(|c| {
@@ -176,22 +218,42 @@ mod tests {
         let _ = std::fs::remove_dir_all(dir);
     }
 
-    /// A truncated file, a foreign file and a missing one are errors naming the file.
+    /// A truncated file, a flipped bit, a foreign file, a version 1 file and a missing one are
+    /// errors naming the file (every length and every bit: tests/fuzz_checkpoint.rs).
     #[test]
     fn damaged_files_are_errors() {
         let dir = temp_dir("ckpt_bad");
         let path = dir.join("checkpoint.bin");
         sample().write(&path).unwrap();
         let bytes = std::fs::read(&path).unwrap();
-        std::fs::write(&path, &bytes[..bytes.len() - 3]).unwrap();
-        let e = Checkpoint::read(&path).unwrap_err().to_string();
+        let read_err = |b: &[u8]| {
+            std::fs::write(&path, b).unwrap();
+            Checkpoint::read(&path).unwrap_err().to_string()
+        };
+        let e = read_err(&bytes[..bytes.len() - 3]);
         assert!(
-            e.contains("truncated") && e.contains("checkpoint.bin"),
+            e.starts_with("checkpoint ") && e.contains("truncated") && e.contains("checkpoint.bin"),
             "{e}"
         );
-        std::fs::write(&path, b"step,t\n1,2\n").unwrap();
-        let e = Checkpoint::read(&path).unwrap_err().to_string();
+        // one bit of the state's middle: only the checksum sees it
+        let mut flipped = bytes.clone();
+        let mid = bytes.len() - CRC_LEN - 20;
+        flipped[mid] ^= 0x10;
+        assert!(read_err(&flipped).contains("damaged"));
+        let e = read_err(b"step,t\n1,2\n");
         assert!(e.contains("not a checkpoint header"), "{e}");
+        // a version 1 file: the header without a checksum after the state
+        let nl = bytes.iter().position(|&b| b == b'\n').unwrap();
+        let head = String::from_utf8(bytes[..nl].to_vec()).unwrap();
+        let v1 = head.replace("\"version\":2", "\"version\":1");
+        assert_ne!(v1, head);
+        let mut old = v1.into_bytes();
+        old.extend_from_slice(&bytes[nl..bytes.len() - CRC_LEN]);
+        let e = read_err(&old);
+        assert!(
+            e.ends_with("checkpoint.bin: written by format version 1, this build reads 2"),
+            "{e}"
+        );
         let e = Checkpoint::read(&dir.join("missing.bin"))
             .unwrap_err()
             .to_string();

@@ -24,7 +24,8 @@ pub use checkpoint::Checkpoint;
 pub use plots::{plot_final, plot_orientation, plot_stress_strain, Series};
 pub use timeseries::{read_timeseries, TimeseriesRow, TimeseriesWriter, TIMESERIES_HEADER};
 pub use trajectory::{
-    read_trajectory, read_vertex_u, LatticeCell, TrajectoryRecord, TrajectoryWriter,
+    read_trajectory, read_trajectory_lines, read_vertex_u, LatticeCell, TrajectoryRecord,
+    TrajectoryWriter,
 };
 pub use vtu::{FieldsWriter, Snapshot};
 
@@ -47,6 +48,10 @@ pub enum IoError {
         line: usize,
         reason: String,
     },
+    /// A `checkpoint.bin` that cannot be resumed from: truncated, altered, foreign or another
+    /// format version's.
+    #[error("checkpoint {}: {reason}", path.display())]
+    Checkpoint { path: PathBuf, reason: String },
     /// Inconsistent data handed to a writer (e.g. a field of the wrong length).
     #[error("invalid output data: {0}")]
     Data(String),

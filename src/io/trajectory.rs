@@ -101,20 +101,30 @@ impl TrajectoryWriter {
 
 /// Read a whole trajectory: (step, cells) per non-empty line, in file order.
 pub fn read_trajectory(path: impl AsRef<Path>) -> Result<Vec<TrajectoryRecord>, IoError> {
+    Ok(read_trajectory_lines(path)?
+        .into_iter()
+        .map(|(_, rec)| rec)
+        .collect())
+}
+
+/// [`read_trajectory`] with the 1-based line number of each record.
+pub fn read_trajectory_lines(
+    path: impl AsRef<Path>,
+) -> Result<Vec<(usize, TrajectoryRecord)>, IoError> {
     let path = path.as_ref();
     let file = File::open(path).map_err(|e| IoError::io(path, e))?;
     let mut out = Vec::new();
     for (k, line) in BufReader::new(file).lines().enumerate() {
-        let line = line.map_err(|e| IoError::io(path, e))?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let rec = parse_trajectory_line(&line).map_err(|reason| IoError::Parse {
+        let parse = |reason: String| IoError::Parse {
             path: path.to_path_buf(),
             line: k + 1,
             reason,
-        })?;
-        out.push(rec);
+        };
+        let line = line.map_err(|e| parse(e.to_string()))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        out.push((k + 1, parse_trajectory_line(&line).map_err(parse)?));
     }
     Ok(out)
 }

@@ -4,6 +4,7 @@
 #![allow(dead_code)]
 
 pub mod fake;
+pub mod fuzz;
 pub mod scene_file;
 pub mod variants;
 
