@@ -534,6 +534,12 @@ fn stretch_rules() {
         invalid("[stretch]\nramp_time = -1\n"),
         format!("stretch.ramp_time must be > 0, got -1 ({why})")
     );
+    // compression, down to but not to -1: the sheet's height would be zero
+    valid("[stretch]\nstrain_max = -0.5\n");
+    assert_eq!(
+        invalid("[stretch]\nstrain_max = -1.0\n"),
+        "stretch.strain_max must be > -1, got -1 (at strain -1 the top edge reaches the bottom one, det F = 0)"
+    );
 }
 
 #[test]

@@ -38,10 +38,9 @@ fn tiny_run(dir: &Path) -> Vec<u8> {
     std::fs::read(dir.join("checkpoint.bin")).unwrap()
 }
 
-/// Reading `bytes` as `path` must fail with one line naming it.
+/// Reading `bytes` as `path` must fail with one line naming it (in memory: the file as read).
 fn refused(path: &Path, bytes: &[u8]) -> Result<String, String> {
-    std::fs::write(path, bytes).unwrap();
-    match Checkpoint::read(path) {
+    match Checkpoint::from_bytes(path, bytes) {
         Ok(_) => Err(format!("read back ({} bytes)", bytes.len())),
         Err(e) => {
             let msg = e.to_string();
@@ -169,6 +168,10 @@ fn other_versions_and_foreign_files_are_refused() {
     for bytes in foreign {
         refused(&path, bytes).unwrap();
     }
+    // and from the file
+    std::fs::write(&path, &f.good[..f.nl + 9]).unwrap();
+    let msg = Checkpoint::read(&path).unwrap_err().to_string();
+    one_line_naming(&msg, &path).unwrap();
     let _ = std::fs::remove_dir_all(&f.dir);
 }
 

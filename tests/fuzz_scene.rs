@@ -8,7 +8,8 @@
 //!
 //! Which mutations must fail comes from INTERFACE.md and MODEL.md, written out here, not from
 //! the validator: every float must be finite; a negative value is meaningless for every float
-//! but `stretch.strain_max` (compression); integers are counts (no sign, no fraction), and zero
+//! but `stretch.strain_max`, which is a compression down to -1 (where the top edge reaches the
+//! bottom one; the values put in are -1 and -1e300); integers are counts (no sign, no fraction), and zero
 //! is meaningless for `mesh.n`, `run.substeps`, `solver.max_iterations` and the output
 //! intervals; enumerations take their names only; a missing key or table is its default
 //! (compared with `Scene::default()` and `SolventCfg::default()`), and so is every key of an
@@ -142,9 +143,7 @@ fn bad_value(kl: &KeyLine, pick: usize) -> (String, bool) {
                 .concat()
                 .get(pick % 12)
                 .unwrap();
-            let negative_ok =
-                v.starts_with('-') && !v.contains("inf") && key == "stretch.strain_max";
-            (v.to_string(), !negative_ok)
+            (v.to_string(), true)
         }
         toml::Value::Integer(_) => {
             let all = [

@@ -10,11 +10,12 @@
 //! Expected: every mutation is an error, one line, naming the file and the line the mutation
 //! is on (a wrong count on the first line is found on the second, which disagrees with it).
 //! The unmutated recording reads back as `read_trajectory` gives it (the control). The binary
-//! refuses a few of them before any solve.
+//! refuses a few of them before any solve, and a damaged `vertex_u.csv` beside the recording is
+//! refused naming its line.
 
 mod common;
 
-use abm_fenicsx::app::replay::read_recording;
+use abm_fenicsx::app::replay::{read_recording, replay_file};
 use abm_fenicsx::config::Scene;
 use abm_fenicsx::io::read_trajectory;
 use common::fuzz::{binary_fails, one_line_naming, runner, temp_dir};
@@ -236,5 +237,20 @@ fn empty_recording_and_binary_replay_are_refused() {
         binary_fails(&args, &[&at]);
     }
     assert!(!out.exists(), "nothing is written for a refused recording");
+
+    // a vertex_u.csv beside the recording: a step past its last, a short line, junk in a number
+    std::fs::write(&path, base.join("\n")).unwrap();
+    let vu = dir.join("vertex_u.csv");
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    for (body, line) in [
+        ("999999,0,0,0,0", 2),
+        ("0,0,0,0,0\n1,2,3", 3),
+        ("0,0,0,x,0", 2),
+    ] {
+        std::fs::write(&vu, format!("step,i,j,ux,uy\n{body}\n")).unwrap();
+        let e = replay_file(&scene, &path, &stop).unwrap_err().to_string();
+        one_line_naming(&e, &vu).unwrap();
+        assert!(e.contains(&format!("vertex_u.csv:{line}: ")), "{e}");
+    }
     let _ = std::fs::remove_dir_all(dir);
 }

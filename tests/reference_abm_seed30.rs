@@ -98,7 +98,7 @@ fn scene() -> abm_fenicsx::config::Scene {
 fn free_run_matches_the_first_published_steps() {
     let dir = common::reference_dir();
     let traj = read_trajectory(dir.join("trajectory.jsonl")).expect("reading trajectory.jsonl");
-    let vu = read_vertex_u(dir.join("vertex_u.csv"), N).expect("reading vertex_u.csv");
+    let vu = read_vertex_u(dir.join("vertex_u.csv"), N, 20).expect("reading vertex_u.csv");
     let mut sc = scene();
     sc.run.steps = 3;
 
@@ -154,7 +154,7 @@ fn replay_of_the_published_run_agrees() {
     let traj = read_trajectory(dir.join("trajectory.jsonl")).expect("reading trajectory.jsonl");
     let lists: Vec<_> = traj.into_iter().map(|(_, c)| c).collect();
     assert_eq!(lists.len(), 21);
-    let vu = read_vertex_u(dir.join("vertex_u.csv"), N).expect("reading vertex_u.csv");
+    let vu = read_vertex_u(dir.join("vertex_u.csv"), N, 20).expect("reading vertex_u.csv");
     assert_eq!(vu.keys().copied().collect::<Vec<_>>(), vec![0, 1, 20]);
     let sc = scene();
     assert_eq!(sc.run.steps, 20);

@@ -20,7 +20,7 @@ fn replay_follows_the_published_recording() {
     let dir = common::reference_dir();
     let traj = read_trajectory(dir.join("trajectory.jsonl")).expect("reading trajectory.jsonl");
     let lists: Vec<_> = traj.into_iter().map(|(_, c)| c).collect();
-    let vu = read_vertex_u(dir.join("vertex_u.csv"), 100).expect("reading vertex_u.csv");
+    let vu = read_vertex_u(dir.join("vertex_u.csv"), 100, 20).expect("reading vertex_u.csv");
     let mut sc = Scene::default();
     sc.mesh.n = 100;
     sc.cells.count = 500;

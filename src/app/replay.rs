@@ -95,7 +95,11 @@ pub fn replay_file(
     let (lines, recorded) = read_recording(scene, trajectory)?;
     let vertex_u = trajectory.with_file_name("vertex_u.csv");
     let reference_u = if vertex_u.exists() {
-        Some(read_vertex_u(&vertex_u, scene.mesh.n)?)
+        Some(read_vertex_u(
+            &vertex_u,
+            scene.mesh.n,
+            recorded.len().saturating_sub(1),
+        )?)
     } else {
         None
     };

@@ -117,6 +117,14 @@ impl Scene {
                 "the monomer count N in phi/N ln(phi)",
             )?;
         }
+        if self.stretch.strain_max <= -1.0 {
+            return Err(out_of_range(
+                "stretch.strain_max",
+                "> -1",
+                self.stretch.strain_max,
+                "at strain -1 the top edge reaches the bottom one, det F = 0",
+            ));
+        }
         positive(
             "stretch.ramp_time",
             self.stretch.ramp_time,

@@ -98,6 +98,11 @@ impl Checkpoint {
     /// altered or foreign file or another version's is an [`IoError::Checkpoint`] naming the file.
     pub fn read(path: &Path) -> Result<Checkpoint, IoError> {
         let bytes = std::fs::read(path).map_err(|e| IoError::io(path, e))?;
+        Checkpoint::from_bytes(path, &bytes)
+    }
+
+    /// [`Checkpoint::read`] of `bytes` already read from `path` (named in the errors).
+    pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Checkpoint, IoError> {
         let bad = |reason: String| IoError::Checkpoint {
             path: path.to_path_buf(),
             reason,

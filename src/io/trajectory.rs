@@ -130,10 +130,13 @@ pub fn read_trajectory_lines(
 }
 
 /// `vertex_u.csv` (`step,i,j,ux,uy`, as beside the published recordings) → step → vertex values
-/// indexed k = j(n+1) + i (vertices missing from the file are NaN).
+/// indexed k = j(n+1) + i (vertices missing from the file are NaN). Steps past `last_step` (the
+/// recording's last) are an error, so that a short file cannot ask for a field per step of
+/// any number of steps.
 pub fn read_vertex_u(
     path: impl AsRef<Path>,
     n: usize,
+    last_step: usize,
 ) -> Result<std::collections::BTreeMap<usize, Vec<[f64; 2]>>, IoError> {
     let path = path.as_ref();
     let text = std::fs::read_to_string(path).map_err(|source| IoError::Io {
@@ -163,6 +166,12 @@ pub fn read_vertex_u(
                 .map_err(|e| parse_err(ln + 1, e.to_string()))
         };
         let (step, i, j) = (int(f[0])?, int(f[1])?, int(f[2])?);
+        if step > last_step {
+            return Err(parse_err(
+                ln + 1,
+                format!("step {step} is past the recording's last step {last_step}"),
+            ));
+        }
         if i > n || j > n {
             return Err(parse_err(
                 ln + 1,
