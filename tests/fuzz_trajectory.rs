@@ -254,3 +254,37 @@ fn empty_recording_and_binary_replay_are_refused() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// A list the step's proposals cannot explain (the first cell of line 2 put on a free position
+/// two or more squares away; a move is one square) passes the line checks and is found while
+/// replaying step 1: the error names the file and line 2 too.
+#[test]
+fn an_unexplained_move_is_found_while_replaying_and_names_its_line() {
+    let (mut scene, base) = recording();
+    let dir = temp_dir("traj-move");
+    let path = dir.join("trajectory.jsonl");
+    let mut v: Value = serde_json::from_str(&base[1]).unwrap();
+    let taken: Vec<Value> = cells(&mut v).iter().map(|x| json!([x[0], x[1]])).collect();
+    let (i, j) = (
+        cells(&mut v)[0][0].as_u64().unwrap(),
+        cells(&mut v)[0][1].as_u64().unwrap(),
+    );
+    let far = (1..N)
+        .flat_map(|a| (1..N).map(move |b| (a, b)))
+        .find(|&(a, b)| a.abs_diff(i).max(b.abs_diff(j)) >= 2 && !taken.contains(&json!([a, b])))
+        .unwrap();
+    cells(&mut v)[0] = json!([far.0, far.1, 1]);
+    let mut lines = base.clone();
+    lines[1] = serde_json::to_string(&v).unwrap();
+    std::fs::write(&path, lines.join("\n")).unwrap();
+    read_recording(&scene, &path).unwrap();
+    scene.output_dir = dir.join("out");
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let e = replay_file(&scene, &path, &stop).unwrap_err().to_string();
+    one_line_naming(&e, &path).unwrap();
+    assert!(
+        e.contains(&format!("{}:2: step 1: ", path.display())),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
