@@ -120,7 +120,9 @@ pub const MEMORY_PER_DOF_LOG: f64 = 245.0;
 /// About how much memory a run of `scene` needs at its peak, in bytes: the native backend's
 /// matrix, factorization and state for the scene's dofs (u, and p, η, c where the scene has
 /// them), [`MEMORY_BASE`] + [`MEMORY_PER_DOF_LOG`]·(nloc/12)·N·log₂N, fitted to measured peaks
-/// (tests/memory_estimate.rs). Never overflows: `mesh.n = 100000` gives hundreds of TB.
+/// (tests/memory_estimate.rs). Never overflows: `mesh.n = 100000` gives hundreds of TB. The
+/// fenicsx backend's peak (PETSc's matrices and LU) is not measured; the same estimate stands
+/// for it.
 pub fn memory_estimate(scene: &Scene) -> f64 {
     let plane_strain = scene.material.kinematics == Kinematics::PlaneStrain;
     let (ndof, nloc) = DofMap::count(scene.mesh.n, plane_strain, scene.solvent.is_some());
