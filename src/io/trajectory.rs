@@ -101,29 +101,42 @@ impl TrajectoryWriter {
 
 /// Read a whole trajectory: (step, cells) per non-empty line, in file order.
 pub fn read_trajectory(path: impl AsRef<Path>) -> Result<Vec<TrajectoryRecord>, IoError> {
+    Ok(read_trajectory_lines(path)?
+        .into_iter()
+        .map(|(_, rec)| rec)
+        .collect())
+}
+
+/// [`read_trajectory`] with the 1-based line number of each record.
+pub fn read_trajectory_lines(
+    path: impl AsRef<Path>,
+) -> Result<Vec<(usize, TrajectoryRecord)>, IoError> {
     let path = path.as_ref();
     let file = File::open(path).map_err(|e| IoError::io(path, e))?;
     let mut out = Vec::new();
     for (k, line) in BufReader::new(file).lines().enumerate() {
-        let line = line.map_err(|e| IoError::io(path, e))?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let rec = parse_trajectory_line(&line).map_err(|reason| IoError::Parse {
+        let parse = |reason: String| IoError::Parse {
             path: path.to_path_buf(),
             line: k + 1,
             reason,
-        })?;
-        out.push(rec);
+        };
+        let line = line.map_err(|e| parse(e.to_string()))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        out.push((k + 1, parse_trajectory_line(&line).map_err(parse)?));
     }
     Ok(out)
 }
 
 /// `vertex_u.csv` (`step,i,j,ux,uy`, as beside the published recordings) → step → vertex values
-/// indexed k = j(n+1) + i (vertices missing from the file are NaN).
+/// indexed k = j(n+1) + i (vertices missing from the file are NaN). Steps past `last_step` (the
+/// recording's last) are an error, so that a short file cannot ask for a field per step of
+/// any number of steps.
 pub fn read_vertex_u(
     path: impl AsRef<Path>,
     n: usize,
+    last_step: usize,
 ) -> Result<std::collections::BTreeMap<usize, Vec<[f64; 2]>>, IoError> {
     let path = path.as_ref();
     let text = std::fs::read_to_string(path).map_err(|source| IoError::Io {
@@ -153,6 +166,12 @@ pub fn read_vertex_u(
                 .map_err(|e| parse_err(ln + 1, e.to_string()))
         };
         let (step, i, j) = (int(f[0])?, int(f[1])?, int(f[2])?);
+        if step > last_step {
+            return Err(parse_err(
+                ln + 1,
+                format!("step {step} is past the recording's last step {last_step}"),
+            ));
+        }
         if i > n || j > n {
             return Err(parse_err(
                 ln + 1,
