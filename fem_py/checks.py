@@ -65,6 +65,27 @@ class StateChecks:
         xq = self._xq.eval(np.array([cell], dtype=np.int32)).reshape(-1, 2)
         return float(xq[point, 0]), float(xq[point, 1])
 
+    def extremes(self) -> dict:
+        """How close the state is to the limits of W (src/model.rs ``Extremes``): the smallest
+        det F, the largest tr(C̄ − I₃)/J_m (Gent), the smallest and largest φ (with a solvent),
+        each as (value, x, y) under the keys "det_f", "gent", "phi_min", "phi_max" (None where
+        the scene has no such limit)."""
+        vals = self.values()
+
+        def at(a, pick):
+            c, p = np.unravel_index(pick(a), a.shape)
+            return (float(a[c, p]), *self._location(c, p))
+
+        trc, det, phi = vals[..., 0], vals[..., 1], vals[..., 2]
+        gent = self._variant.law == "gent"
+        sol = self._variant.hydrogel
+        return {
+            "det_f": at(det, np.argmin),
+            "gent": at(trc / self._jm, np.argmax) if gent else None,
+            "phi_min": at(phi, np.argmin) if sol else None,
+            "phi_max": at(phi, np.argmax) if sol else None,
+        }
+
     def check(self, state: np.ndarray, converged: bool) -> None:
         """Raise the matching SolveError if the state vector ``state`` (the values behind the
         compiled expressions) leaves the domain of W.

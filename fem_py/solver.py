@@ -342,6 +342,11 @@ class Hydrogel:
         out["trc"] = self.vertex_trc()
         return out
 
+    def extremes(self) -> dict:
+        """The extremes of det F, tr(C̄ − I₃)/J_m and φ over the quadrature points, and where
+        (:meth:`fem_py.checks.StateChecks.extremes`)."""
+        return self._checks.extremes()
+
     def energy(self) -> float:
         """E = ∫ W dx of MODEL.md §3 (point loads excluded)."""
         return float(fem.assemble_scalar(self._E))

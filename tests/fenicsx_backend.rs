@@ -458,7 +458,7 @@ fn recovery_on_fenicsx(failures: &mut Vec<String>) {
     match (ends(&lock(0)), ends(&lock(6))) {
         (Ok((plain, _, _)), Ok((cut, msg, model))) => {
             println!("fenicsx Gent stretch: plain Newton stops at step {plain}, recovery at {cut}: {msg}");
-            if !(model && cut > plain) {
+            if !(model && cut > plain && msg.contains("last solved state: min det F")) {
                 failures.push(format!("fenicsx recovery: plain {plain}, cut {cut}: {msg}"));
             }
         }

@@ -17,8 +17,11 @@ pub mod python;
 
 pub use python::{built_python_home, locate_fem_py, pin_python_home, PYTHONPATH_ENV};
 
-use super::{check_loads, Backend, SolveError, Start, StepReport, VertexFields, VertexLoad};
+use super::{
+    check_loads, Backend, Extremes, SolveError, Start, StepReport, VertexFields, VertexLoad,
+};
 use crate::config::{Dynamics, Kinematics, Law, Scene};
+use crate::model::Extreme;
 use convert::{describe, optional_field, solve_error, to_pairs, to_vec};
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -274,5 +277,29 @@ impl Backend for Fenicsx {
 
     fn stress(&self) -> Result<f64, SolveError> {
         self.call_f64("stress")
+    }
+
+    fn extremes(&self) -> Result<Option<Extremes>, SolveError> {
+        self.call(|_, h, _| {
+            let d = h.call_method0("extremes")?;
+            let get = |k: &str| -> PyResult<Option<Extreme>> {
+                let v = d.get_item(k)?;
+                if v.is_none() {
+                    return Ok(None);
+                }
+                let (value, x, y) = v.extract::<(f64, f64, f64)>()?;
+                Ok(Some(Extreme { value, at: [x, y] }))
+            };
+            let det_f = get("det_f")?.unwrap_or(Extreme {
+                value: f64::NAN,
+                at: [f64::NAN; 2],
+            });
+            let phi = get("phi_min")?.zip(get("phi_max")?).map(|(a, b)| [a, b]);
+            Ok(Some(Extremes {
+                det_f,
+                gent: get("gent")?,
+                phi,
+            }))
+        })
     }
 }
