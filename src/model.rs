@@ -89,7 +89,7 @@ impl std::fmt::Display for Extremes {
         if let Some([lo, hi]) = &self.phi {
             write!(
                 f,
-                ", phi in [{:.6}, {:.6}] (min at {}, max at {})",
+                ", phi in [{:.4e}, {:.4e}] (min at {}, max at {})",
                 lo.value,
                 hi.value,
                 at(lo),
