@@ -106,6 +106,12 @@ pub trait Backend {
     fn notes(&self) -> Vec<String> {
         Vec::new()
     }
+    /// The notes of [`Backend::notes`] that no earlier call of this method returned, in the
+    /// order they happened: for a run loop that reports each one when it happens (called after
+    /// every step). [`Backend::notes`] still returns all of them.
+    fn take_notes(&mut self) -> Vec<String> {
+        Vec::new()
+    }
 }
 
 /// The loads' vertices must lie on the lattice of `n` squares per side.

@@ -32,6 +32,8 @@ pub struct Native {
     /// `solver.mode`: Newton with the published rule, or the chord solver of `fem::chord`.
     mode: Option<ChordMode>,
     chord: Chord,
+    /// The linear solver's fallbacks that [`Backend::take_notes`] has returned.
+    notes_taken: usize,
 }
 
 impl Native {
@@ -60,6 +62,7 @@ impl Native {
             },
             chord: Chord::default(),
             at_last_end: false,
+            notes_taken: 0,
         }
     }
 
@@ -193,5 +196,82 @@ impl Backend for Native {
             .iter()
             .map(ToString::to_string)
             .collect()
+    }
+    fn take_notes(&mut self) -> Vec<String> {
+        let fallbacks = self.newton.lin.fallbacks();
+        let new = fallbacks
+            .get(self.notes_taken..)
+            .unwrap_or_default()
+            .iter()
+            .map(ToString::to_string)
+            .collect();
+        self.notes_taken = fallbacks.len();
+        new
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fem::assembly::EvalInput;
+    use crate::fem::linsolve::{Eliminated, Reuse, Timings};
+
+    /// A tangent that is not positive definite (the elastic one at the reference state minus its
+    /// mean diagonal) makes Cholesky and then the sign-guided LDLᵀ fail: `take_notes` reports
+    /// each change with its reason once, right after the solve that made it, and `notes` keeps
+    /// them all.
+    #[test]
+    fn fallbacks_are_taken_as_they_happen() {
+        let mut scene = Scene::default();
+        scene.mesh.n = 4;
+        let mut b = Native::new(&scene);
+        assert!(b.take_notes().is_empty());
+        let nt = &mut b.newton;
+        let x = nt.asm.reference_state();
+        let mut r = vec![0.0; nt.asm.dofs.ndof];
+        let mut vals = vec![0.0; nt.asm.nnz()];
+        let inp = EvalInput {
+            x: &x,
+            x_old: &x,
+            dt: 1e-3,
+        };
+        nt.asm.assemble(&inp, &mut r, Some(&mut vals)).unwrap();
+        let mut dcol = Vec::new();
+        nt.lin.eliminate(&mut vals, &mut dcol);
+        let diag: Vec<usize> = (0..nt.asm.dofs.ndof)
+            .map(|c| nt.asm.pattern().position(c, c).unwrap())
+            .collect();
+        let mean = diag.iter().map(|&k| vals[k]).sum::<f64>() / diag.len() as f64;
+        for &k in &diag {
+            vals[k] -= mean;
+        }
+        let res: Vec<f64> = (0..r.len())
+            .map(|k| if nt.asm.is_dirichlet[k] { 0.0 } else { 1.0 })
+            .collect();
+        let jac = Eliminated {
+            vals: &vals,
+            dcol: &dcol,
+        };
+        let mut t = Timings::default();
+        nt.lin
+            .solve(nt.asm.pattern(), jac, &res, None, Reuse::First, &mut t)
+            .unwrap();
+        let taken = b.take_notes();
+        assert_eq!(taken.len(), 2, "{taken:?}");
+        assert!(
+            taken[0].starts_with("Cholesky failed at factorization 1 (linear solver failed: ")
+                && taken[0].contains("NonPositivePivot")
+                && taken[0].ends_with("the tangent is not positive definite; LDLT from now on"),
+            "{}",
+            taken[0]
+        );
+        assert!(
+            taken[1].starts_with("LDLT failed at factorization 2 (")
+                && taken[1].ends_with("LU from now on"),
+            "{}",
+            taken[1]
+        );
+        assert!(b.take_notes().is_empty());
+        assert_eq!(b.notes(), taken);
     }
 }

@@ -36,9 +36,17 @@ pub enum LinearError {
     /// The LDLᵀ factors hold a non-finite value.
     #[error("{kind} factorization failed: non-finite factor")]
     NonFiniteFactor { kind: Factorization },
-    /// Iterative refinement with a fresh LDLᵀ did not reach the required residual.
-    #[error("the refinement of the LDLT solve did not converge")]
-    Refinement,
+    /// Iterative refinement with a fresh LDLᵀ did not reach the required residual: where it
+    /// stopped, relative to ‖b‖ (row-scaled), in all and above the rounding floor of its rows.
+    #[error(
+        "the refinement of the LDLT solve stopped after {sweeps} sweeps at a relative residual of \
+         {residual:.1e} ({above_floor:.1e} above the rounding floor of its rows)"
+    )]
+    Refinement {
+        sweeps: usize,
+        residual: f64,
+        above_floor: f64,
+    },
     /// The factorization's scratch memory could not be allocated.
     #[error("cannot allocate the factorization's scratch memory: {detail}")]
     Memory { detail: String },

@@ -130,7 +130,14 @@ impl std::fmt::Display for Fallback {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         // The cause as a failed solve reports it, or the refinement that did not converge.
         let why = match &self.cause {
-            LinearError::Refinement => "its refinement did not converge".to_string(),
+            LinearError::Refinement {
+                sweeps,
+                residual,
+                above_floor,
+            } => format!(
+                "its refinement stopped after {sweeps} sweeps at a relative residual of \
+                 {residual:.1e}, {above_floor:.1e} above the rounding floor"
+            ),
             cause => FemError::from(cause.clone()).to_string(),
         };
         let what = match self.from {
@@ -242,7 +249,7 @@ impl LinearSolver {
                 let t0 = Instant::now();
                 let x = self.refine(pattern, s, jac.vals, &rhs, Some(KEPT_SWEEPS))?;
                 timings.solve += t0.elapsed();
-                if let Some(x) = x {
+                if let Ok(x) = x {
                     timings.reused += 1;
                     return Ok((x, Some(self.kept.touch(s))));
                 }
@@ -311,10 +318,7 @@ impl LinearSolver {
         let mut rhs: Vec<f64> = res.iter().map(|r| -r).collect();
         self.dirichlet.move_columns(&mut rhs, base.dcol);
         if exact && self.kept.held(slot) == Some(Factorization::Ldlt) {
-            match self.refine(pattern, slot, base.vals, &rhs, None)? {
-                Some(x) => rhs = x,
-                None => return Err(LinearError::Refinement.into()),
-            }
+            rhs = self.refine(pattern, slot, base.vals, &rhs, None)??;
         } else {
             self.apply(pattern, slot, &mut rhs)?;
         }
@@ -357,8 +361,8 @@ impl LinearSolver {
                     let x = self.refine(pattern, slot, vals, &rhs, None)?;
                     timings.solve += t.elapsed();
                     match x {
-                        Some(x) => return Ok((x, Some(self.kept.touch(slot)))),
-                        None => LinearError::Refinement,
+                        Ok(x) => return Ok((x, Some(self.kept.touch(slot)))),
+                        Err(stopped) => stopped,
                     }
                 }
                 Err(cause) => cause,
@@ -436,7 +440,8 @@ impl LinearSolver {
         factor.solve_in_place(&sys, &self.symbolic, d)
     }
 
-    /// [`refine::refine`] with the factorization in `slot`.
+    /// [`refine::refine`] with the factorization in `slot`: `Ok(Err(why))` where it stopped
+    /// without an accepted solution.
     fn refine(
         &self,
         pattern: &Pattern,
@@ -444,7 +449,7 @@ impl LinearSolver {
         vals: &[f64],
         b: &[f64],
         budget: Option<usize>,
-    ) -> Result<Option<Vec<f64>>, LinearError> {
+    ) -> Result<Result<Vec<f64>, LinearError>, LinearError> {
         let apply = |d: &mut [f64]| self.apply(pattern, slot, d);
         refine::refine(pattern, vals, self.scaling.rows(), b, budget, apply)
     }

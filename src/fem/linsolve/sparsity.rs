@@ -84,12 +84,17 @@ impl Pattern {
         SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx)
     }
 
-    /// r ← r − A x for the matrix A with values `vals` in this pattern.
-    pub(crate) fn sub_mul(&self, vals: &[f64], x: &[f64], r: &mut [f64]) {
+    /// r ← r − A x for the matrix A with values `vals` in this pattern, and m ← |A| |x|: the
+    /// sum of the magnitudes of the products in each row, the scale of the rounding error of that
+    /// row of A x.
+    pub(crate) fn sub_mul_magnitude(&self, vals: &[f64], x: &[f64], r: &mut [f64], m: &mut [f64]) {
+        m.fill(0.0);
         for c in 0..self.ndof() {
             let xc = x[c];
             for k in self.col_ptr[c]..self.col_ptr[c + 1] {
-                r[self.row_idx[k]] -= vals[k] * xc;
+                let (i, v) = (self.row_idx[k], vals[k] * xc);
+                r[i] -= v;
+                m[i] += v.abs();
             }
         }
     }
@@ -110,8 +115,13 @@ mod tests {
         assert_eq!(p.position(2, 1), Some(4));
         assert_eq!(p.position(2, 0), None);
         let vals = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
-        let mut r = vec![0.0; 3];
-        p.sub_mul(&vals, &[1.0, 1.0, 1.0], &mut r);
+        let (mut r, mut m) = (vec![0.0; 3], vec![0.0; 3]);
+        p.sub_mul_magnitude(&vals, &[1.0, 1.0, 1.0], &mut r, &mut m);
         assert_eq!(r, vec![-4.0, -12.0, -12.0]);
+        assert_eq!(m, vec![4.0, 12.0, 12.0]);
+        let mut r = vec![0.0; 3];
+        p.sub_mul_magnitude(&vals, &[1.0, -1.0, 1.0], &mut r, &mut m);
+        assert_eq!(r, vec![2.0, -4.0, -2.0]);
+        assert_eq!(m, vec![4.0, 12.0, 12.0]);
     }
 }

@@ -191,11 +191,16 @@ fn fallbacks_read_as_sentences() {
         from: Factorization::Ldlt,
         to: Factorization::Lu,
         at: 7,
-        cause: LinearError::Refinement,
+        cause: LinearError::Refinement {
+            sweeps: 20,
+            residual: 3.8e-9,
+            above_floor: 2.5e-10,
+        },
     };
     assert_eq!(
         ldlt.to_string(),
-        "LDLT failed at factorization 7 (its refinement did not converge): ill-conditioned or \
-         strongly indefinite tangent; LU from now on"
+        "LDLT failed at factorization 7 (its refinement stopped after 20 sweeps at a relative \
+         residual of 3.8e-9, 2.5e-10 above the rounding floor): ill-conditioned or strongly \
+         indefinite tangent; LU from now on"
     );
 }
