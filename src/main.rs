@@ -5,10 +5,10 @@
 
 use abm_fenicsx::app::replay::replay_file;
 use abm_fenicsx::app::resume::resume_point;
-use abm_fenicsx::app::run::{run_in_dir, RunEnd};
+use abm_fenicsx::app::run::{run_in_dir, RunEnd, RunEvent};
 use abm_fenicsx::app::scene::load_scene;
 use abm_fenicsx::config::{BackendKind, Scene, SolverMode};
-use abm_fenicsx::coupling::{RunSummary, StepRecord};
+use abm_fenicsx::coupling::RunSummary;
 use anyhow::{bail, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -215,9 +215,14 @@ fn stop_flag() -> Arc<AtomicBool> {
 
 /// Advances the progress bar by one row: steps, and the share of moves kept (cells) or the
 /// strain and stress (stretching).
-fn progress(bar: &ProgressBar) -> impl FnMut(&StepRecord) + '_ {
+fn progress(bar: &ProgressBar) -> impl FnMut(RunEvent) + '_ {
     let (mut proposed, mut moved) = (0, 0);
-    move |rec: &StepRecord| {
+    move |event: RunEvent| {
+        let rec = match event {
+            RunEvent::Row(rec) => rec,
+            // printed when they happen, above the bar (also when the bar is hidden)
+            RunEvent::Note(note) => return bar.suspend(|| eprintln!("note: {note}")),
+        };
         proposed += rec.proposed;
         moved += rec.moved;
         if rec.step > 0 {

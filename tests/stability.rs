@@ -8,12 +8,14 @@
 //!   Gent limit and where, and no output file holds a NaN or an inf;
 //! - a tolerance below what a scene attains in double precision (Gent Cahn–Hilliard plane
 //!   strain, n = 16, atol = rtol = 1e-11: the mobility-scaled rows stagnate at about 1e-8 ‖R₀‖)
-//!   stops early with the stagnation message, while atol = 1e-9 completes.
+//!   stops early with the stagnation message, while atol = 1e-9 completes;
+//! - a sheet compressed until its tangent is indefinite: the change of linear solver reaches
+//!   the caller with the row it happened in, not only at the end of the run.
 //!
 //! Expected values come from the model (the Gent lock, the barrier of the energy) and from the
 //! roundoff of double precision; none from our own earlier runs.
 
-use abm_fenicsx::app::run::run_in_dir;
+use abm_fenicsx::app::run::{run_in_dir, RunEvent};
 use abm_fenicsx::backend::native::Native;
 use abm_fenicsx::backend::{FemError, SolveError};
 use abm_fenicsx::config::Scene;
@@ -171,4 +173,47 @@ fn a_tolerance_below_roundoff_is_called_so() {
         }
         r => panic!("expected a stagnation, got {r:?}"),
     }
+}
+
+/// A sheet compressed by its clamps (ε → −0.9) loses the positive definiteness of its
+/// tangent (it would wrinkle): the linear solver changes from Cholesky to LDLᵀ, and the note
+/// saying so reaches the caller with the row of the step it happened in, rows before and after
+/// it; the run ends at the instability with one line.
+#[test]
+fn a_change_of_linear_solver_is_reported_when_it_happens() {
+    let out = std::env::temp_dir().join(format!("abm-fenicsx-squash-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let s = scene(&format!(
+        "[run]\nsteps = 90\ndt = 0.01\nsubsteps = 1\n[mesh]\nn = 16\n\
+         [material]\nlaw = \"neo-hooke\"\n[stretch]\nstrain_max = -0.9\nramp_time = 0.9\n\
+         [cells]\ncount = 0\n[solver]\natol = 1e-10\nrtol = 1e-10\n\
+         [output]\nfields_every = 100\ndir = \"{}\"\n",
+        out.display()
+    ));
+    let mut events: Vec<String> = Vec::new();
+    let end = run_in_dir(
+        &s,
+        None,
+        &mut |e| {
+            events.push(match e {
+                RunEvent::Row(r) => format!("row {}", r.step),
+                RunEvent::Note(n) => n.to_string(),
+            })
+        },
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    let at = events
+        .iter()
+        .position(|e| e.starts_with("Cholesky failed"))
+        .unwrap_or_else(|| panic!("no Cholesky note: {events:?}"));
+    assert!(at > 10, "rows before the note: {:?}", &events[..at.min(12)]);
+    assert!(
+        events[at + 1..].iter().any(|e| e.starts_with("row ")),
+        "the note comes with its row, not after the run"
+    );
+    assert!(!end.notes.iter().any(|n| n.starts_with("Cholesky")));
+    let msg = end.result.expect_err("the instability").to_string();
+    assert!(!msg.contains('\n'), "{msg}");
+    let _ = std::fs::remove_dir_all(&out);
 }

@@ -28,15 +28,25 @@ pub struct RunEnd {
     pub result: Result<RunSummary, CouplingError>,
     /// Writing the last snapshot and the plots.
     pub finish: Result<(), SinkError>,
-    /// What the backend reported of its solves (`Backend::notes`).
+    /// What the backend reported of its solves after the last recorded row
+    /// (`Backend::take_notes`; the earlier ones went out as [`RunEvent::Note`]), and the
+    /// recovery's summary.
     pub notes: Vec<String>,
 }
 
-/// The output sink, and every row handed to the caller too; the rows' recovery counted (for
-/// the end-of-run note, also when the loop fails).
+/// What a run tells its caller while it goes: every finished row, and every note of the
+/// backend (a change of linear solver and its reason) as soon as the row it happened in is
+/// recorded.
+pub enum RunEvent<'a> {
+    Row(&'a StepRecord),
+    Note(&'a str),
+}
+
+/// The output sink, and every row and note handed to the caller too; the rows' recovery counted
+/// (for the end-of-run note, also when the loop fails).
 struct Tee<'a> {
     out: &'a mut OutputSink,
-    on_row: &'a mut dyn FnMut(&StepRecord),
+    on_event: &'a mut dyn FnMut(RunEvent),
     seen: RunSummary,
 }
 
@@ -44,7 +54,10 @@ impl StepSink for Tee<'_> {
     fn record(&mut self, rec: &StepRecord, backend: &dyn Backend) -> Result<(), CouplingError> {
         self.out.record(rec, backend)?;
         self.seen.add(rec);
-        (self.on_row)(rec);
+        for note in backend.take_notes() {
+            (self.on_event)(RunEvent::Note(&note));
+        }
+        (self.on_event)(RunEvent::Row(rec));
         Ok(())
     }
 }
@@ -55,7 +68,7 @@ impl StepSink for Tee<'_> {
 pub fn run_in_dir(
     scene: &Scene,
     from: Option<&ResumePoint>,
-    on_row: &mut dyn FnMut(&StepRecord),
+    on_event: &mut dyn FnMut(RunEvent),
     stop: &AtomicBool,
 ) -> Result<RunEnd, StartError> {
     let mut backend = make_backend(scene)?;
@@ -65,14 +78,15 @@ pub fn run_in_dir(
     };
     let mut tee = Tee {
         out: &mut out,
-        on_row,
+        on_event,
         seen: RunSummary::default(),
     };
     let result = match from {
         None => coupling::run(scene, backend.as_mut(), &mut tee, stop),
         Some(at) => coupling::resume(scene, backend.as_mut(), &mut tee, stop, at),
     };
-    let mut notes = backend.notes();
+    // the notes not yet handed out (a failure after the last recorded row), and the recovery
+    let mut notes = backend.take_notes();
     notes.extend(tee.seen.recovery_note());
     let finish = out.finish(backend.as_mut());
     Ok(RunEnd {
