@@ -139,7 +139,9 @@ fn main() {
             "/tests/data/stretch_gent_plane_stress_elastic/scene.toml"
         );
         match Scene::load(path) {
-            Ok(s) => {
+            Ok(mut s) => {
+                // the published solver's curve: recovery off (docs/stability.md has the rest)
+                s.solver.max_cutbacks = 0;
                 let mut b = Native::new(&s);
                 let mut sink = VecSink::default();
                 let t = Instant::now();

@@ -7,7 +7,7 @@
 //! n = 100, docs/performance.md). Per sweep: one residual assembly and one pair of triangular
 //! solves; no Jacobian assembly and no factorization while the base stays.
 //!
-//! - **converged**: sweeps until ‖R‖₂ ≤ `tolerance` · max(‖f‖₂, ‖R₀‖₂), R₀ the residual at the
+//! - **converged**: sweeps until ‖R‖₂ ≤ max(`tolerance` · max(‖f‖₂, ‖R₀‖₂), [`RESIDUAL_FLOOR`] μ), R₀ the residual at the
 //!   initial guess (Dirichlet rows x − g included). A sweep that contracts the residual by less
 //!   than [`REFACTOR_CONTRACTION`] refactorizes at the current iterate (the base moves there):
 //!   a rule on the iteration's own progress, not on timings, so every run makes the same choices.
@@ -30,6 +30,12 @@ use std::time::Instant;
 /// current iterate. The chord contracts by about 0.03 per sweep on the paper scenes
 /// (docs/performance.md); a contraction worse than 0.25 means J has moved away from the base.
 pub const REFACTOR_CONTRACTION: f64 = 0.25;
+
+/// A residual at or below RESIDUAL_FLOOR · μ is roundoff and meets the converged mode's rule
+/// whatever its tolerance: the stretched hydrogel's residual stops at about 7e-15 with μ = 1
+/// (docs/performance.md), and a load-free step from a solved state starts at about 1e-17, where
+/// `tolerance` · max(‖f‖, ‖R₀‖) alone could never be met (‖f‖ = 0).
+pub const RESIDUAL_FLOOR: f64 = 1e-14;
 
 /// Previous sweeps the Anderson acceleration of the converged mode combines. The plain chord
 /// contracts by 0.03 at its first sweep but by 0.2–0.25 per sweep after it on the elastic
@@ -280,7 +286,7 @@ impl Chord {
             } => (tolerance, max_iterations),
             ChordMode::Linear => (0.0, 1),
         };
-        let target = tolerance * norm(loads).max(r0);
+        let target = (tolerance * norm(loads).max(r0)).max(RESIDUAL_FLOOR * nt.asm.mat.mu);
         let linear = mode == ChordMode::Linear;
         if !linear && r0 <= target {
             return nt.converged(x, 0, r0, r0);

@@ -1,5 +1,5 @@
 //! Newton's method for one implicit Euler step (MODEL.md §4): full steps from the initial guess,
-//! stopping when ‖R‖₂ < atol or ‖R‖₂/‖R₀‖₂ < rtol, R₀ the residual at the guess, with the
+//! stopping when ‖R‖₂ < atol or ‖R‖₂/‖R₀‖₂ < rtol (or ‖R‖₂ = 0), R₀ the residual at the guess, with the
 //! Dirichlet rows of R holding x − g. A guess that already meets the rule costs no iteration.
 //!
 //! R = ∂E/∂q + (solvent terms) − f, f the nodal point loads; the linear systems are
@@ -359,7 +359,7 @@ impl Newton {
             }
         }
         let r0 = self.load_residual(held_r, x, loads, top)?;
-        let done = |r: f64| r < p.atol || r / r0 < p.rtol;
+        let done = |r: f64| r < p.atol || r / r0 < p.rtol || r == 0.0;
         if done(r0) {
             if first {
                 self.solve_start = None;
@@ -452,7 +452,7 @@ impl Newton {
         self.solve_start = None;
         self.assemble(x, x_old, dt, true)?;
         let r0 = self.load_residual(None, x, loads, top)?;
-        let done = |r: f64| r < p.atol || r / r0 < p.rtol;
+        let done = |r: f64| r < p.atol || r / r0 < p.rtol || r == 0.0;
         if done(r0) {
             return self.converged(x, 0, r0, r0).map(|rep| StepReport {
                 damped: true,
