@@ -29,7 +29,8 @@
 //!   uninterrupted fenicsx run, energy and stress to 1e-10 relative (the fenicsx state vector
 //!   through the checkpoint's exact f64 bits).
 //! - `python_errors_are_typed`: a Gent sheet stretched past its limit in one step arrives as
-//!   `SolveError::GentLimit` or `NotConverged` (not a string), with the state unchanged.
+//!   `SolveError::GentLimit` or `NotConverged` (not a string), with the state unchanged; with
+//!   recovery on, the line-search retry's failure as `FemError::LineSearch`.
 //! - the native `converged` mode (1e-12) against fenicsx's Newton at 1e-12: states to 1e-9,
 //!   the same decisions.
 //! - `recovery_on_fenicsx`: a tolerance below roundoff (Gent Cahn–Hilliard plane strain, n = 16,
@@ -350,7 +351,15 @@ fn replay_native_recording_with_fenicsx(failures: &mut Vec<String>) {
 
 fn python_errors_are_typed(failures: &mut Vec<String>) {
     // Gent (J_m = 2), plane stress: a jump of the top to ε = 1.5 crosses tr(C − I) = J_m.
-    let s = scene(8, Law::Gent, Kinematics::PlaneStress, None, 0, 1);
+    let mut s = scene(8, Law::Gent, Kinematics::PlaneStress, None, 0, 1);
+    // With recovery on, the line-search retry fails too: its own typed error.
+    match Fenicsx::new(&s).map(|mut fx| fx.step(1.5, 1e-3, Start::New)) {
+        Ok(Err(SolveError::Fem(FemError::LineSearch { iteration, .. }))) if iteration > 0 => {}
+        Ok(Err(SolveError::Fem(FemError::GentLimit { .. }))) => {}
+        other => failures.push(format!("Gent past its limit with recovery gave {other:?}")),
+    }
+    // The plain Newton's errors.
+    s.solver.max_cutbacks = 0;
     let mut fx = match Fenicsx::new(&s) {
         Ok(b) => b,
         Err(e) => return failures.push(format!("typed errors: {e}")),

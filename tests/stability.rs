@@ -4,8 +4,9 @@
 //!   (`solver.max_cutbacks = 0`) the run stops where its Newton first fails; with it, the run
 //!   goes further and stops with the model-limit message, at a solved state within
 //!   `NEAR_LIMIT` of the lock, naming where;
-//! - cells pulling so hard that the network locks next to them stop with a message naming the
-//!   Gent limit and where, and no output file holds a NaN or an inf;
+//! - cells pulling so hard that the network locks next to them stop with the model-limit
+//!   message, a last solved state within `NEAR_LIMIT` of the Gent lock and where, and no output
+//!   file holds a NaN or an inf;
 //! - a tolerance below what a scene attains in double precision (Gent Cahn–Hilliard plane
 //!   strain, n = 16, atol = rtol = 1e-11: the mobility-scaled rows stagnate at about 1e-8 ‖R₀‖)
 //!   stops early with the stagnation message, while atol = 1e-9 completes;
@@ -83,7 +84,10 @@ fn the_gent_stretch_goes_on_to_the_lock_and_says_so() {
         }
         e => panic!("expected the model-limit stop, got {e}"),
     }
-    assert!(!msg.contains('\n') && msg.contains("Gent") && msg.contains("at ("));
+    assert!(
+        !msg.contains('\n') && msg.contains("J_m") && msg.contains("at ("),
+        "{msg}"
+    );
     assert!(plain.rows.len() < rows.rows.len());
     // the rows the plain solver computed are the same with recovery on (recovery only starts
     // after a failure)
@@ -127,9 +131,21 @@ fn cells_that_lock_the_network_stop_with_the_limit_and_clean_outputs() {
         out.display()
     ));
     let end = run_in_dir(&s, None, &mut |_| {}, &AtomicBool::new(false)).unwrap();
-    let msg = end.result.expect_err("locks").to_string();
+    let e = end.result.expect_err("locks");
+    let msg = e.to_string();
+    match &e {
+        CouplingError::Unrecovered {
+            model: true,
+            extremes: Some(x),
+            ..
+        } => {
+            let g = x.gent.expect("Gent extremes");
+            assert!(g.value > 1.0 - NEAR_LIMIT, "{msg}");
+        }
+        e => panic!("expected the model-limit stop, got {e}"),
+    }
     assert!(
-        msg.contains("Gent network beyond its limit") && msg.contains("at x = ("),
+        msg.contains("(I1 - 3)/J_m = ") && msg.contains(" at ("),
         "{msg}"
     );
     assert!(!msg.contains('\n'));

@@ -25,8 +25,11 @@ impl Assembler {
         }
     }
 
-    /// det F > 0 at every quadrature point (checked on converged states).
+    /// det F > 0 at every quadrature point, and the density defined at the top-edge points
+    /// where σ_eng is evaluated (checked on converged states: a solution that passes the
+    /// 7-point rule can still be beyond the Gent lock between its points, at the clamped edge).
     pub(crate) fn check_state(&self, x: &[f64]) -> Result<(), Located> {
+        self.stress(x)?;
         for e in 0..self.mesh.triangles.len() {
             let (d, _) = self.dofs.element_dofs(&self.mesh, e);
             let xl = self.gather(&d, x);
@@ -43,8 +46,8 @@ impl Assembler {
         Ok(())
     }
 
-    /// The extreme values of det F, (I₁ − 3)/J_m and φ over the 7-point quadrature points, and
-    /// where they are: how close `x` is to the limits of the model (reported when a solve
+    /// The extreme values of det F, (I₁ − 3)/J_m and φ over the 7-point quadrature points and the
+    /// top-edge points of σ_eng, and where they are: how close `x` is to the limits of the model (reported when a solve
     /// fails for good).
     pub fn extremes(&self, x: &[f64]) -> Extremes {
         let worse = |e: &mut Option<Extreme>, value: f64, at: [f64; 2], lower: bool| {
@@ -61,6 +64,27 @@ impl Assembler {
             let (d, _) = self.dofs.element_dofs(&self.mesh, e);
             let xl = self.gather(&d, x);
             for (l, _) in triangle7() {
+                let z = self.point_values(e, &xl, &l);
+                let at = self.mesh.point(e, &l);
+                let (det, g, phi) = self.mat.limits_at([z[0], z[1], z[2], z[3]], z[4]);
+                worse(&mut det_f, det, at, true);
+                if let Some(g) = g {
+                    worse(&mut gent, g, at, false);
+                }
+                if let Some(phi) = phi {
+                    worse(&mut lo, phi, at, true);
+                    worse(&mut hi, phi, at, false);
+                }
+            }
+        }
+        // the top-edge points of σ_eng, which `check_state` checks too
+        for &(e, [a, b]) in &self.mesh.top_edges {
+            let (d, _) = self.dofs.element_dofs(&self.mesh, e);
+            let xl = self.gather(&d, x);
+            for (s, _) in line3() {
+                let mut l = [0.0; 3];
+                l[a] = 1.0 - s;
+                l[b] = s;
                 let z = self.point_values(e, &xl, &l);
                 let at = self.mesh.point(e, &l);
                 let (det, g, phi) = self.mat.limits_at([z[0], z[1], z[2], z[3]], z[4]);
