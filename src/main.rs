@@ -1,4 +1,5 @@
-//! The `abm-fenicsx` command line (INTERFACE.md): `run`, `resume`, `crosscheck`, `replay`. It
+//! The `abm-fenicsx` command line (INTERFACE.md): `run`, `resume`, `crosscheck`, `replay`,
+//! `precision`, `probe`. It
 //! parses the arguments, calls [`abm_fenicsx::app`] and the coupled loop, draws the progress
 //! bar and prints the one-line results; errors end in one line on stderr and a non-zero exit
 //! (130 after Ctrl-C, as shells expect).
@@ -15,7 +16,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 
 /// The exit status of a run stopped by Ctrl-C (128 + SIGINT).
@@ -115,6 +116,27 @@ enum Command {
         /// Output directory [default: <scene output directory>/precision].
         #[arg(long)]
         output: Option<PathBuf>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Single- and two-cell probes (the scene's [probe] table): def of a cell at every probed
+    /// position and orientation; writes probe.csv and probe.png.
+    Probe {
+        /// The scene file (its [probe] table; the defaults without one).
+        scene: PathBuf,
+        /// Output directory [default: the scene's `output`, else out/<scene name>].
+        #[arg(long)]
+        output: Option<PathBuf>,
+        /// Hydrogel backend [default: the scene's `run.backend`, else native].
+        #[arg(long, value_enum)]
+        backend: Option<BackendArg>,
+        /// Solver mode [default: the scene's `solver.mode`].
+        #[arg(long, value_enum)]
+        mode: Option<ModeArg>,
+        /// Threads for independent native probes [default: the available cores].
+        #[arg(long)]
+        threads: Option<usize>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -464,6 +486,88 @@ fn precision(mut scene: Scene, a: PrecisionArgs) -> Result<Outcome> {
     Ok(Outcome::Done)
 }
 
+fn probe(scene: Scene, threads: Option<usize>, quiet: bool) -> Result<Outcome> {
+    use abm_fenicsx::app::probe::{probe_scene, write_probe_outputs, ProbeHooks};
+    let threads = threads
+        .or_else(|| std::thread::available_parallelism().ok().map(|n| n.get()))
+        .unwrap_or(1);
+    if threads == 0 {
+        bail!("--threads must be at least 1");
+    }
+    let stretch_steps = scene.probe.as_ref().map_or(0, |p| p.stretch_steps);
+    let bar = progress_bar(0, 0, quiet);
+    if !quiet && stderr_is_terminal() {
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}  {per_sec}  ETA {eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+    }
+    // The bar counts the pre-stretch's load steps first (if any), then the probes.
+    let count = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let total = |n: usize| {
+        count.store(n, Ordering::Relaxed);
+        let (len, what) = if stretch_steps > 0 {
+            (stretch_steps, "pre-stretch load steps")
+        } else {
+            (n, "probes")
+        };
+        bar.set_length(len as u64);
+        bar.set_message(what);
+    };
+    let stretch_step = |k: usize| bar.set_position(k as u64);
+    let probe_done = || {
+        if done.fetch_add(1, Ordering::Relaxed) == 0 && stretch_steps > 0 {
+            bar.set_length(count.load(Ordering::Relaxed) as u64);
+            bar.set_position(0);
+            bar.set_message("probes");
+            bar.reset_eta();
+        }
+        bar.inc(1);
+    };
+    let hooks = ProbeHooks {
+        total: &total,
+        stretch_step: &stretch_step,
+        probe: &probe_done,
+    };
+    let stop = stop_flag();
+    let end = probe_scene(&scene, threads, &hooks, &stop);
+    bar.finish_and_clear();
+    let end = end?;
+    for note in &end.notes {
+        eprintln!("note: {note}");
+    }
+    write_probe_outputs(&scene, &end.values)?;
+    let per = end.probe_seconds / end.values.len().max(1) as f64;
+    let base = if end.base.top != 0.0 {
+        format!(
+            "base stretched to {} in {:.1} s, ",
+            end.base.top, end.base_seconds
+        )
+    } else {
+        String::new()
+    };
+    println!(
+        "{}: {} of {} probes in {:.1} s on {} thread(s) ({base}{:.4} s per probe); probe.csv and probe.png in {}",
+        scene.name,
+        end.values.len(),
+        end.total,
+        end.probe_seconds,
+        end.threads,
+        per,
+        scene.output_dir.display()
+    );
+    if end.stopped {
+        eprintln!("stopped by Ctrl-C: probe.csv holds the probes done");
+        return Ok(Outcome::Interrupted);
+    }
+    Ok(Outcome::Done)
+}
+
+fn stderr_is_terminal() -> bool {
+    std::io::stderr().is_terminal()
+}
+
 fn main() -> ExitCode {
     #[cfg(feature = "fenicsx")]
     abm_fenicsx::backend::fenicsx::pin_python_home();
@@ -486,6 +590,22 @@ fn main() -> ExitCode {
             load(&scene, o).and_then(|s| run(s, quiet))
         }
         Command::Resume { dir, steps, quiet } => resume(&dir, steps, quiet),
+        Command::Probe {
+            scene,
+            output,
+            backend,
+            mode,
+            threads,
+            quiet,
+        } => {
+            let o = Overrides {
+                output,
+                backend,
+                mode,
+                ..Overrides::default()
+            };
+            load(&scene, o).and_then(|s| probe(s, threads, quiet))
+        }
         Command::Replay {
             scene,
             trajectory,

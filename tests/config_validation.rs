@@ -229,6 +229,12 @@ fn round_trip_awkward_floats() {
         mobility: 1e22,
         ..SolventCfg::default()
     });
+    s.probe = Some(abm_fenicsx::config::ProbeCfg {
+        kind: abm_fenicsx::config::ProbeKind::Pair,
+        x: [0.1 + 0.2, 0.7],
+        stretch_steps: 3,
+        ..Default::default()
+    });
     let back = Scene::from_toml_str(&s.to_toml().unwrap(), "x").unwrap();
     assert_eq!(back, s);
 }
@@ -243,7 +249,7 @@ fn unknown_keys_name_the_table_path() {
     );
     assert_eq!(
         load_err("foo = 1\n"),
-        "unknown key 'foo' (allowed: name, output, run, mesh, material, solvent, stretch, cells, solver)"
+        "unknown key 'foo' (allowed: name, output, run, mesh, material, solvent, stretch, cells, solver, probe)"
     );
     assert_eq!(
         load_err("[run]\nstep = 1\n"),

@@ -6,12 +6,15 @@
 //! - [`scene`]: a command's scene file loaded, validated and checked against the memory there is;
 //! - [`resume`]: the scene and resume point of an output directory, checked (`resume DIR`);
 //! - [`replay`]: following a recorded trajectory file and writing `replay.csv`;
+//! - [`probe`]: the single- and two-cell probes (`probe`), on both cores where they are
+//!   independent;
 //! - [`precision`]: the work-precision benchmark of the solver modes;
 //! - [`crosscheck`]: both backends through the same steps (with the `fenicsx` feature).
 
 #[cfg(feature = "fenicsx")]
 pub mod crosscheck;
 pub mod precision;
+pub mod probe;
 pub mod replay;
 pub mod resume;
 pub mod run;

@@ -4,8 +4,9 @@
 //! its names ([`ConfigError::UnknownValue`]), each with its table path.
 
 use super::schema::{
-    BackendKind, CellsCfg, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, RawScene,
-    RunCfg, SolventCfg, SolverCfg, SolverMode, StretchCfg, OUTPUT_DIR_KEY,
+    BackendKind, CellsCfg, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, ProbeCfg,
+    ProbeKind, ProbeStart, RawScene, RunCfg, SolventCfg, SolverCfg, SolverMode, StretchCfg,
+    OUTPUT_DIR_KEY,
 };
 use super::ConfigError;
 use serde::de::{self, DeserializeOwned, Deserializer, Visitor};
@@ -90,6 +91,10 @@ impl TableKeys {
             "stretch" => Self::of::<StretchCfg>(vec![]),
             "cells" => Self::of::<CellsCfg>(vec![]),
             "solver" => Self::of::<SolverCfg>(vec![("mode", serde_names::<SolverMode>())]),
+            "probe" => Self::of::<ProbeCfg>(vec![
+                ("kind", serde_names::<ProbeKind>()),
+                ("start", serde_names::<ProbeStart>()),
+            ]),
             "output" => TableKeys {
                 keys: std::iter::once(OUTPUT_DIR_KEY)
                     .chain(serde_names::<OutputCfg>().iter().copied())
@@ -155,6 +160,7 @@ mod tests {
     fn written() -> toml::Table {
         let scene = Scene {
             solvent: Some(SolventCfg::default()),
+            probe: Some(ProbeCfg::default()),
             ..Scene::default()
         };
         scene.to_toml().unwrap().parse().unwrap()

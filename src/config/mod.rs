@@ -21,9 +21,10 @@ mod validate;
 
 pub use error::ConfigError;
 pub use schema::{
-    BackendKind, CellsCfg, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, RunCfg,
-    Scene, SolventCfg, SolverCfg, SolverMode, StretchCfg,
+    BackendKind, CellsCfg, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, ProbeCfg,
+    ProbeKind, ProbeStart, RunCfg, Scene, SolventCfg, SolverCfg, SolverMode, StretchCfg,
 };
+pub use validate::lattice_index;
 
 use schema::{OutputOut, RawScene, SceneOut, OUTPUT_DIR_KEY};
 use std::path::{Path, PathBuf};
@@ -133,6 +134,7 @@ impl Scene {
             cells: raw.cells,
             solver: raw.solver,
             output,
+            probe: raw.probe,
         })
     }
 
@@ -166,6 +168,7 @@ impl Scene {
                 fields_every: self.output.fields_every,
                 trajectory_every: self.output.trajectory_every,
             },
+            probe: self.probe.as_ref(),
         };
         toml::to_string(&out).map_err(|e| ConfigError::Serialize {
             reason: e.to_string(),

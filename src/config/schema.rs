@@ -134,6 +134,65 @@ pub struct SolverCfg {
     pub max_cutbacks: usize,
 }
 
+/// `probe.kind`: what a probe measures (MODEL.md §9).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ProbeKind {
+    /// def₁: one cell at every position and orientation.
+    #[default]
+    #[serde(rename = "single")]
+    Single,
+    /// def₂ and def₂*: a second cell beside a fixed one.
+    #[serde(rename = "pair")]
+    Pair,
+}
+
+/// `probe.start`: what each probe's solve starts from.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ProbeStart {
+    /// Every probe an independent solve from the base state (MODEL.md §9).
+    #[default]
+    #[serde(rename = "base")]
+    Base,
+    /// Every probe from the previous probe's result, in the published loop order (x outer,
+    /// y, orientation 1–4): the published `main_interaction.py`.
+    #[serde(rename = "previous")]
+    Previous,
+}
+
+/// `[probe]`: the single- and two-cell probes of `abm-fenicsx probe` (MODEL.md §9).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default, expecting = "a table")]
+pub struct ProbeCfg {
+    pub kind: ProbeKind,
+    pub start: ProbeStart,
+    /// The probed positions: x and y in these closed ranges (on the lattice), every
+    /// `stride`-th vertex from the lower end.
+    pub x: [f64; 2],
+    pub y: [f64; 2],
+    pub stride: usize,
+    /// `pair`: the fixed cell's position and orientation code (1–4).
+    pub fixed: [f64; 2],
+    pub fixed_orientation: u8,
+    /// Load steps of the pre-stretch before the probes (the published `C0RUN`: the `[stretch]`
+    /// ramp with `run.dt`); 0: the probes load the unstretched sheet.
+    pub stretch_steps: usize,
+}
+
+impl Default for ProbeCfg {
+    fn default() -> Self {
+        ProbeCfg {
+            kind: ProbeKind::Single,
+            start: ProbeStart::Base,
+            x: [0.0, 1.0],
+            y: [0.0, 1.0],
+            stride: 1,
+            fixed: [0.5, 0.5],
+            fixed_orientation: 1,
+            stretch_steps: 0,
+        }
+    }
+}
+
 /// `[output]` without `dir` (the directory is [`Scene::output_dir`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default, expecting = "a table")]
@@ -157,6 +216,8 @@ pub struct Scene {
     pub cells: CellsCfg,
     pub solver: SolverCfg,
     pub output: OutputCfg,
+    /// `[probe]` (`abm-fenicsx probe`; other commands ignore it), `None` where the file has none.
+    pub probe: Option<ProbeCfg>,
 }
 
 impl Scene {
@@ -257,6 +318,7 @@ impl Default for Scene {
             cells: CellsCfg::default(),
             solver: SolverCfg::default(),
             output: OutputCfg::default(),
+            probe: None,
         }
     }
 }
@@ -281,6 +343,7 @@ pub(super) struct RawScene {
     pub cells: CellsCfg,
     #[serde(default)]
     pub solver: SolverCfg,
+    pub probe: Option<ProbeCfg>,
 }
 
 /// The key of the output directory in the `[output]` table (besides the [`OutputCfg`] keys).
@@ -299,6 +362,8 @@ pub(super) struct SceneOut<'a> {
     pub cells: &'a CellsCfg,
     pub solver: &'a SolverCfg,
     pub output: OutputOut,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub probe: Option<&'a ProbeCfg>,
 }
 
 /// The `[output]` table as written.

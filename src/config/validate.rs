@@ -1,7 +1,7 @@
 //! [`Scene::validate`]: the range check of every value (MODEL.md §3–§5), run after loading and
 //! command-line overrides and before any work starts.
 
-use super::{ConfigError, Scene};
+use super::{ConfigError, ProbeCfg, Scene};
 
 /// The most halvings `solver.max_cutbacks` may ask for: an increment of 2⁻³⁰ of a step is far
 /// below anything a solve can resolve.
@@ -184,6 +184,9 @@ impl Scene {
                 "halvings of a failed step's increment",
             ));
         }
+        if let Some(p) = &self.probe {
+            self.validate_probe(p)?;
+        }
         at_least(
             "output.fields_every",
             self.output.fields_every,
@@ -196,6 +199,86 @@ impl Scene {
             1,
             "a cell list every k-th step",
         )?;
+        Ok(())
+    }
+}
+
+/// The lattice index of coordinate `v` on the mesh of `n` squares per side, if `v` is a vertex
+/// coordinate in [0, 1] (to 1e-9 of a lattice step).
+pub fn lattice_index(v: f64, n: usize) -> Option<usize> {
+    let k = (v * n as f64).round();
+    ((0.0..=1.0).contains(&v) && (v * n as f64 - k).abs() <= 1e-9).then_some(k as usize)
+}
+
+impl Scene {
+    /// `[probe]`: the ranges on the lattice and ordered, the fixed cell a cell position with an
+    /// orientation code 1–4 that respects the boundary override (MODEL.md §5).
+    fn validate_probe(&self, p: &ProbeCfg) -> Result<(), ConfigError> {
+        let n = self.mesh.n;
+        let on_lattice = format!("a vertex coordinate k/{n} in [0, 1]");
+        let why = format!("cells sit on the mesh vertices of mesh.n = {n}");
+        for (key, range) in [("probe.x", p.x), ("probe.y", p.y), ("probe.fixed", p.fixed)] {
+            for v in range {
+                check_finite(key, v)?;
+                if lattice_index(v, n).is_none() {
+                    return Err(out_of_range(key, &on_lattice, v, &why));
+                }
+            }
+        }
+        for (key, range) in [("probe.x", p.x), ("probe.y", p.y)] {
+            if range[0] > range[1] {
+                return Err(out_of_range(
+                    key,
+                    "[low, high] with low <= high",
+                    format!("[{}, {}]", range[0], range[1]),
+                    "the closed range of probed coordinates",
+                ));
+            }
+        }
+        at_least(
+            "probe.stride",
+            p.stride,
+            1,
+            "every stride-th lattice vertex of the ranges is probed",
+        )?;
+        if !(1..=4).contains(&p.fixed_orientation) {
+            return Err(out_of_range(
+                "probe.fixed_orientation",
+                "1, 2, 3 or 4",
+                p.fixed_orientation,
+                "the orientation codes of MODEL.md §5: vertical, horizontal, diagonal, anti-diagonal",
+            ));
+        }
+        let (i, j) = (
+            lattice_index(p.fixed[0], n).unwrap_or(0),
+            lattice_index(p.fixed[1], n).unwrap_or(0),
+        );
+        let corner = (i == 0 || i == n) && (j == 0 || j == n);
+        if corner {
+            return Err(out_of_range(
+                "probe.fixed",
+                "a lattice position other than the four corners",
+                format!("[{}, {}]", p.fixed[0], p.fixed[1]),
+                "the corners are no cell positions (MODEL.md §5)",
+            ));
+        }
+        let aligned = match (i == 0 || i == n, j == 0 || j == n) {
+            (true, _) => p.fixed_orientation == 1,
+            (false, true) => p.fixed_orientation == 2,
+            (false, false) => true,
+        };
+        if !aligned {
+            return Err(out_of_range(
+                "probe.fixed_orientation",
+                if i == 0 || i == n {
+                    "1 on x = 0 or 1"
+                } else {
+                    "2 on y = 0 or 1"
+                },
+                p.fixed_orientation,
+                "a cell on a boundary is aligned with it (MODEL.md §5)",
+            ));
+        }
         Ok(())
     }
 }

@@ -9,6 +9,7 @@
 //! <dir>/cells.pvd            ParaView collection of fields/cells_NNNNNN.vtu (vtu)
 //! <dir>/fields/              VTU snapshots
 //! <dir>/plots/*.png          stress_strain.png, orientation.png, final.png (plots)
+//! <dir>/probe.csv, probe.png  `abm-fenicsx probe`: one row per probe, the map (probe)
 //! <dir>/checkpoint.bin       the state after the last row, for `resume` (checkpoint)
 //! ```
 //! Every writer flushes (or renames into place) after each record, so the files stay valid if a
@@ -16,12 +17,14 @@
 
 pub mod checkpoint;
 pub mod plots;
+pub mod probe;
 pub mod timeseries;
 pub mod trajectory;
 pub mod vtu;
 
 pub use checkpoint::Checkpoint;
-pub use plots::{plot_final, plot_orientation, plot_stress_strain, Series};
+pub use plots::{plot_final, plot_orientation, plot_probe_map, plot_stress_strain, Series};
+pub use probe::{read_probe_csv, write_probe_csv, ProbeRow};
 pub use timeseries::{read_timeseries, TimeseriesRow, TimeseriesWriter, TIMESERIES_HEADER};
 pub use trajectory::{
     read_trajectory, read_trajectory_lines, read_vertex_u, LatticeCell, TrajectoryRecord,

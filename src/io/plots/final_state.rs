@@ -1,7 +1,10 @@
 //! The final-state picture (`plots/final.png`): the deformed sheet coloured by tr(C̄ − I₃) with
 //! a colour bar, and the cells as red segments.
 
-use super::style::{font_available, padded_range, plot_err, viridis, FONT};
+use super::style::{
+    colour_bar, font_available, map_chart, map_layout, padded_range, plot_err, viridis, ColourBar,
+    MapLayout,
+};
 use crate::io::{IoError, Snapshot};
 use plotters::prelude::*;
 use std::path::Path;
@@ -30,19 +33,12 @@ pub(super) fn draw_final(
         .collect();
     let (x0, x1) = padded_range(pos.iter().map(|p| p.0), 0.03);
     let (y0, y1) = padded_range(pos.iter().map(|p| p.1), 0.03);
-    // equal aspect: plot area about 800 px on its longer side
-    let (bar_w, label_w, top_h, bottom_h) = if text {
-        (130u32, 60u32, 50u32, 45u32)
-    } else {
-        (60, 10, 10, 10)
-    };
-    let scale = 800.0 / (x1 - x0).max(y1 - y0);
-    let plot_w = ((x1 - x0) * scale).round().clamp(100.0, 1600.0) as u32;
-    let plot_h = ((y1 - y0) * scale).round().clamp(100.0, 1600.0) as u32;
-    let size = (
-        plot_w + label_w + bar_w + 40,
-        plot_h + top_h + bottom_h + 20,
-    );
+    let MapLayout {
+        size,
+        bar_w,
+        top_h,
+        bottom_h,
+    } = map_layout((x1 - x0, y1 - y0), text, 130, 100.0);
     let root = BitMapBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).map_err(&e)?;
     let (main, bar) = root.split_horizontally(size.0 - bar_w);
@@ -59,22 +55,7 @@ pub(super) fn draw_final(
         }
     };
 
-    let mut b = ChartBuilder::on(&main);
-    b.margin(10);
-    if text {
-        b.caption(title, (FONT, 22))
-            .x_label_area_size(35)
-            .y_label_area_size(50);
-    }
-    let mut chart = b.build_cartesian_2d(x0..x1, y0..y1).map_err(&e)?;
-    let mut mesh = chart.configure_mesh();
-    mesh.disable_mesh();
-    if text {
-        mesh.x_desc("x").y_desc("y").label_style((FONT, 14));
-    } else {
-        mesh.x_labels(0).y_labels(0);
-    }
-    mesh.draw().map_err(&e)?;
+    let mut chart = map_chart(&main, (x0..x1, y0..y1), title, text, path)?;
     chart
         .draw_series(snap.triangles.iter().map(|t| {
             let c = color_of(t);
@@ -99,43 +80,21 @@ pub(super) fn draw_final(
 
     // colour bar
     if trc.is_some() {
-        let mut b = ChartBuilder::on(&bar);
-        b.margin_top(top_h + 10)
-            .margin_bottom(bottom_h + 10)
-            .margin_right(10);
-        if text {
-            b.y_label_area_size(0)
-                .right_y_label_area_size(75)
-                .caption("tr(C−I)", (FONT, 16));
-        }
-        let mut cb = b.build_cartesian_2d(0.0..1.0, lo..hi).map_err(&e)?;
-        let k = 256;
-        cb.draw_series((0..k).map(|i| {
-            let s0 = i as f64 / k as f64;
-            let s1 = (i + 1) as f64 / k as f64;
-            Rectangle::new(
-                [(0.0, lo + s0 * (hi - lo)), (1.0, lo + s1 * (hi - lo))],
-                viridis(s0).filled(),
-            )
-        }))
-        .map_err(&e)?;
-        if text {
-            let mut m = cb.configure_mesh();
-            m.disable_mesh()
-                .x_labels(0)
-                .y_labels(6)
-                .label_style((FONT, 14));
-            let span = hi - lo;
-            let fmt = move |v: &f64| {
-                if span >= 1e-2 && v.abs() < 1e4 {
-                    format!("{v:.3}")
-                } else {
-                    format!("{v:.2e}")
-                }
-            };
-            m.y_label_formatter(&fmt);
-            m.draw().map_err(&e)?;
-        }
+        let span = hi - lo;
+        let fmt = move |v: &f64| {
+            if span >= 1e-2 && v.abs() < 1e4 {
+                format!("{v:.3}")
+            } else {
+                format!("{v:.2e}")
+            }
+        };
+        let bar_style = ColourBar {
+            caption: "tr(C−I)",
+            margins: (top_h + 10, bottom_h + 10),
+            label_width: 75,
+            text,
+        };
+        colour_bar(&bar, &bar_style, (lo, hi), &fmt, path)?;
     }
     root.present().map_err(&e)?;
     Ok(())

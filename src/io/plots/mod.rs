@@ -5,6 +5,7 @@
 //!   (bottom panel) against t, like the paper's Figs 10, 13, 16 (`plots/orientation.png`).
 //! - [`plot_final`]: the deformed sheet, triangles at x + u filled by a colour map (viridis) of
 //!   tr(C̄ − I₃), cells as red segments (`plots/final.png`).
+//! - [`plot_probe_map`]: the probe map of `abm-fenicsx probe` (`probe.png`, Figs 17–20).
 //! - [`plot_work_precision`]: error against seconds per step, log-log (`precision.png`).
 //!
 //! Text needs a TrueType font read at run time: `$ABM_FENICSX_FONT` if set, else DejaVu Sans
@@ -12,12 +13,14 @@
 //! or a few other common locations. Without a font the plots are drawn without any text.
 
 mod final_state;
+mod probe_map;
 mod series;
 mod style;
 mod timeseries;
 mod work_precision;
 
 pub use final_state::plot_final;
+pub use probe_map::{plot_probe_map, probe_minima};
 pub use series::{plot_stress_strain, Series};
 pub use timeseries::plot_orientation;
 pub use work_precision::{plot_work_precision, WorkPrecision, ERROR_FLOOR};

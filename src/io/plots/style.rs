@@ -107,6 +107,120 @@ pub(super) fn viridis(s: f64) -> RGBColor {
     RGBColor(ch(0), ch(1), ch(2))
 }
 
+/// The picture size of a map with a colour bar, and the bar's width and the top and bottom
+/// margins of the plot area.
+pub(super) struct MapLayout {
+    pub size: (u32, u32),
+    pub bar_w: u32,
+    pub top_h: u32,
+    pub bottom_h: u32,
+}
+
+/// Equal aspect for a map spanning `(width, height)`: the plot area about 800 px on its longer
+/// side, each side at least `min_side` px; the colour bar `bar_w` px wide with text (60 without).
+pub(super) fn map_layout(
+    (width, height): (f64, f64),
+    text: bool,
+    bar_w: u32,
+    min_side: f64,
+) -> MapLayout {
+    let (bar_w, label_w, top_h, bottom_h) = if text {
+        (bar_w, 60u32, 50u32, 45u32)
+    } else {
+        (60, 10, 10, 10)
+    };
+    let scale = 800.0 / width.max(height);
+    let side = |v: f64| (v * scale).round().clamp(min_side, 1600.0) as u32;
+    MapLayout {
+        size: (
+            side(width) + label_w + bar_w + 40,
+            side(height) + top_h + bottom_h + 20,
+        ),
+        bar_w,
+        top_h,
+        bottom_h,
+    }
+}
+
+/// The x–y chart of a map in `area` over `ranges`, its axes labelled x and y with `text`.
+pub(super) fn map_chart<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
+    (xs, ys): (std::ops::Range<f64>, std::ops::Range<f64>),
+    title: &str,
+    text: bool,
+    path: &Path,
+) -> Result<ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>, IoError>
+{
+    let e = plot_err(path);
+    let mut b = ChartBuilder::on(area);
+    b.margin(10);
+    if text {
+        b.caption(title, (FONT, 22))
+            .x_label_area_size(35)
+            .y_label_area_size(50);
+    }
+    let mut chart = b.build_cartesian_2d(xs, ys).map_err(&e)?;
+    let mut mesh = chart.configure_mesh();
+    mesh.disable_mesh();
+    if text {
+        mesh.x_desc("x").y_desc("y").label_style((FONT, 14));
+    } else {
+        mesh.x_labels(0).y_labels(0);
+    }
+    mesh.draw().map_err(&e)?;
+    Ok(chart)
+}
+
+/// A vertical viridis colour bar: its caption, top and bottom margins (px), the width of its
+/// value labels, and whether to draw text.
+pub(super) struct ColourBar<'a> {
+    pub caption: &'a str,
+    pub margins: (u32, u32),
+    pub label_width: u32,
+    pub text: bool,
+}
+
+/// Draw the colour bar `style` for the values `lo..hi` into `area`, the labels by `fmt`.
+pub(super) fn colour_bar(
+    area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
+    style: &ColourBar,
+    (lo, hi): (f64, f64),
+    fmt: &dyn Fn(&f64) -> String,
+    path: &Path,
+) -> Result<(), IoError> {
+    let e = plot_err(path);
+    let mut b = ChartBuilder::on(area);
+    b.margin_top(style.margins.0)
+        .margin_bottom(style.margins.1)
+        .margin_right(10);
+    if style.text {
+        b.y_label_area_size(0)
+            .right_y_label_area_size(style.label_width)
+            .caption(style.caption, (FONT, 16));
+    }
+    let mut cb = b.build_cartesian_2d(0.0..1.0, lo..hi).map_err(&e)?;
+    let k = 256;
+    cb.draw_series((0..k).map(|i| {
+        let s0 = i as f64 / k as f64;
+        let s1 = (i + 1) as f64 / k as f64;
+        Rectangle::new(
+            [(0.0, lo + s0 * (hi - lo)), (1.0, lo + s1 * (hi - lo))],
+            viridis(s0).filled(),
+        )
+    }))
+    .map_err(&e)?;
+    if style.text {
+        let mut m = cb.configure_mesh();
+        m.disable_mesh()
+            .x_labels(0)
+            .y_labels(6)
+            .label_style((FONT, 14));
+        m.y_label_formatter(&fmt);
+        m.draw().map_err(&e)?;
+    }
+    Ok(())
+}
+
 /// Line series (label, colour, points; non-finite points skipped) and, with `text`, a legend of
 /// the labelled ones at `position` in a font of `size`.
 pub(super) fn draw_lines<'a, 'c, 'b: 'c>(
