@@ -8,7 +8,7 @@ use abm_fenicsx::app::replay::replay_file;
 use abm_fenicsx::app::resume::resume_point;
 use abm_fenicsx::app::run::{run_in_dir, RunEnd};
 use abm_fenicsx::app::scene::load_scene;
-use abm_fenicsx::config::{BackendKind, Scene, SolverMode};
+use abm_fenicsx::config::{BackendKind, ProbeStart, Scene, SolverMode};
 use abm_fenicsx::coupling::{RunSummary, StepRecord};
 use anyhow::{bail, Result};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -134,6 +134,9 @@ enum Command {
         /// Solver mode [default: the scene's `solver.mode`].
         #[arg(long, value_enum)]
         mode: Option<ModeArg>,
+        /// What each probe starts from [default: the scene's `probe.start`].
+        #[arg(long, value_enum)]
+        start: Option<StartArg>,
         /// Threads for independent native probes [default: the available cores].
         #[arg(long)]
         threads: Option<usize>,
@@ -179,6 +182,14 @@ impl ModeArg {
     }
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum StartArg {
+    /// Every probe from the base state (independent probes).
+    Base,
+    /// Every probe from the previous probe's result (the published script).
+    Previous,
+}
+
 /// How a command ended when it did not fail.
 enum Outcome {
     Done,
@@ -195,6 +206,8 @@ struct Overrides {
     backend: Option<BackendArg>,
     steps: Option<usize>,
     mode: Option<ModeArg>,
+    /// `probe --start`.
+    start: Option<ProbeStart>,
 }
 
 /// The scene file with the command-line overrides, validated and checked against the memory
@@ -205,6 +218,7 @@ fn load(path: &Path, o: Overrides) -> Result<Scene> {
         backend,
         steps,
         mode,
+        start,
     } = o;
     let scene = load_scene(path, |scene| {
         if let Some(o) = output {
@@ -221,6 +235,9 @@ fn load(path: &Path, o: Overrides) -> Result<Scene> {
         }
         if let Some(m) = mode {
             scene.solver.mode = m.mode();
+        }
+        if let Some(start) = start {
+            scene.probe.get_or_insert_with(Default::default).start = start;
         }
     })?;
     Ok(scene)
@@ -586,6 +603,7 @@ fn main() -> ExitCode {
                 backend,
                 steps,
                 mode,
+                start: None,
             };
             load(&scene, o).and_then(|s| run(s, quiet))
         }
@@ -595,6 +613,7 @@ fn main() -> ExitCode {
             output,
             backend,
             mode,
+            start,
             threads,
             quiet,
         } => {
@@ -602,6 +621,10 @@ fn main() -> ExitCode {
                 output,
                 backend,
                 mode,
+                start: start.map(|s| match s {
+                    StartArg::Base => ProbeStart::Base,
+                    StartArg::Previous => ProbeStart::Previous,
+                }),
                 ..Overrides::default()
             };
             load(&scene, o).and_then(|s| probe(s, threads, quiet))

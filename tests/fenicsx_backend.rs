@@ -38,6 +38,12 @@
 //!   plane-stress stretch (n = 8) to the lock stops on fenicsx with the model-limit message,
 //!   past where its plain Newton stops (the cutbacks of `coupling` work on any backend).
 //!
+//! - `probes_agree`: the probes of MODEL.md §9 (`coupling::probe`) on both backends, n = 8,
+//!   every position and orientation, single and pair (fixed cell at (0.5, 0.5) vertical),
+//!   elastic neo-Hooke plane stress and a Gent Allen–Cahn hydrogel on a base pre-stretched by 2
+//!   load steps: def₁, def₂ and def₂* agree to 1e-9 relative (the native values are the
+//!   expected ones, as above).
+//!
 //! - opt-in, `FENICSX_TEST_ONLY=timing`: both backends' per-step wall time on a hydrogel scene
 //!   at n = 100. `FENICSX_TEST_ONLY=<part name fragment>` runs only the matching parts.
 //!
@@ -569,12 +575,88 @@ fn timing_hydrogel_n100(failures: &mut Vec<String>) {
     }
 }
 
+fn probes_agree(failures: &mut Vec<String>) {
+    use abm_fenicsx::config::{ProbeCfg, ProbeKind};
+    use abm_fenicsx::coupling::probe::{base_state, probe_cells, run_probes, ProbePlan};
+    let elastic = scene(8, Law::NeoHooke, Kinematics::PlaneStress, None, 0, 0);
+    let mut hydrogel = scene(
+        8,
+        Law::Gent,
+        Kinematics::PlaneStress,
+        Some(Dynamics::AllenCahn),
+        0,
+        0,
+    );
+    hydrogel.run.dt = 0.01;
+    hydrogel.stretch.strain_max = 0.05;
+    hydrogel.stretch.ramp_time = 0.02;
+    for (label, base_scene, stretch_steps) in [("elastic", elastic, 0), ("Gent AC", hydrogel, 2)] {
+        for kind in [ProbeKind::Single, ProbeKind::Pair] {
+            let mut s = base_scene.clone();
+            s.probe = Some(ProbeCfg {
+                kind,
+                stretch_steps,
+                ..ProbeCfg::default()
+            });
+            let cells = probe_cells(&s);
+            let plan = ProbePlan::of(&s);
+            let stop = AtomicBool::new(false);
+            let mut values = Vec::new();
+            for b in [
+                Box::new(Native::new(&s)) as Box<dyn Backend>,
+                match Fenicsx::new(&s) {
+                    Ok(f) => Box::new(f),
+                    Err(e) => {
+                        failures.push(format!("probes {label}: {e}"));
+                        return;
+                    }
+                },
+            ] {
+                let mut b = b;
+                let r = base_state(&s, b.as_mut(), &mut |_| {}).and_then(|base| {
+                    run_probes(&plan, b.as_mut(), &base, &cells, 0, &mut |_| {}, &stop)
+                });
+                match r {
+                    Ok(v) => values.push(v),
+                    Err(e) => {
+                        failures.push(format!("probes {label} {kind:?} on {}: {e}", b.name()));
+                        return;
+                    }
+                }
+            }
+            let rel = |a: f64, b: f64| {
+                let scale = a.abs().max(b.abs());
+                if scale < 1e-15 {
+                    0.0
+                } else {
+                    (a - b).abs() / scale
+                }
+            };
+            let mut worst: f64 = 0.0;
+            for (a, b) in values[0].iter().zip(&values[1]) {
+                worst = worst.max(rel(a.def, b.def));
+                if let (Some(x), Some(y)) = (a.def_fixed, b.def_fixed) {
+                    worst = worst.max(rel(x, y));
+                }
+            }
+            println!(
+                "probes {label} {kind:?}: {} probes, worst relative difference {worst:.2e}",
+                cells.len()
+            );
+            if !(worst <= 1e-9) || values[0].len() != cells.len() {
+                failures.push(format!("probes {label} {kind:?}: {worst:e}"));
+            }
+        }
+    }
+}
+
 #[test]
 fn fenicsx_backend() {
     let mut failures = Vec::new();
     type Part = fn(&mut Vec<String>);
-    let parts: [(&str, Part); 10] = [
+    let parts: [(&str, Part); 11] = [
         ("python_errors_are_typed", python_errors_are_typed),
+        ("probes_agree", probes_agree),
         ("recovery_on_fenicsx", recovery_on_fenicsx),
         (
             "converged_mode_agrees_with_fenicsx",
