@@ -643,7 +643,7 @@ fn probes_agree(failures: &mut Vec<String>) {
                 "probes {label} {kind:?}: {} probes, worst relative difference {worst:.2e}",
                 cells.len()
             );
-            if !(worst <= 1e-9) || values[0].len() != cells.len() {
+            if worst.is_nan() || worst > 1e-9 || values[0].len() != cells.len() {
                 failures.push(format!("probes {label} {kind:?}: {worst:e}"));
             }
         }
