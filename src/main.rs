@@ -558,7 +558,7 @@ fn probe(scene: Scene, threads: Option<usize>, quiet: bool) -> Result<Outcome> {
     let per = end.probe_seconds / end.values.len().max(1) as f64;
     let base = if end.base.top != 0.0 {
         format!(
-            "base stretched to {} in {:.1} s, ",
+            "base stretched to {:.6} in {:.1} s, ",
             end.base.top, end.base_seconds
         )
     } else {

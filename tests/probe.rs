@@ -25,6 +25,9 @@
 //! - `two_threads_give_the_values_of_one`: `app::probe::probe_scene` on 2 threads returns the
 //!   values of 1 thread, in the same order (1e-10 relative: each thread's solves are the same
 //!   function of the loads).
+//! - `the_command_writes_its_outputs`: `abm-fenicsx probe` on a small scene writes
+//!   `scene.toml`, a `probe.png` and a `probe.csv` whose rows are the library's probes of that
+//!   scene (1e-10 relative) in the same order.
 //! - `probe_configs_carry_the_published_values`: `configs/paper/probe/*.toml` against the
 //!   published `abm_interaction/*.json` values transcribed below.
 //! - `bad_probe_tables_are_named`: one-line errors naming the `[probe]` key.
@@ -504,4 +507,36 @@ fn bad_probe_tables_are_named() {
             assert!(msg.contains(needle), "{text}: {msg} lacks {needle}");
         }
     }
+}
+
+#[test]
+fn the_command_writes_its_outputs() {
+    let dir = common::fuzz::temp_dir("probe_cli");
+    let scene_path = dir.join("s.toml");
+    let out = dir.join("out");
+    std::fs::write(
+        &scene_path,
+        "[mesh]\nn = 6\n[cells]\ncount = 0\n[run]\ndt = 0.01\n[solver]\natol = 1e-12\nrtol = 1e-12\n\
+         [probe]\nkind = \"pair\"\nx = [0.0, 0.5]\nstride = 2\n",
+    )
+    .unwrap();
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_abm-fenicsx"))
+        .args(["probe", scene_path.to_str().unwrap(), "--quiet", "--output"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    assert!(std::fs::metadata(out.join("probe.png")).unwrap().len() > 1000);
+    let s = common::scene_file::load_scene(&out.join("scene.toml"));
+    let rows = abm_fenicsx::io::read_probe_csv(&out.join("probe.csv")).unwrap();
+    let expected = probes(&s, &probe_cells(&s));
+    assert_eq!(rows.len(), expected.len());
+    assert!(!rows.is_empty());
+    for (r, e) in rows.iter().zip(&expected) {
+        assert_eq!(r.cell, e.cell);
+        assert!(rel(r.def, e.def) < 1e-10 || r.def == e.def);
+        let (a, b) = (r.def_fixed.unwrap(), e.def_fixed.unwrap());
+        assert!(rel(a, b) < 1e-10 || a == b);
+    }
+    let _ = std::fs::remove_dir_all(dir);
 }
