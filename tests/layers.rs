@@ -105,7 +105,8 @@ fn layers_only_look_down() {
             .as_os_str()
             .to_string_lossy();
         let layer = first.trim_end_matches(".rs").to_string();
-        if layer == "lib" || layer == "main" {
+        // the binary (main.rs and its command-line grammar, cli.rs) may use every layer
+        if layer == "lib" || layer == "main" || layer == "cli" {
             continue;
         }
         let text = std::fs::read_to_string(f).unwrap();

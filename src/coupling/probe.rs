@@ -25,7 +25,7 @@
 //! A failed solve is cut back like a run's (`coupling::recovery`): from the base state (or the
 //! previous probe's state) with its loads to the probe's loads.
 
-use super::recovery::{solve_recovering, Increment};
+use super::recovery::{origin, solve_recovering, Increment};
 use super::stretch::stretch_loop;
 use super::{CouplingError, Ramp, StepRecord, StepSink};
 use crate::abm::{point_loads, Cell, Lattice, Orientation};
@@ -233,11 +233,7 @@ pub fn run_probes(
                 (Vec::new(), None)
             }
             ProbeStart::Previous => {
-                let origin = if plan.max_cutbacks > 0 {
-                    Some(backend.save().map_err(err)?)
-                } else {
-                    None
-                };
+                let origin = origin(backend, plan.max_cutbacks).map_err(err)?;
                 (std::mem::take(&mut previous), origin)
             }
         };

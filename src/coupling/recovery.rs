@@ -65,6 +65,18 @@ impl Increment {
     }
 }
 
+/// The state a failed solve is cut from: the backend's current state (its initial guess, with
+/// the predictor); None when recovery is off (`max_cutbacks == 0`).
+pub(crate) fn origin(
+    backend: &dyn Backend,
+    max_cutbacks: usize,
+) -> Result<Option<Vec<f64>>, SolveError> {
+    if max_cutbacks == 0 {
+        return Ok(None);
+    }
+    backend.save().map(Some)
+}
+
 /// A solve that failed for good: the deepest cause and the cutbacks tried.
 struct Failure {
     source: SolveError,

@@ -14,7 +14,7 @@
 //! ([`super::recovery`]); after a tentative solve that needed cutbacks, the final solve starts
 //! from q_k restored ([`Start::New`]), since the backend's solve start is then a cut's.
 
-use super::recovery::{solve_plain, solve_recovering, Increment};
+use super::recovery::{origin, solve_plain, solve_recovering, Increment};
 use super::{CouplingError, Ramp};
 use crate::abm::{accept_with, point_loads, propose, Decision, DefMap, Move, Population, PyRandom};
 use crate::backend::{Backend, SolveError, Start};
@@ -140,20 +140,6 @@ pub(crate) fn solve(
     solve_plain(backend, start, &inc).map_err(at(step, strain))
 }
 
-/// The state q_k of a step with its predictor, from which a failed solve is cut
-/// ([`super::recovery`]); None when recovery is off.
-fn origin(
-    p: &CellParams,
-    backend: &dyn Backend,
-    step: usize,
-) -> Result<Option<Vec<f64>>, CouplingError> {
-    if p.max_cutbacks == 0 {
-        return Ok(None);
-    }
-    let strain = p.ramp.strain(p.ramp.time(step - 1));
-    backend.save().map(Some).map_err(at(step, strain))
-}
-
 /// The initial solve of MODEL.md §6 (before step 1): from the reset state with the loads of
 /// `pop`, one implicit Euler step at ε = 0. Returns its Newton iterations and vertex u; the
 /// backend holds the solved state (the caller resets it to q₀ after recording row 0).
@@ -173,11 +159,7 @@ pub(crate) fn initial_solve(
         dt: p.dt,
         substeps: 1,
     };
-    let origin = if p.max_cutbacks > 0 {
-        Some(backend.save().map_err(&err)?)
-    } else {
-        None
-    };
+    let origin = origin(backend, p.max_cutbacks).map_err(&err)?;
     let solved = solve_recovering(
         backend,
         Start::New,
@@ -211,7 +193,7 @@ pub(crate) fn abm_step(
     } else {
         point_loads(pop.cells(), p.n, p.traction)
     };
-    let origin = origin(p, backend, step)?;
+    let origin = origin(backend, p.max_cutbacks).map_err(&err)?;
     let moves = propose(pop, rng)?;
     acceptance.proposed(pop, &moves)?;
     let mut inc = Increment {

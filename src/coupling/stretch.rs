@@ -4,7 +4,7 @@
 //! `stress_strain.csv`: step 1 has t = 0, strain 0), then the predictor if t_{k−1} < t_ramp.
 //! Row 0 is the reset state.
 
-use super::recovery::{solve_recovering, Increment};
+use super::recovery::{origin, solve_recovering, Increment};
 use super::step::{at, predictor, substeps, Solved};
 use super::{CouplingError, Ramp, RunSummary, StepRecord, StepSink};
 use crate::abm::OrientationCounts;
@@ -81,11 +81,7 @@ pub(crate) fn stretch_loop(
             substeps: substeps(scene),
         };
         let max_cutbacks = scene.solver.max_cutbacks;
-        let origin = if max_cutbacks > 0 {
-            Some(backend.save().map_err(at(step, strain))?)
-        } else {
-            None
-        };
+        let origin = origin(backend, max_cutbacks).map_err(at(step, strain))?;
         let o = origin.as_deref();
         let solved = solve_recovering(backend, Start::New, &inc, o, max_cutbacks, step)?;
         let rec = record(backend, step, t, strain, solved, started)?;

@@ -60,21 +60,24 @@ impl Assembler {
             }
         };
         let (mut det_f, mut gent, mut lo, mut hi) = (None, None, None, None);
+        let mut visit = |e: usize, xl: &Local, l: &[f64; 3]| {
+            let z = self.point_values(e, xl, l);
+            let at = self.mesh.point(e, l);
+            let (det, g, phi) = self.mat.limits_at([z[0], z[1], z[2], z[3]], z[4]);
+            worse(&mut det_f, det, at, true);
+            if let Some(g) = g {
+                worse(&mut gent, g, at, false);
+            }
+            if let Some(phi) = phi {
+                worse(&mut lo, phi, at, true);
+                worse(&mut hi, phi, at, false);
+            }
+        };
         for e in 0..self.mesh.triangles.len() {
             let (d, _) = self.dofs.element_dofs(&self.mesh, e);
             let xl = self.gather(&d, x);
             for (l, _) in triangle7() {
-                let z = self.point_values(e, &xl, &l);
-                let at = self.mesh.point(e, &l);
-                let (det, g, phi) = self.mat.limits_at([z[0], z[1], z[2], z[3]], z[4]);
-                worse(&mut det_f, det, at, true);
-                if let Some(g) = g {
-                    worse(&mut gent, g, at, false);
-                }
-                if let Some(phi) = phi {
-                    worse(&mut lo, phi, at, true);
-                    worse(&mut hi, phi, at, false);
-                }
+                visit(e, &xl, &l);
             }
         }
         // the top-edge points of σ_eng, which `check_state` checks too
@@ -85,17 +88,7 @@ impl Assembler {
                 let mut l = [0.0; 3];
                 l[a] = 1.0 - s;
                 l[b] = s;
-                let z = self.point_values(e, &xl, &l);
-                let at = self.mesh.point(e, &l);
-                let (det, g, phi) = self.mat.limits_at([z[0], z[1], z[2], z[3]], z[4]);
-                worse(&mut det_f, det, at, true);
-                if let Some(g) = g {
-                    worse(&mut gent, g, at, false);
-                }
-                if let Some(phi) = phi {
-                    worse(&mut lo, phi, at, true);
-                    worse(&mut hi, phi, at, false);
-                }
+                visit(e, &xl, &l);
             }
         }
         let none = Extreme {
