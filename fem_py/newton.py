@@ -216,6 +216,18 @@ class Newton:
         self._starts.append(entry)
         return entry["ksp"]
 
+    def _direction(self, ksp: PETSc.KSP) -> None:
+        """δ = J⁻¹R into ``_dx`` with ``ksp`` (R in ``b``); a failed or non-finite solve
+        raises."""
+        t1 = time.perf_counter()
+        ksp.solve(self._b, self._dx)
+        self._add_time("solve", t1)
+        reason = ksp.getConvergedReason()
+        if reason < 0:
+            raise LinearSolverError(f"LU solve failed (KSP reason {reason})")
+        if not np.all(np.isfinite(self._dx.array)):
+            raise NonFinite("Newton update")
+
     def solve(self, tau: float) -> Tuple[int, float, float]:
         """Newton from the current state of ``q`` for the step size τ = ``tau`` (the key of the
         kept factorizations).  Returns (iterations, ‖R₀‖₂, ‖R‖₂ at the end).  Raises a
@@ -237,14 +249,7 @@ class Newton:
                 self._add_time("jacobian", t0)
                 ksp = self._ksp
                 ksp.setOperators(self._A)
-            t1 = time.perf_counter()
-            ksp.solve(self._b, self._dx)
-            self._add_time("solve", t1)
-            reason = ksp.getConvergedReason()
-            if reason < 0:
-                raise LinearSolverError(f"LU solve failed (KSP reason {reason})")
-            if not np.all(np.isfinite(self._dx.array)):
-                raise NonFinite("Newton update")
+            self._direction(ksp)
             self._q.vector.axpy(-1.0, self._dx)
             self._q.x.scatter_forward()
             it += 1
@@ -273,11 +278,7 @@ class Newton:
             self._assemble_jacobian(self._A)
             self._add_time("jacobian", t0)
             self._ksp.setOperators(self._A)
-            t1 = time.perf_counter()
-            self._ksp.solve(self._b, self._dx)
-            self._add_time("solve", t1)
-            if self._ksp.getConvergedReason() < 0 or not np.all(np.isfinite(self._dx.array)):
-                raise LinearSolverError("LU solve failed in the line-search Newton")
+            self._direction(self._ksp)
             x = self._q.x.array.copy()
             dx = self._dx.array.copy()
             theta, accepted = 1.0, None
