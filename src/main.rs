@@ -1,5 +1,5 @@
-//! The `abm-fenicsx` command line (INTERFACE.md): `run`, `resume`, `crosscheck`, `replay`,
-//! `precision`, `probe`. It
+//! The `abm-fenicsx` command line (INTERFACE.md): `run`, `resume`, `ensemble`, `crosscheck`,
+//! `replay`, `precision`, `probe`. It
 //! parses the arguments, calls [`abm_fenicsx::app`] and the coupled loop, draws the progress
 //! bar and prints the one-line results; errors end in one line on stderr and a non-zero exit
 //! (130 after Ctrl-C, as shells expect).
@@ -195,7 +195,15 @@ fn run(scene: Scene, quiet: bool) -> Result<Outcome> {
     report(&scene, end?, None)
 }
 
-fn resume(dir: &Path, steps: Option<usize>, quiet: bool) -> Result<Outcome> {
+fn resume(dir: &Path, steps: Option<usize>, start: bool, quiet: bool) -> Result<Outcome> {
+    if start && !dir.join("checkpoint.bin").exists() {
+        let o = Overrides {
+            output: Some(dir.to_path_buf()),
+            steps,
+            ..Overrides::default()
+        };
+        return load(&dir.join("scene.toml"), o).and_then(|s| run(s, quiet));
+    }
     let (scene, at) = resume_point(dir, steps)?;
     if at.step == scene.run.steps {
         println!(
@@ -447,7 +455,13 @@ fn main() -> ExitCode {
             };
             load(&scene, o).and_then(|s| run(s, quiet))
         }
-        Command::Resume { dir, steps, quiet } => resume(&dir, steps, quiet),
+        Command::Resume {
+            dir,
+            steps,
+            start,
+            quiet,
+        } => resume(&dir, steps, start, quiet),
+        Command::Ensemble(args) => cli::ensemble::ensemble(args),
         Command::Probe {
             scene,
             output,

@@ -105,7 +105,7 @@ fn layers_only_look_down() {
             .as_os_str()
             .to_string_lossy();
         let layer = first.trim_end_matches(".rs").to_string();
-        // the binary (main.rs and its command-line grammar, cli.rs) may use every layer
+        // the binary (main.rs and its command line, cli/) may use every layer
         if layer == "lib" || layer == "main" || layer == "cli" {
             continue;
         }

@@ -9,10 +9,13 @@
 //! - [`probe`]: the single- and two-cell probes (`probe`), on both cores where they are
 //!   independent;
 //! - [`precision`]: the work-precision benchmark of the solver modes;
+//! - [`ensemble`]: many runs (seeds × swept keys) as separate processes or a Slurm array, and
+//!   their statistics over seeds;
 //! - [`crosscheck`]: both backends through the same steps (with the `fenicsx` feature).
 
 #[cfg(feature = "fenicsx")]
 pub mod crosscheck;
+pub mod ensemble;
 pub mod precision;
 pub mod probe;
 pub mod replay;

@@ -11,11 +11,13 @@
 //! <dir>/plots/*.png          stress_strain.png, orientation.png, final.png (plots)
 //! <dir>/probe.csv, probe.png  `abm-fenicsx probe`: one row per probe, the map (probe)
 //! <dir>/checkpoint.bin       the state after the last row, for `resume` (checkpoint)
+//! <dir>/ensemble.csv         `abm-fenicsx ensemble`: statistics over seeds per step (ensemble)
 //! ```
 //! Every writer flushes (or renames into place) after each record, so the files stay valid if a
 //! run stops early.
 
 pub mod checkpoint;
+pub mod ensemble;
 pub mod plots;
 pub mod probe;
 pub mod timeseries;
@@ -23,7 +25,10 @@ pub mod trajectory;
 pub mod vtu;
 
 pub use checkpoint::Checkpoint;
-pub use plots::{plot_final, plot_orientation, plot_probe_map, plot_stress_strain, Series};
+pub use ensemble::{write_ensemble_csv, EnsembleRow, Moments};
+pub use plots::{
+    plot_ensemble, plot_final, plot_orientation, plot_probe_map, plot_stress_strain, Series,
+};
 pub use probe::{read_probe_csv, write_probe_csv, ProbeRow};
 pub use timeseries::{read_timeseries, TimeseriesRow, TimeseriesWriter, TIMESERIES_HEADER};
 pub use trajectory::{

@@ -6,12 +6,15 @@
 //! - [`plot_final`]: the deformed sheet, triangles at x + u filled by a colour map (viridis) of
 //!   tr(C̄ − I₃), cells as red segments (`plots/final.png`).
 //! - [`plot_probe_map`]: the probe map of `abm-fenicsx probe` (`probe.png`, Figs 17–20).
+//! - [`plot_ensemble`]: orientation counts and N_dipole over an ensemble, mean ± sd bands, one
+//!   column per swept combination (`ensemble`'s `plots/ensemble.png`).
 //! - [`plot_work_precision`]: error against seconds per step, log-log (`precision.png`).
 //!
 //! Text needs a TrueType font read at run time: `$ABM_FENICSX_FONT` if set, else DejaVu Sans
 //! (Debian/Ubuntu package `fonts-dejavu-core`, `/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf`)
 //! or a few other common locations. Without a font the plots are drawn without any text.
 
+mod ensemble;
 mod final_state;
 mod probe_map;
 mod series;
@@ -19,6 +22,7 @@ mod style;
 mod timeseries;
 mod work_precision;
 
+pub use ensemble::plot_ensemble;
 pub use final_state::plot_final;
 pub use probe_map::{plot_probe_map, probe_minima};
 pub use series::{plot_stress_strain, Series};

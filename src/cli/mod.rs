@@ -1,8 +1,11 @@
 //! The command line's grammar (INTERFACE.md, README "Command line"): the subcommands, their
-//! arguments and help lines, parsed by clap; `main.rs` carries them out.
+//! arguments and help lines, parsed by clap; `main.rs` carries them out, and [`ensemble`] the
+//! `ensemble` command.
+
+pub(crate) mod ensemble;
 
 use abm_fenicsx::config::SolverMode;
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -53,10 +56,16 @@ pub(crate) enum Command {
         /// Total steps to reach [default: the run's `run.steps`]; more extends a finished run.
         #[arg(long)]
         steps: Option<usize>,
+        /// Start the run from DIR/scene.toml when DIR has no checkpoint yet (an ensemble's runs).
+        #[arg(long)]
+        start: bool,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
     },
+    /// Every combination of seeds and swept scene keys as ordinary runs, J at a time, then their
+    /// statistics over seeds (ensemble.csv, plots/ensemble.png); or a Slurm job array for them.
+    Ensemble(EnsembleArgs),
     /// Both backends from the same state through the same steps; non-zero exit past tolerance.
     Crosscheck {
         /// The scene file.
@@ -163,6 +172,44 @@ impl ModeArg {
             ModeArg::Linear => SolverMode::Linear,
         }
     }
+}
+
+/// The arguments of `ensemble`.
+#[derive(Args)]
+pub(crate) struct EnsembleArgs {
+    /// The scene file (not with --aggregate).
+    #[arg(required_unless_present = "aggregate")]
+    pub(crate) scene: Option<PathBuf>,
+    /// Seeds, numbers and ranges: 1-16, 1,3,5-8 [default: the scene's `run.seed`].
+    #[arg(long)]
+    pub(crate) seeds: Option<String>,
+    /// A swept scene key and its values, KEY=V1,V2,... (repeatable: every combination runs).
+    #[arg(long = "set", value_name = "KEY=V1,V2,...")]
+    pub(crate) sets: Vec<String>,
+    /// Steps of every run [default: the scene's `run.steps`].
+    #[arg(long)]
+    pub(crate) steps: Option<usize>,
+    /// Runs at a time [default: the cores, no more than the available memory holds].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub(crate) jobs: Option<u64>,
+    /// The ensemble directory [default: <scene output directory>/ensemble].
+    #[arg(long)]
+    pub(crate) output: Option<PathBuf>,
+    /// Write a Slurm job array (DIR/slurm/) instead of running locally.
+    #[arg(long, value_enum)]
+    pub(crate) emit: Option<EmitArg>,
+    /// Only aggregate the runs of the ensemble directory DIR (e.g. after a Slurm array job).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "seeds", "sets", "steps", "jobs", "output", "emit"])]
+    pub(crate) aggregate: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub(crate) quiet: bool,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum EmitArg {
+    /// A Slurm job array, one task per run, and the aggregation as a dependent job.
+    Slurm,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
