@@ -34,6 +34,8 @@ pub(crate) fn ensemble(a: EnsembleArgs) -> Result<Outcome> {
     };
     let o = Overrides {
         steps: a.steps,
+        mode: a.mode,
+        backend: a.backend,
         ..Overrides::default()
     };
     let base = load(&path, o)?;

@@ -189,6 +189,12 @@ pub(crate) struct EnsembleArgs {
     /// Steps of every run [default: the scene's `run.steps`].
     #[arg(long)]
     pub(crate) steps: Option<usize>,
+    /// Solver mode of every run [default: the scene's `solver.mode`].
+    #[arg(long, value_enum)]
+    pub(crate) mode: Option<ModeArg>,
+    /// Hydrogel backend of every run [default: the scene's `run.backend`, else native].
+    #[arg(long, value_enum)]
+    pub(crate) backend: Option<BackendArg>,
     /// Runs at a time [default: the cores, no more than the available memory holds].
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub(crate) jobs: Option<u64>,
@@ -199,7 +205,7 @@ pub(crate) struct EnsembleArgs {
     #[arg(long, value_enum)]
     pub(crate) emit: Option<EmitArg>,
     /// Only aggregate the runs of the ensemble directory DIR (e.g. after a Slurm array job).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "seeds", "sets", "steps", "jobs", "output", "emit"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "seeds", "sets", "steps", "mode", "backend", "jobs", "output", "emit"])]
     pub(crate) aggregate: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
