@@ -24,7 +24,15 @@
 //!   taken off again), bit for bit.
 //! - `two_threads_give_the_values_of_one`: `app::probe::probe_scene` on 2 threads returns the
 //!   values of 1 thread, in the same order (1e-10 relative: each thread's solves are the same
-//!   function of the loads).
+//!   function of the loads), by solves (`published`) and by the linear response (`linear`).
+//! - `the_linear_response_gives_the_linear_steps_def`: the `linear` mode's probes by the linear
+//!   response of the base state (sparse forward solves, `coupling::linear_probe`) against the
+//!   full `linear` step of each probe (`run_probes`: a residual and a full solve, refined for
+//!   LDLᵀ), every position and orientation at n = 10, single and pair, unstretched and
+//!   pre-stretched: 1e-12 relative for the Cholesky factor (elastic plane stress) and the
+//!   hydrogel's LDLᵀ (measured 1.6e-15 at most), 1e-7 for plane strain, whose LDLᵀ of the u–p
+//!   saddle point has p pivots near 1e-13 and so loses digits without the full path's
+//!   refinement (measured 1.9e-8).
 //! - `the_command_writes_its_outputs`: `abm-fenicsx probe` on a small scene writes
 //!   `scene.toml`, a `probe.png` and a `probe.csv` whose rows are the library's probes of that
 //!   scene (1e-10 relative) in the same order.
@@ -37,7 +45,7 @@ use abm_fenicsx::app::probe::{probe_scene, ProbeHooks};
 use abm_fenicsx::backend::native::Native;
 use abm_fenicsx::backend::Backend;
 use abm_fenicsx::config::{
-    Dynamics, Kinematics, Law, ProbeCfg, ProbeKind, ProbeStart, Scene, SolventCfg,
+    Dynamics, Kinematics, Law, ProbeCfg, ProbeKind, ProbeStart, Scene, SolverMode, SolventCfg,
 };
 use abm_fenicsx::coupling::probe::{base_state, probe_cells, run_probes, ProbePlan, ProbeValue};
 use abm_fenicsx::coupling::{self, VecSink};
@@ -260,15 +268,89 @@ fn two_threads_give_the_values_of_one() {
         probe: &|| {},
     };
     let stop = AtomicBool::new(false);
-    let one = probe_scene(&s, 1, &hooks, &stop).unwrap();
-    let two = probe_scene(&s, 2, &hooks, &stop).unwrap();
-    assert_eq!((one.threads, two.threads), (1, 2));
-    assert_eq!(one.values.len(), probe_cells(&s).len());
-    assert!(!two.stopped);
-    for (a, b) in one.values.iter().zip(&two.values) {
-        assert_eq!(a.cell, b.cell);
-        assert!(rel(a.def, b.def) < 1e-10);
-        assert!(rel(a.def_fixed.unwrap(), b.def_fixed.unwrap()) < 1e-10);
+    for mode in [SolverMode::Published, SolverMode::Linear] {
+        s.solver.mode = mode;
+        let one = probe_scene(&s, 1, &hooks, &stop).unwrap();
+        let two = probe_scene(&s, 2, &hooks, &stop).unwrap();
+        assert_eq!((one.threads, two.threads), (1, 2));
+        assert_eq!(two.by_linear_response, mode == SolverMode::Linear);
+        assert_eq!(one.values.len(), probe_cells(&s).len());
+        assert!(!two.stopped);
+        for (a, b) in one.values.iter().zip(&two.values) {
+            assert_eq!(a.cell, b.cell);
+            assert!(rel(a.def, b.def) < 1e-10);
+            assert!(rel(a.def_fixed.unwrap(), b.def_fixed.unwrap()) < 1e-10);
+        }
+    }
+}
+
+/// The `linear` mode by the linear response of the base state (`app::probe::probe_scene`:
+/// sparse forward solves with the base's factor) against the full `linear` step of each probe
+/// (`run_probes` on a backend of its own with the base state restored: a residual, a full
+/// solve, refined for LDLᵀ), on every position and orientation of the n = 10 lattice, single
+/// and pair: elastic plane stress (Cholesky) unstretched and pre-stretched to ε = 0.06, and
+/// the LDLᵀ systems, plane strain and an Allen–Cahn hydrogel with one step per probe.
+#[test]
+fn the_linear_response_gives_the_linear_steps_def() {
+    let nothing = |_: usize| {};
+    let hooks = ProbeHooks {
+        total: &nothing,
+        stretch_step: &nothing,
+        probe: &|| {},
+    };
+    let stop = AtomicBool::new(false);
+    // (plane strain, solvent, pre-stretch steps, tolerance)
+    let cases = [
+        (false, false, 0, 1e-12),
+        (false, false, 4, 1e-12),
+        (true, false, 0, 1e-7),
+        (true, false, 4, 1e-7),
+        (false, true, 0, 1e-12),
+        (false, true, 4, 1e-12),
+    ];
+    for (strain, solvent, stretch_steps, tol) in cases {
+        for kind in [ProbeKind::Single, ProbeKind::Pair] {
+            let mut s = scene(10, solvent);
+            s.solver.mode = SolverMode::Linear;
+            s.run.substeps = 1;
+            if strain {
+                s.material.kinematics = Kinematics::PlaneStrain;
+            }
+            s.stretch.strain_max = 0.1;
+            s.stretch.ramp_time = 0.05;
+            s.probe = Some(ProbeCfg {
+                kind,
+                stretch_steps,
+                ..ProbeCfg::default()
+            });
+            let sparse = probe_scene(&s, 1, &hooks, &stop).unwrap();
+            assert!(sparse.by_linear_response);
+            let cells = probe_cells(&s);
+            let mut b = Native::new(&s);
+            let base = base_state(&s, &mut b, &mut |_| {}).unwrap();
+            let mut full_backend = Native::new(&s);
+            let plan = ProbePlan::of(&s);
+            let full =
+                run_probes(&plan, &mut full_backend, &base, &cells, 0, &mut |_| {}, &stop).unwrap();
+            assert_eq!(sparse.values.len(), full.len());
+            let (mut worst, mut worst_fixed) = (0.0f64, 0.0f64);
+            let scale = full.iter().map(|v| v.def).fold(0.0, f64::max);
+            for (a, b) in sparse.values.iter().zip(&full) {
+                assert_eq!(a.cell, b.cell);
+                // relative to the value, or to the map's largest where def vanishes (the
+                // clamped edges: def = 0 to roundoff)
+                worst = worst.max((a.def - b.def).abs() / b.def.abs().max(1e-6 * scale));
+                if let (Some(x), Some(y)) = (a.def_fixed, b.def_fixed) {
+                    worst_fixed = worst_fixed.max(rel(x, y));
+                }
+            }
+            println!(
+                "plane strain {strain}, solvent {solvent}, stretch {stretch_steps}, {kind:?}: \
+                 def {worst:.1e}, def* {worst_fixed:.1e} ({} probes)",
+                full.len()
+            );
+            assert!(worst < tol && worst_fixed < tol, "{worst:e} {worst_fixed:e}");
+        }
     }
 }
 

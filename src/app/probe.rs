@@ -6,14 +6,23 @@
 //! a backend of its own (built from the scene, the base state restored into it) on a thread of
 //! its own; the values come back in the list's order. `start = "previous"` (each probe from the
 //! one before) and the fenicsx backend (one Python interpreter per process) run on one thread.
+//!
+//! In the `linear` mode with `start = "base"` and one implicit Euler step per probe (every
+//! elastic scene; [`by_linear_response`]) the native backend computes the linear response of
+//! the base state once (one factorization of its tangent and one solve,
+//! [`crate::fem::linear_response`]) and the probes read it by sparse forward solves
+//! ([`crate::coupling::linear_probe`]), the parts of the list on `threads` threads sharing it.
+//! Where the linear solver has fallen back to LU (nothing to read) they are solved as above.
 
 use super::{make_backend, BackendError};
 use crate::backend::native::Native;
 use crate::backend::Backend;
-use crate::config::{BackendKind, ProbeKind, ProbeStart, Scene};
+use crate::config::{BackendKind, ProbeKind, ProbeStart, Scene, SolverMode};
+use crate::coupling::linear_probe::{fixed_form, run_linear_probes};
 use crate::coupling::probe::{
     base_state, probe_cells, probe_cfg, run_probes, BaseState, ProbeError, ProbePlan, ProbeValue,
 };
+use crate::fem::linear_response::LinearResponse;
 use crate::io::{plot_probe_map, write_probe_csv, IoError, ProbeRow};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -52,8 +61,20 @@ pub struct ProbeEnd {
     pub base_seconds: f64,
     pub probe_seconds: f64,
     pub threads: usize,
+    /// The probes went by the linear response of the base state (sparse solves).
+    pub by_linear_response: bool,
     pub stopped: bool,
     pub notes: Vec<String>,
+}
+
+/// Whether the probes of `scene` go by the linear response of the base state
+/// ([`crate::coupling::linear_probe`]): native backend, `linear` mode, `start = "base"`, one
+/// implicit Euler step per probe.
+pub fn by_linear_response(scene: &Scene, plan: &ProbePlan) -> bool {
+    scene.run.backend == BackendKind::Native
+        && scene.solver.mode == SolverMode::Linear
+        && plan.start == ProbeStart::Base
+        && plan.substeps == 1
 }
 
 /// The probes of `scene` on at most `threads` threads (module docs).
@@ -66,9 +87,17 @@ pub fn probe_scene(
     let plan = ProbePlan::of(scene);
     let cells = probe_cells(scene);
     (hooks.total)(cells.len());
-    let mut backend = make_backend(scene)?;
     let started = Instant::now();
-    let base = base_state(scene, backend.as_mut(), &mut |k| (hooks.stretch_step)(k))?;
+    let mut on_step = |k| (hooks.stretch_step)(k);
+    let (mut backend, base, mut native) = if by_linear_response(scene, &plan) {
+        let mut native = Native::new(scene);
+        let base = base_state(scene, &mut native, &mut on_step)?;
+        (None, base, Some(native))
+    } else {
+        let mut backend = make_backend(scene)?;
+        let base = base_state(scene, backend.as_mut(), &mut on_step)?;
+        (Some(backend), base, None)
+    };
     let base_seconds = started.elapsed().as_secs_f64();
     let parallel = scene.run.backend == BackendKind::Native && plan.start == ProbeStart::Base;
     let threads = if parallel {
@@ -77,16 +106,91 @@ pub fn probe_scene(
         1
     };
     let started = Instant::now();
+    let response = match native.as_mut() {
+        Some(nb) => nb
+            .linear_response(base.top, plan.dt)
+            .map_err(ProbeError::Response)?,
+        None => None,
+    };
     let chunk = cells.len().div_ceil(threads).max(1);
     let parts: Vec<&[crate::abm::Cell]> = cells.chunks(chunk).collect();
+    let (values, notes) = match (&response, native) {
+        (Some(resp), Some(nb)) => {
+            let values = linear_in_parts(&plan, resp, &parts, hooks, stop)?;
+            (values, nb.notes())
+        }
+        (_, nb) => {
+            let mut backend = match (backend.take(), nb) {
+                (Some(b), _) => b,
+                (None, Some(nb)) => Box::new(nb),
+                (None, None) => return Err(ProbeCommandError::Thread),
+            };
+            solves_in_parts(scene, &plan, &base, backend.as_mut(), &parts, chunk, hooks, stop)?
+        }
+    };
+    let mut notes = notes;
+    notes.dedup();
+    Ok(ProbeEnd {
+        stopped: values.len() < cells.len(),
+        total: cells.len(),
+        values,
+        base,
+        base_seconds,
+        probe_seconds: started.elapsed().as_secs_f64(),
+        threads,
+        by_linear_response: response.is_some(),
+        notes,
+    })
+}
+
+/// The probes of `parts` by the linear response `resp`, one thread per part, in order.
+fn linear_in_parts(
+    plan: &ProbePlan,
+    resp: &LinearResponse,
+    parts: &[&[crate::abm::Cell]],
+    hooks: &ProbeHooks,
+    stop: &AtomicBool,
+) -> Result<Vec<ProbeValue>, ProbeCommandError> {
+    let fixed = fixed_form(plan, resp);
+    std::thread::scope(|s| {
+        let handles: Vec<_> = parts
+            .iter()
+            .map(|part| {
+                let fixed = fixed.as_ref();
+                s.spawn(move || {
+                    let mut on = |_: &ProbeValue| (hooks.probe)();
+                    run_linear_probes(plan, resp, fixed, part, &mut on, stop)
+                })
+            })
+            .collect();
+        let mut values = Vec::new();
+        for h in handles {
+            values.extend(h.join().map_err(|_| ProbeCommandError::Thread)??);
+        }
+        Ok(values)
+    })
+}
+
+/// The probes of `parts` by solves: the first part on `backend`, each other one on a native
+/// backend of its own with the base state restored, on a thread of its own; in order.
+#[allow(clippy::too_many_arguments)]
+fn solves_in_parts(
+    scene: &Scene,
+    plan: &ProbePlan,
+    base: &BaseState,
+    backend: &mut dyn Backend,
+    parts: &[&[crate::abm::Cell]],
+    chunk: usize,
+    hooks: &ProbeHooks,
+    stop: &AtomicBool,
+) -> Result<(Vec<ProbeValue>, Vec<String>), ProbeCommandError> {
     let mut on_probe = |_: &ProbeValue| (hooks.probe)();
-    let (values, notes) = std::thread::scope(|s| {
+    std::thread::scope(|s| {
         let others: Vec<_> = parts
             .iter()
             .enumerate()
             .skip(1)
             .map(|(k, part)| {
-                let (plan, base) = (&plan, &base);
                 s.spawn(
                     move || -> Result<(Vec<ProbeValue>, Vec<String>), ProbeError> {
                         let mut b = Native::new(scene);
@@ -98,35 +202,14 @@ pub fn probe_scene(
             })
             .collect();
         let first = parts.first().copied().unwrap_or(&[]);
-        let mine = run_probes(
-            &plan,
-            backend.as_mut(),
-            &base,
-            first,
-            0,
-            &mut on_probe,
-            stop,
-        );
-        let mut values = mine?;
+        let mut values = run_probes(plan, backend, base, first, 0, &mut on_probe, stop)?;
         let mut notes = backend.notes();
         for h in others {
             let (v, n) = h.join().map_err(|_| ProbeCommandError::Thread)??;
             values.extend(v);
             notes.extend(n);
         }
-        Ok::<_, ProbeCommandError>((values, notes))
-    })?;
-    let mut notes = notes;
-    notes.dedup();
-    Ok(ProbeEnd {
-        stopped: values.len() < cells.len(),
-        total: cells.len(),
-        values,
-        base,
-        base_seconds,
-        probe_seconds: started.elapsed().as_secs_f64(),
-        threads,
-        notes,
+        Ok((values, notes))
     })
 }
 

@@ -7,6 +7,7 @@ use super::{
 use crate::config::{Scene, SolverMode};
 use crate::fem::assembly::Assembler;
 use crate::fem::chord::{Chord, ChordMode};
+use crate::fem::linear_response::LinearResponse;
 use crate::fem::material::{Material, Solvent};
 use crate::fem::mesh::Mesh;
 use crate::fem::newton::{locate, Held, Newton, NewtonParams};
@@ -83,6 +84,20 @@ impl Native {
 
     pub fn loads(&self) -> &[f64] {
         &self.loads
+    }
+
+    /// The linear response of the state held to point loads at the top value `top` and step
+    /// τ = `dt` ([`LinearResponse`]: what one `linear`-mode step from this state computes, read
+    /// by sparse solves). `None` when the linear solver has fallen back to LU.
+    pub fn linear_response(
+        &mut self,
+        top: f64,
+        dt: f64,
+    ) -> Result<Option<LinearResponse>, SolveError> {
+        let x = self.x.clone();
+        Ok(self
+            .chord
+            .linear_response(&mut self.newton, &x, dt, top)?)
     }
 
     fn vertex_block(&self, off: Option<usize>) -> Option<Vec<f64>> {

@@ -3,7 +3,8 @@
 //! - `step.rs`: one ABM step (proposals, tentative solve, acceptance, final solve) and the
 //!   initial solve, the one implementation that [`run`], [`resume()`] and [`replay()`] share;
 //! - `cells.rs`: cell runs, row 0 and the step loop; `stretch.rs`: runs without cells;
-//! - [`probe`]: the single- and two-cell probes of §9 (`abm-fenicsx probe`);
+//! - [`probe`]: the single- and two-cell probes of §9 (`abm-fenicsx probe`), and
+//!   [`linear_probe`]: those of the `linear` mode by sparse solves;
 //! - [`Ramp`]: ε(t) and the predictor of §6 step 5; [`resume()`]: continuing from a recorded
 //!   row; [`replay()`]: following a recorded trajectory.
 //!
@@ -15,6 +16,7 @@
 //! delivered. A stop flag (Ctrl-C) is checked after each step.
 
 mod cells;
+pub mod linear_probe;
 pub mod probe;
 mod ramp;
 mod recovery;

@@ -21,6 +21,7 @@
 
 use super::assembly::EvalInput;
 use super::error::{FemError, LinearError};
+use super::linear_response::LinearResponse;
 use super::linsolve::FactorRef;
 use super::newton::{locate, Newton};
 use crate::model::StepReport;
@@ -258,6 +259,37 @@ impl Chord {
             vals,
         });
         Ok(())
+    }
+
+    /// The linear response about the base state `x` (q_old = `x`) at the top value `top` and
+    /// step τ = `dt` (`linear_response.rs`): a new base there, x₀ = x + δ with δ the exact
+    /// `linear` sweep of the load-free residual, and the factor of the base's tangent. `None`
+    /// when the solver has fallen back to LU (no kept factorization to read).
+    pub fn linear_response(
+        &mut self,
+        nt: &mut Newton,
+        x: &[f64],
+        dt: f64,
+        top: f64,
+    ) -> Result<Option<LinearResponse>, FemError> {
+        nt.lin.set_row_scale(dt);
+        let zero = vec![0.0; x.len()];
+        self.residual(nt, x, x, dt, &zero, top)?;
+        self.rebase(nt, x, x, dt, top)?;
+        let Some(b) = self.base.as_ref() else {
+            return Ok(None);
+        };
+        let Some(p) = b.factor else {
+            return Ok(None);
+        };
+        let delta = sweep(nt, b, &self.res, true)?;
+        let Some(tri) = nt.lin.triangular(p)? else {
+            return Ok(None);
+        };
+        let x0 = x.iter().zip(&delta).map(|(a, d)| a + d).collect();
+        let mesh = &nt.asm.mesh;
+        let nodes = (0..nt.asm.dofs.n_vertices).map(|k| mesh.vertex_node(k));
+        Ok(Some(LinearResponse::new(tri, x0, nodes, &nt.asm.is_dirichlet)))
     }
 
     /// One implicit Euler step from the guess `x` (q_old = `x_old`) in `mode`; `x` holds the

@@ -53,6 +53,10 @@ pub enum LinearError {
     /// A kept factorization was asked for that is not there (an internal inconsistency).
     #[error("no {kind} factorization is held")]
     Missing { kind: Factorization },
+    /// The supernodes of a factor do not nest along their elimination tree, so sparse forward
+    /// solves (`linsolve/sparse_rhs.rs`) cannot use it.
+    #[error("the supernodes of the {kind} factor do not nest along their elimination tree")]
+    Unnested { kind: Factorization },
 }
 
 impl LinearError {

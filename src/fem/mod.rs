@@ -15,6 +15,9 @@
 //!   per-mesh symbolic factorization (`symbolic.rs`), one file per numeric factorization behind
 //!   one trait (`cholesky.rs`, `ldlt.rs`, `lu.rs`), the kept factorizations (`kept.rs`) and the
 //!   policy that picks, reuses and refines them (`linsolve/mod.rs`).
+//!   `linsolve/sparse_rhs.rs`: forward solves with sparse right-hand sides, read by
+//!   [`linear_response`], the `linear` mode's response of a base state to point loads (the
+//!   probes of §9).
 //! - [`observables`]: the effective dipole count (§8).
 //! - [`error`]: why a solve failed ([`error::FemError`], [`error::LinearError`]).
 // Element kernels index several arrays by the same local dof or variable number; the loops say
@@ -27,6 +30,7 @@ pub mod dofs;
 pub(crate) mod dual;
 pub(crate) mod element;
 pub mod error;
+pub mod linear_response;
 pub mod linsolve;
 pub mod material;
 pub mod mesh;

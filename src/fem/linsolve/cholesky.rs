@@ -23,6 +23,10 @@ impl Factor for Cholesky {
         Factorization::Cholesky
     }
 
+    fn lower(&self) -> Option<&[f64]> {
+        Some(&self.values)
+    }
+
     fn factorize(
         &mut self,
         sys: &System<'_>,

@@ -77,6 +77,10 @@ impl Factor for Ldlt {
         Factorization::Ldlt
     }
 
+    fn lower(&self) -> Option<&[f64]> {
+        Some(&self.values)
+    }
+
     fn factorize(
         &mut self,
         sys: &System<'_>,

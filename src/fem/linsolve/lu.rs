@@ -21,6 +21,10 @@ impl Factor for Lu {
         Factorization::Lu
     }
 
+    fn lower(&self) -> Option<&[f64]> {
+        None
+    }
+
     fn factorize(
         &mut self,
         sys: &System<'_>,

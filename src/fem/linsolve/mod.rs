@@ -33,6 +33,7 @@ mod ldlt;
 mod lu;
 mod ordering;
 mod refine;
+mod sparse_rhs;
 mod sparsity;
 mod symbolic;
 #[cfg(test)]
@@ -45,6 +46,7 @@ pub(crate) use self::kept::FactorRef;
 use self::kept::Kept;
 use self::ldlt::{Ldlt, Scaling};
 use self::lu::Lu;
+pub use self::sparse_rhs::{Reach, Triangular};
 pub use self::sparsity::Pattern;
 use self::symbolic::Symbolic;
 use super::dofs::DofMap;
@@ -107,6 +109,9 @@ pub(crate) trait Factor {
         sym: &mut Symbolic,
         vals: &[f64],
     ) -> Result<(), LinearError>;
+    /// The numeric values of L (and D) in the shared symmetric structure of [`Symbolic`]; None
+    /// for LU.
+    fn lower(&self) -> Option<&[f64]>;
     /// d ← P⁻¹ d with the held factorization P.
     fn solve_in_place(
         &self,
@@ -330,6 +335,21 @@ impl LinearSolver {
             });
         }
         Ok(Some(rhs))
+    }
+
+    /// The factor of the kept factorization `p` for sparse forward solves ([`Triangular`]);
+    /// `None` when `p` is no longer kept.
+    pub(crate) fn triangular(&self, p: FactorRef) -> Result<Option<Triangular>, LinearError> {
+        let Some(slot) = self.kept.current(p) else {
+            return Ok(None);
+        };
+        let (Some(kind), Some(factor)) = (self.kept.held(slot), self.kept.factor(slot)) else {
+            return Ok(None);
+        };
+        let Some(values) = factor.lower() else {
+            return Ok(None);
+        };
+        Triangular::new(self.symbolic.symmetric(kind)?, values, kind).map(Some)
     }
 
     /// A new factorization of J (into the least recently used slot other than `keep`'s), then
