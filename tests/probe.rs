@@ -45,7 +45,7 @@ use abm_fenicsx::app::probe::{probe_scene, ProbeHooks};
 use abm_fenicsx::backend::native::Native;
 use abm_fenicsx::backend::Backend;
 use abm_fenicsx::config::{
-    Dynamics, Kinematics, Law, ProbeCfg, ProbeKind, ProbeStart, Scene, SolverMode, SolventCfg,
+    Dynamics, Kinematics, Law, ProbeCfg, ProbeKind, ProbeStart, Scene, SolventCfg, SolverMode,
 };
 use abm_fenicsx::coupling::probe::{base_state, probe_cells, run_probes, ProbePlan, ProbeValue};
 use abm_fenicsx::coupling::{self, VecSink};
@@ -330,8 +330,16 @@ fn the_linear_response_gives_the_linear_steps_def() {
             let base = base_state(&s, &mut b, &mut |_| {}).unwrap();
             let mut full_backend = Native::new(&s);
             let plan = ProbePlan::of(&s);
-            let full =
-                run_probes(&plan, &mut full_backend, &base, &cells, 0, &mut |_| {}, &stop).unwrap();
+            let full = run_probes(
+                &plan,
+                &mut full_backend,
+                &base,
+                &cells,
+                0,
+                &mut |_| {},
+                &stop,
+            )
+            .unwrap();
             assert_eq!(sparse.values.len(), full.len());
             let (mut worst, mut worst_fixed) = (0.0f64, 0.0f64);
             let scale = full.iter().map(|v| v.def).fold(0.0, f64::max);
@@ -349,7 +357,10 @@ fn the_linear_response_gives_the_linear_steps_def() {
                  def {worst:.1e}, def* {worst_fixed:.1e} ({} probes)",
                 full.len()
             );
-            assert!(worst < tol && worst_fixed < tol, "{worst:e} {worst_fixed:e}");
+            assert!(
+                worst < tol && worst_fixed < tol,
+                "{worst:e} {worst_fixed:e}"
+            );
         }
     }
 }

@@ -125,7 +125,16 @@ pub fn probe_scene(
                 (None, Some(nb)) => Box::new(nb),
                 (None, None) => return Err(ProbeCommandError::Thread),
             };
-            solves_in_parts(scene, &plan, &base, backend.as_mut(), &parts, chunk, hooks, stop)?
+            solves_in_parts(
+                scene,
+                &plan,
+                &base,
+                backend.as_mut(),
+                &parts,
+                chunk,
+                hooks,
+                stop,
+            )?
         }
     };
     let mut notes = notes;

@@ -95,9 +95,7 @@ impl Native {
         dt: f64,
     ) -> Result<Option<LinearResponse>, SolveError> {
         let x = self.x.clone();
-        Ok(self
-            .chord
-            .linear_response(&mut self.newton, &x, dt, top)?)
+        Ok(self.chord.linear_response(&mut self.newton, &x, dt, top)?)
     }
 
     fn vertex_block(&self, off: Option<usize>) -> Option<Vec<f64>> {

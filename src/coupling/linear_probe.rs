@@ -51,8 +51,8 @@ fn form_of(
     let len = ((di * di + dj * dj) as f64).sqrt();
     let e = [di as f64 / len, dj as f64 / len];
     let mut parts = Vec::with_capacity(2);
-    for c in 0..2 {
-        if e[c] == 0.0 {
+    for (c, &ec) in e.iter().enumerate() {
+        if ec == 0.0 {
             continue;
         }
         let entry = |(i, j): (usize, usize), value| VertexEntry {
@@ -64,7 +64,7 @@ fn form_of(
         let mut y = buffers.pop().unwrap_or_else(|| resp.reach());
         resp.forward(&w, &mut y);
         parts.push(Part {
-            e: e[c],
+            e: ec,
             base: resp.base(&w),
             y,
         });

@@ -49,7 +49,9 @@ pub enum ProbeError {
         source: CouplingError,
     },
     /// A probe by the linear response ([`super::linear_probe`]) is not finite.
-    #[error("probe of the cell at (x, y) = ({x}, {y}), orientation {orientation}: def is not finite")]
+    #[error(
+        "probe of the cell at (x, y) = ({x}, {y}), orientation {orientation}: def is not finite"
+    )]
     NonFinite { x: f64, y: f64, orientation: u8 },
     /// The linear response of the base state failed.
     #[error("linear response of the probes' base state: {0}")]

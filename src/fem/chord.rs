@@ -289,7 +289,12 @@ impl Chord {
         let x0 = x.iter().zip(&delta).map(|(a, d)| a + d).collect();
         let mesh = &nt.asm.mesh;
         let nodes = (0..nt.asm.dofs.n_vertices).map(|k| mesh.vertex_node(k));
-        Ok(Some(LinearResponse::new(tri, x0, nodes, &nt.asm.is_dirichlet)))
+        Ok(Some(LinearResponse::new(
+            tri,
+            x0,
+            nodes,
+            &nt.asm.is_dirichlet,
+        )))
     }
 
     /// One implicit Euler step from the guess `x` (q_old = `x_old`) in `mode`; `x` holds the

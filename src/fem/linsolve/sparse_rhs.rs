@@ -93,7 +93,10 @@ impl Triangular {
                     pattern.extend_from_slice(s.supernode(k).pattern());
                     pattern_ptr.push(pattern.len());
                     value_ptr.push(vp[k + 1]);
-                    debug_assert_eq!(vp[k + 1] - vp[k], (se[k] - sb[k]) * (se[k] - sb[k] + pattern_ptr[k + 1] - pattern_ptr[k]));
+                    debug_assert_eq!(
+                        vp[k + 1] - vp[k],
+                        (se[k] - sb[k]) * (se[k] - sb[k] + pattern_ptr[k + 1] - pattern_ptr[k])
+                    );
                 }
             }
         }
@@ -149,7 +152,11 @@ impl Triangular {
                 stamp[r] = s;
             }
             let (p0, p1) = (self.begin[p], self.begin[p + 1]);
-            if self.rows(s).iter().any(|&r| !(p0..p1).contains(&r) && stamp[r] != s) {
+            if self
+                .rows(s)
+                .iter()
+                .any(|&r| !(p0..p1).contains(&r) && stamp[r] != s)
+            {
                 return Err(LinearError::Unnested { kind });
             }
         }
@@ -322,7 +329,12 @@ mod tests {
 
     /// The factor of `a` (lower triangle) by faer, forced simplicial or supernodal, in a
     /// reversed order (so that the permutation is not the identity).
-    fn factor(a: &faer::Mat<f64>, kind: Factorization, supernodal: bool, sign: &[i8]) -> Triangular {
+    fn factor(
+        a: &faer::Mat<f64>,
+        kind: Factorization,
+        supernodal: bool,
+        sign: &[i8],
+    ) -> Triangular {
         let n = a.nrows();
         let mut trip = Vec::new();
         for j in 0..n {
