@@ -49,12 +49,7 @@ fn main() {
     let mut cfg = scene.probe.clone().unwrap_or_default();
     cfg.start = ProbeStart::Base;
     scene.probe = Some(cfg.clone());
-    let nothing = |_: usize| {};
-    let hooks = ProbeHooks {
-        total: &nothing,
-        stretch_step: &nothing,
-        probe: &|| {},
-    };
+    let hooks = ProbeHooks::silent();
     let stop = AtomicBool::new(false);
     let end = probe_scene(&scene, threads, &hooks, &stop).expect("the probes by the response");
     let total = end.values.len();

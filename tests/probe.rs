@@ -261,12 +261,7 @@ fn two_threads_give_the_values_of_one() {
         stride: 3,
         ..ProbeCfg::default()
     });
-    let nothing = |_: usize| {};
-    let hooks = ProbeHooks {
-        total: &nothing,
-        stretch_step: &nothing,
-        probe: &|| {},
-    };
+    let hooks = ProbeHooks::silent();
     let stop = AtomicBool::new(false);
     for mode in [SolverMode::Published, SolverMode::Linear] {
         s.solver.mode = mode;
@@ -292,12 +287,7 @@ fn two_threads_give_the_values_of_one() {
 /// the LDLᵀ systems, plane strain and an Allen–Cahn hydrogel with one step per probe.
 #[test]
 fn the_linear_response_gives_the_linear_steps_def() {
-    let nothing = |_: usize| {};
-    let hooks = ProbeHooks {
-        total: &nothing,
-        stretch_step: &nothing,
-        probe: &|| {},
-    };
+    let hooks = ProbeHooks::silent();
     let stop = AtomicBool::new(false);
     // (plane strain, solvent, pre-stretch steps, tolerance)
     let cases = [

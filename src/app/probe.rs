@@ -51,6 +51,19 @@ pub struct ProbeHooks<'a> {
     pub probe: &'a (dyn Fn() + Sync),
 }
 
+impl ProbeHooks<'static> {
+    /// Hooks that do nothing (benchmarks, tests).
+    pub fn silent() -> ProbeHooks<'static> {
+        fn count(_: usize) {}
+        fn done() {}
+        ProbeHooks {
+            total: &count,
+            stretch_step: &count,
+            probe: &done,
+        }
+    }
+}
+
 /// How the probes went.
 #[derive(Debug, Clone)]
 pub struct ProbeEnd {
