@@ -9,6 +9,8 @@
 
 use abm_fenicsx::app::probe::{probe_scene, ProbeHooks};
 use abm_fenicsx::backend::native::Native;
+use abm_fenicsx::backend::Backend;
+use abm_fenicsx::fem::linear_response::VertexEntry;
 use abm_fenicsx::config::{ProbeStart, Scene, SolverMode};
 use abm_fenicsx::coupling::probe::{probe_cells, run_probes, ProbePlan, ProbeValue};
 use std::sync::atomic::AtomicBool;
@@ -64,6 +66,52 @@ fn main() {
         end.probe_seconds,
         end.threads,
         end.by_linear_response
+    );
+
+    // The forward solves of vertical cells at every 7th interior position: time, supernodes and
+    // stored values of L read (mean and largest).
+    let mut b = Native::new(&scene);
+    b.restore(&end.base.state).expect("the base state");
+    let t = Instant::now();
+    let resp = b
+        .linear_response(end.base.top, scene.run.dt)
+        .expect("the linear response")
+        .expect("a kept factorization");
+    let setup = t.elapsed().as_secs_f64();
+    let n = scene.mesh.n;
+    let mut y = resp.reach();
+    let tri = resp.factor();
+    let (mut count, mut seconds, mut reached, mut read) = (0usize, 0.0, Vec::new(), Vec::new());
+    for i in (1..n).step_by(7) {
+        for j in (2..n - 1).step_by(7) {
+            let entry = |j: usize, value: f64| VertexEntry {
+                vertex: j * (n + 1) + i,
+                component: 1,
+                value,
+            };
+            let w = [entry(j - 1, 1.0), entry(j + 1, -1.0)];
+            let t = Instant::now();
+            resp.forward(&w, &mut y);
+            seconds += t.elapsed().as_secs_f64();
+            count += 1;
+            reached.push(y.supernodes() as f64);
+            read.push(tri.read_by(&y).1 as f64);
+        }
+    }
+    let (supernodes, stored) = tri.size();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
+    println!(
+        "the response: {setup:.2} s (factorization, one refined solve, copy of L: {supernodes} \
+         supernodes, {stored} stored values, {} columns); {count} forward solves (vertical cells, \
+         1 thread): {:.2e} s each, supernodes read {:.0} (largest {:.0}), stored values read \
+         {:.0} (largest {:.0})",
+        tri.dim(),
+        seconds / count as f64,
+        mean(&reached),
+        max(&reached),
+        mean(&read),
+        max(&read)
     );
 
     let mut sampled = scene.clone();

@@ -61,6 +61,11 @@ impl LinearResponse {
         LinearResponse { tri, x0, dofs }
     }
 
+    /// The factor the forward solves use.
+    pub fn factor(&self) -> &Triangular {
+        &self.tri
+    }
+
     /// A solve buffer for [`LinearResponse::forward`].
     pub fn reach(&self) -> Reach {
         self.tri.reach()

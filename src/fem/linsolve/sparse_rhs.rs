@@ -180,6 +180,18 @@ impl Triangular {
         self.inv.len()
     }
 
+    /// The number of supernodes and of stored values (the dense blocks).
+    pub fn size(&self) -> (usize, usize) {
+        (self.parent.len(), self.values.len())
+    }
+
+    /// The columns and the stored values of L the solve `r` read.
+    pub fn read_by(&self, r: &Reach) -> (usize, usize) {
+        r.list.iter().fold((0, 0), |(c, v), &s| {
+            (c + self.width(s), v + self.value_ptr[s + 1] - self.value_ptr[s])
+        })
+    }
+
     /// An empty solve of this factor's size.
     pub fn reach(&self) -> Reach {
         Reach {
