@@ -10,9 +10,9 @@
 use abm_fenicsx::app::probe::{probe_scene, ProbeHooks};
 use abm_fenicsx::backend::native::Native;
 use abm_fenicsx::backend::Backend;
-use abm_fenicsx::fem::linear_response::VertexEntry;
 use abm_fenicsx::config::{ProbeStart, Scene, SolverMode};
 use abm_fenicsx::coupling::probe::{probe_cells, run_probes, ProbePlan, ProbeValue};
+use abm_fenicsx::fem::linear_response::VertexEntry;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 

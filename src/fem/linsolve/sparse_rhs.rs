@@ -188,7 +188,10 @@ impl Triangular {
     /// The columns and the stored values of L the solve `r` read.
     pub fn read_by(&self, r: &Reach) -> (usize, usize) {
         r.list.iter().fold((0, 0), |(c, v), &s| {
-            (c + self.width(s), v + self.value_ptr[s + 1] - self.value_ptr[s])
+            (
+                c + self.width(s),
+                v + self.value_ptr[s + 1] - self.value_ptr[s],
+            )
         })
     }
 
