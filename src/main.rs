@@ -404,8 +404,13 @@ fn probe(scene: Scene, threads: Option<usize>, quiet: bool) -> Result<Outcome> {
     } else {
         String::new()
     };
+    let how = if end.by_linear_response {
+        ", by the linear response of the base"
+    } else {
+        ""
+    };
     println!(
-        "{}: {} of {} probes in {:.1} s on {} thread(s) ({base}{:.4} s per probe); probe.csv and probe.png in {}",
+        "{}: {} of {} probes in {:.1} s on {} thread(s){how} ({base}{:.4} s per probe); probe.csv and probe.png in {}",
         scene.name,
         end.values.len(),
         end.total,
