@@ -21,14 +21,14 @@
 //! - not at later Newton iterations: J has moved further there, the refinement would contract by
 //!   about 1e-2 per sweep and cost more than a new factorization.
 //!
-//! **Sparse right-hand sides.** `sparse_rhs.rs` copies the factor of a kept Cholesky or LDLᵀ
-//! factorization (`Factor::lower`) and solves L y = Pᵀ v for a v of a few entries along the
-//! elimination-tree paths only: the probes' linear response (`fem/linear_response.rs`).
-//!
 //! The solution is accepted only when ‖b − J x‖ ≤ 1e-11 ‖b‖ (`EXACT` in `refine.rs`), so the
 //! Newton iterates are those of fresh factorizations to roundoff. A refinement whose first sweep
 //! predicts more sweeps than a new factorization costs (`KEPT_SWEEPS`, a fixed budget, so that
 //! every run makes the same choices) is abandoned for a new one.
+//!
+//! **Sparse right-hand sides.** `sparse_rhs.rs` copies the factor of a kept Cholesky or LDLᵀ
+//! factorization (`Factor::lower`) and solves L y = Pᵀ v for a v of a few entries along the
+//! elimination-tree paths only: the probes' linear response (`fem/linear_response.rs`).
 
 mod cholesky;
 mod dirichlet;
