@@ -40,24 +40,14 @@ struct RefRow {
 }
 
 fn read_stress_strain(path: &Path) -> Vec<RefRow> {
-    let text = std::fs::read_to_string(path).expect("reading stress_strain.csv");
-    let mut lines = text.lines();
-    assert_eq!(
-        lines.next().map(str::trim),
-        Some("step,t,strain,energy,stress")
-    );
-    lines
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            let f: Vec<&str> = l.trim().split(',').collect();
-            assert_eq!(f.len(), 5, "row {l:?}");
-            RefRow {
-                step: f[0].parse().unwrap(),
-                t: f[1].parse().unwrap(),
-                strain: f[2].parse().unwrap(),
-                energy: f[3].parse().unwrap(),
-                stress: f[4].parse().unwrap(),
-            }
+    common::csv_rows(path, "step,t,strain,energy,stress")
+        .iter()
+        .map(|f| RefRow {
+            step: f[0].parse().unwrap(),
+            t: f[1].parse().unwrap(),
+            strain: f[2].parse().unwrap(),
+            energy: f[3].parse().unwrap(),
+            stress: f[4].parse().unwrap(),
         })
         .collect()
 }
