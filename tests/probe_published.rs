@@ -17,7 +17,7 @@
 //! - def₁ within [`TOL_REL`] relative of the published value.
 //!
 //! The tolerance: both codes stop a probe when ‖R‖ < 1e-6; the published log has the last ‖R‖
-//! of every probe at 6e-9–5e-8 after two iterations (‖R‖/‖R₀‖ ≤ 2.4e-5), which estimates each
+//! of every probe at 2e-9–5e-8 after two iterations (‖R‖/‖R₀‖ ≤ 2.4e-5), which estimates each
 //! state's relative distance from the exact discrete equilibrium, so two codes stopping by that
 //! rule on different iterates could differ by about 2e-5 in def₁. Ours takes the published
 //! iterates (same loads, equations, start and stopping rule), so it is held to 1e-6, the rule's
@@ -30,8 +30,9 @@
 //! after it agree to 7e-13.
 //!
 //! `the_stretched_sheet_matches_the_published_code` (`run_nh_stress_stretched.json`, ε = 0.9,
-//! Fig. 19 left) is ignored by default: its 105-step pre-stretch takes about a minute of CPU
-//! (`cargo test --release --test probe_published -- --ignored`). Reached: STRETCHED.
+//! Fig. 19 left) is ignored by default: its 105-step pre-stretch takes most of a minute of CPU
+//! (`cargo test --release --test probe_published -- --ignored`). Reached: 5.8e-13 (the
+//! published pre-stretch ends with ‖R‖ = 3.2e-11).
 
 use abm_fenicsx::app::probe::{probe_scene, ProbeHooks};
 use std::path::{Path, PathBuf};
