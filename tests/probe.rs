@@ -279,6 +279,55 @@ fn two_threads_give_the_values_of_one() {
     }
 }
 
+/// Independent probes by full solves after a pre-stretch (`linear` on the solve path: a hydrogel
+/// with two implicit Euler steps per probe) give the same values on 1 and 2 threads, and the
+/// same as probes on a backend that only ever saw the base state restored: the backend that
+/// computed the base by the pre-stretch must not lend the first part of the list the tangent
+/// of its last load step.
+#[test]
+fn pre_stretched_probes_do_not_depend_on_who_computed_the_base() {
+    let mut s = scene(8, true);
+    s.solver.mode = SolverMode::Linear;
+    s.run.substeps = 2;
+    s.stretch.strain_max = 0.1;
+    s.stretch.ramp_time = 0.05;
+    s.probe = Some(ProbeCfg {
+        stride: 2,
+        stretch_steps: 4,
+        ..ProbeCfg::default()
+    });
+    let hooks = ProbeHooks::silent();
+    let stop = AtomicBool::new(false);
+    let one = probe_scene(&s, 1, &hooks, &stop).unwrap();
+    let two = probe_scene(&s, 2, &hooks, &stop).unwrap();
+    assert!(!one.by_linear_response);
+    let cells = probe_cells(&s);
+    let mut b = Native::new(&s);
+    let base = base_state(&s, &mut b, &mut |_| {}).unwrap();
+    let mut fresh = Native::new(&s);
+    let plan = ProbePlan::of(&s);
+    let alone = run_probes(&plan, &mut fresh, &base, &cells, 0, &mut |_| {}, &stop).unwrap();
+    let scale = alone.iter().map(|v| v.def).fold(0.0, f64::max);
+    for ((a, b), c) in one.values.iter().zip(&two.values).zip(&alone) {
+        assert_eq!((a.cell, b.cell), (c.cell, c.cell));
+        let d = |x: f64, y: f64| (x - y).abs() / y.abs().max(1e-6 * scale);
+        assert!(
+            d(a.def, c.def) < 1e-10,
+            "1 thread {:?}: {} vs {}",
+            a.cell,
+            a.def,
+            c.def
+        );
+        assert!(
+            d(b.def, c.def) < 1e-10,
+            "2 threads {:?}: {} vs {}",
+            b.cell,
+            b.def,
+            c.def
+        );
+    }
+}
+
 /// The `linear` mode by the linear response of the base state (`app::probe::probe_scene`:
 /// sparse forward solves with the base's factor) against the full `linear` step of each probe
 /// (`run_probes` on a backend of its own with the base state restored: a residual, a full

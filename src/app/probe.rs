@@ -193,8 +193,9 @@ fn linear_in_parts(
     })
 }
 
-/// The probes of `parts` by solves: the first part on `backend`, each other one on a native
-/// backend of its own with the base state restored, on a thread of its own; in order.
+/// The probes of `parts` by solves, in order: each part but the first on a native backend of its
+/// own with the base state restored, on a thread of its own; the first on `backend` (probes
+/// from the previous probe's result, or not native), else on a fresh native backend too.
 #[allow(clippy::too_many_arguments)]
 fn solves_in_parts(
     scene: &Scene,
@@ -224,8 +225,21 @@ fn solves_in_parts(
             })
             .collect();
         let first = parts.first().copied().unwrap_or(&[]);
-        let mut values = run_probes(plan, backend, base, first, 0, &mut on_probe, stop)?;
+        // Independent native probes all run on backends that hold nothing of the base's
+        // computation (the chord base of a pre-stretch's last load step would otherwise stand
+        // in for the base state's tangent in the first part only).
+        let mut fresh = (scene.run.backend == BackendKind::Native
+            && plan.start == ProbeStart::Base)
+            .then(|| Native::new(scene));
+        let first_backend: &mut dyn Backend = match fresh.as_mut() {
+            Some(b) => b,
+            None => backend,
+        };
+        let mut values = run_probes(plan, first_backend, base, first, 0, &mut on_probe, stop)?;
         let mut notes = backend.notes();
+        if let Some(b) = &fresh {
+            notes.extend(b.notes());
+        }
         for h in others {
             let (v, n) = h.join().map_err(|_| ProbeCommandError::Thread)??;
             values.extend(v);
