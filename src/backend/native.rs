@@ -24,6 +24,8 @@ pub fn material_of(scene: &Scene) -> Material {
 
 pub struct Native {
     pub newton: Newton,
+    /// Squares per side of the structured mesh (`mesh.n`).
+    n: usize,
     x: Vec<f64>,
     /// The start of the last `Start::New` solve (for `Repeat` and `Correct`).
     solve_start: Vec<f64>,
@@ -49,6 +51,7 @@ impl Native {
         let loads = vec![0.0; asm.dofs.ndof];
         Native {
             newton: Newton::new(asm),
+            n: scene.mesh.n,
             solve_start: x.clone(),
             x,
             loads,
@@ -96,7 +99,7 @@ impl Backend for Native {
         crate::config::BackendKind::Native.name()
     }
     fn n(&self) -> usize {
-        self.asm().mesh.n
+        self.n
     }
     fn reset(&mut self) -> Result<(), SolveError> {
         self.x = self.asm().reference_state();

@@ -184,7 +184,7 @@ impl Newton {
         };
         Newton {
             lin: LinearSolver::new(
-                asm.mesh.n,
+                asm.mesh.grid(),
                 &asm.mat,
                 &asm.dofs,
                 asm.pattern(),

@@ -16,6 +16,7 @@ use faer::Side;
 
 /// P1 mass matrix (factored once per mesh) and the one-dipole normalisation N₁.
 pub struct DipoleCounter {
+    n: usize,
     mesh: Mesh,
     mass: Llt<usize, f64>,
     n1: f64,
@@ -38,6 +39,7 @@ impl DipoleCounter {
         let m = SparseColMat::<usize, f64>::try_new_from_triplets(nv, nv, &trip).ok()?;
         let mass = m.sp_cholesky(Side::Lower).ok()?;
         let mut c = DipoleCounter {
+            n,
             mesh,
             mass,
             n1: 1.0,
@@ -64,7 +66,7 @@ impl DipoleCounter {
         let nv = self.mesh.num_vertices();
         let mut rhs = faer::Mat::<f64>::zeros(nv, 2);
         for l in loads {
-            let k = l.j * (self.mesh.n + 1) + l.i;
+            let k = l.j * (self.n + 1) + l.i;
             if k < nv {
                 rhs[(k, 0)] += l.f[0];
                 rhs[(k, 1)] += l.f[1];

@@ -50,6 +50,53 @@ pub struct Assembler {
     /// Which variable of `Derivs` ([`Material::derivs`]) each element point variable is (F: 0–3,
     /// then c, ∇c, then p, as the scene has them; unused entries 0).
     zmap: [usize; 8],
+    /// The element sets of the two assembly threads (lower, upper) and the rest assembled after
+    /// them; `None`: one thread.
+    thread_split: Option<ElementSplit>,
+}
+
+/// Elements of the lower and the upper assembly thread (no node in common) and the rest.
+type ElementSplit = (Vec<usize>, Vec<usize>, Vec<usize>);
+
+/// The element sets of the two assembly threads: on the structured mesh the rows of squares
+/// below and above the middle row (the middle row after them); on a general mesh the triangles
+/// wholly below and wholly above the median vertex height (the rest after them). Two triangles of
+/// different sets share no vertex, hence no edge and no node. `None` for small meshes.
+fn thread_split(mesh: &Mesh) -> Option<ElementSplit> {
+    let ne = mesh.triangles.len();
+    if ASSEMBLY_THREADS < 2 {
+        return None;
+    }
+    match mesh.grid() {
+        Some(n) if n >= THREADED_FROM_N => {
+            let row = 2 * n;
+            let m = n / 2;
+            Some((
+                (0..m * row).collect(),
+                ((m + 1) * row..ne).collect(),
+                (m * row..(m + 1) * row).collect(),
+            ))
+        }
+        Some(_) => None,
+        None if ne >= 2 * THREADED_FROM_N * THREADED_FROM_N => {
+            let mut ys: Vec<f64> = mesh.vertices().iter().map(|v| v[1]).collect();
+            ys.sort_by(f64::total_cmp);
+            let cut = ys[ys.len() / 2];
+            let (mut lo, mut up, mut mid) = (Vec::new(), Vec::new(), Vec::new());
+            for (e, t) in mesh.triangles.iter().enumerate() {
+                let y = t.map(|k| mesh.vertex_coords(k)[1]);
+                if y.iter().all(|&v| v < cut) {
+                    lo.push(e);
+                } else if y.iter().all(|&v| v > cut) {
+                    up.push(e);
+                } else {
+                    mid.push(e);
+                }
+            }
+            Some((lo, up, mid))
+        }
+        None => None,
+    }
 }
 
 /// Threads for assembly (fixed, so that sums are the same on every machine). No separate
@@ -126,20 +173,17 @@ impl Assembler {
                 }
             }
         }
-        let ng = 2 * mesh.n + 1;
         let mut dirichlet = Vec::new();
         let mut is_dirichlet = vec![false; dofs.ndof];
-        for b in [0, ng - 1] {
-            for a in 0..ng {
-                let m = b * ng + a;
-                for k in 0..2 {
-                    let factor = if b == ng - 1 && k == 1 { 1.0 } else { 0.0 };
-                    dirichlet.push((2 * m + k, factor));
-                    is_dirichlet[2 * m + k] = true;
-                }
+        for &(m, top) in &mesh.clamped {
+            for k in 0..2 {
+                let factor = if top && k == 1 { 1.0 } else { 0.0 };
+                dirichlet.push((2 * m + k, factor));
+                is_dirichlet[2 * m + k] = true;
             }
         }
         let zmap = kernel::point_variables(&mat);
+        let thread_split = thread_split(&mesh);
         Assembler {
             mesh,
             mat,
@@ -149,6 +193,7 @@ impl Assembler {
             dirichlet,
             is_dirichlet,
             zmap,
+            thread_split,
         }
     }
 
@@ -193,27 +238,23 @@ impl Assembler {
             None => Out::new(res, None),
         };
         let ne = self.mesh.triangles.len();
-        let n = self.mesh.n;
-        if ASSEMBLY_THREADS < 2 || n < THREADED_FROM_N {
-            return self.assemble_range(0..ne, inp, out);
-        }
-        let row = 2 * n;
-        let m = n / 2;
-        let (lower, middle, upper) = (0..m * row, m * row..(m + 1) * row, (m + 1) * row..ne);
+        let Some((lower, upper, middle)) = self.thread_split.as_ref() else {
+            return self.assemble_elements(0..ne, inp, out);
+        };
         let (a, b) = std::thread::scope(|scope| {
-            let h = scope.spawn(move || self.assemble_range(upper, inp, out));
-            let a = self.assemble_range(lower, inp, out);
+            let h = scope.spawn(move || self.assemble_elements(upper.iter().copied(), inp, out));
+            let a = self.assemble_elements(lower.iter().copied(), inp, out);
             (a, h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
         });
         a?;
         b?;
-        self.assemble_range(middle, inp, out)
+        self.assemble_elements(middle.iter().copied(), inp, out)
     }
 
-    /// The elements `range`, each by the kernel, then added into `out`.
-    fn assemble_range(
+    /// The elements of `range`, each by the kernel, then added into `out`.
+    fn assemble_elements(
         &self,
-        range: std::ops::Range<usize>,
+        range: impl Iterator<Item = usize>,
         inp: &EvalInput,
         out: Out,
     ) -> Result<(), Located> {
@@ -278,7 +319,8 @@ mod tests {
 
     /// The two assembly threads get element sets without a common dof, and the threaded
     /// assembly equals a serial pass over all elements (to roundoff: only the order of the
-    /// sums differs), for the largest element (hydrogel, plane strain) at n = 8.
+    /// sums differs), for the largest element (hydrogel, plane strain) at n = 8, on the
+    /// structured mesh and on the same triangles as a general mesh.
     #[test]
     fn threaded_assembly_matches_serial() {
         let n = 8;
@@ -287,45 +329,49 @@ mod tests {
             Kinematics::PlaneStrain,
             Some(Dynamics::AllenCahn),
         );
-        let a = Assembler::new(Mesh::unit_square(n), mat);
-        let (row, m) = (2 * n, n / 2);
-        let dofs_of = |r: std::ops::Range<usize>| {
-            let mut set = std::collections::BTreeSet::new();
-            for e in r {
-                let (d, _) = a.dofs.element_dofs(&a.mesh, e);
-                set.extend(d[..a.dofs.nloc].iter().copied());
+        let s = Mesh::unit_square(n);
+        let general = Mesh::from_triangles(s.vertices().to_vec(), s.triangles.clone()).unwrap();
+        for mesh in [s, general] {
+            let a = Assembler::new(mesh, mat.clone());
+            let dofs_of = |r: &[usize]| {
+                let mut set = std::collections::BTreeSet::new();
+                for &e in r {
+                    let (d, _) = a.dofs.element_dofs(&a.mesh, e);
+                    set.extend(d[..a.dofs.nloc].iter().copied());
+                }
+                set
+            };
+            let (lo, up, mid) = a.thread_split.as_ref().unwrap();
+            assert_eq!(lo.len() + up.len() + mid.len(), a.mesh.triangles.len());
+            let (lower, upper) = (dofs_of(lo), dofs_of(up));
+            assert!(!lower.is_empty() && !upper.is_empty());
+            assert!(lower.is_disjoint(&upper));
+            let mut x = a.reference_state();
+            for (k, v) in x.iter_mut().enumerate() {
+                *v += 1e-2 * ((k as f64) * 0.37).sin();
             }
-            set
-        };
-        let lower = dofs_of(0..m * row);
-        let upper = dofs_of((m + 1) * row..a.mesh.triangles.len());
-        assert!(!lower.is_empty() && !upper.is_empty());
-        assert!(lower.is_disjoint(&upper));
-        let mut x = a.reference_state();
-        for (k, v) in x.iter_mut().enumerate() {
-            *v += 1e-2 * ((k as f64) * 0.37).sin();
+            let old = a.reference_state();
+            let inp = EvalInput {
+                x: &x,
+                x_old: &old,
+                dt: 1e-3,
+            };
+            let (mut r1, mut v1) = (vec![0.0; a.dofs.ndof], vec![0.0; a.nnz()]);
+            a.assemble(&inp, &mut r1, Some(&mut v1)).unwrap();
+            let (mut r2, mut v2) = (vec![0.0; a.dofs.ndof], vec![0.0; a.nnz()]);
+            a.assemble_elements(
+                0..a.mesh.triangles.len(),
+                &inp,
+                Out::new(&mut r2, Some(&mut v2)),
+            )
+            .unwrap();
+            let close = |p: &[f64], q: &[f64]| {
+                let scale = q.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                p.iter().zip(q).all(|(u, v)| (u - v).abs() <= 1e-13 * scale)
+            };
+            assert!(close(&r1, &r2) && close(&v1, &v2));
+            assert!(r1.iter().any(|v| *v != 0.0) && v1.iter().any(|v| *v != 0.0));
         }
-        let old = a.reference_state();
-        let inp = EvalInput {
-            x: &x,
-            x_old: &old,
-            dt: 1e-3,
-        };
-        let (mut r1, mut v1) = (vec![0.0; a.dofs.ndof], vec![0.0; a.nnz()]);
-        a.assemble(&inp, &mut r1, Some(&mut v1)).unwrap();
-        let (mut r2, mut v2) = (vec![0.0; a.dofs.ndof], vec![0.0; a.nnz()]);
-        a.assemble_range(
-            0..a.mesh.triangles.len(),
-            &inp,
-            Out::new(&mut r2, Some(&mut v2)),
-        )
-        .unwrap();
-        let close = |p: &[f64], q: &[f64]| {
-            let scale = q.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            p.iter().zip(q).all(|(u, v)| (u - v).abs() <= 1e-13 * scale)
-        };
-        assert!(close(&r1, &r2) && close(&v1, &v2));
-        assert!(r1.iter().any(|v| *v != 0.0) && v1.iter().any(|v| *v != 0.0));
     }
 
     /// Changing q_old in a residual by the mass-matrix term equals assembling it anew at the

@@ -81,7 +81,7 @@ impl Assembler {
             }
         }
         // the top-edge points of σ_eng, which `check_state` checks too
-        for &(e, [a, b]) in &self.mesh.top_edges {
+        for &(e, [a, b], _) in &self.mesh.top_edges {
             let (d, _) = self.dofs.element_dofs(&self.mesh, e);
             let xl = self.gather(&d, x);
             for (s, _) in line3() {
@@ -122,9 +122,8 @@ impl Assembler {
 
     /// σ_eng = ∫_{Γ_top} n·P n ds = ∫ ∂W/∂F₂₂ ds (MODEL.md §8), 3-point Gauss per edge.
     pub fn stress(&self, x: &[f64]) -> Result<f64, Located> {
-        let h = 1.0 / self.mesh.n as f64;
         let mut total = 0.0;
-        for &(e, [a, b]) in &self.mesh.top_edges {
+        for &(e, [a, b], h) in &self.mesh.top_edges {
             let (d, _) = self.dofs.element_dofs(&self.mesh, e);
             let xl = self.gather(&d, x);
             for (s, w) in line3() {

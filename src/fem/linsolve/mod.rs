@@ -172,10 +172,11 @@ fn symmetric(kind: Factorization) -> Box<dyn Factor> {
 }
 
 impl LinearSolver {
-    /// The solver for J in `pattern` on the `n × n` mesh with unknowns `dofs` of the material
-    /// `mat`, `is_dirichlet` marking the Dirichlet dofs. Nothing is factorized yet.
+    /// The solver for J in `pattern` on the mesh of `grid` ([`crate::fem::mesh::Mesh::grid`]:
+    /// `Some(n)` the structured `n × n` mesh, `None` a general one) with unknowns `dofs` of the
+    /// material `mat`, `is_dirichlet` marking the Dirichlet dofs. Nothing is factorized yet.
     pub(crate) fn new(
-        n: usize,
+        grid: Option<usize>,
         mat: &Material,
         dofs: &DofMap,
         pattern: &Pattern,
@@ -186,7 +187,10 @@ impl LinearSolver {
         } else {
             Factorization::Ldlt
         };
-        let order = ordering::with_inverse(ordering::nested_dissection(n, dofs));
+        let order = ordering::with_inverse(match grid {
+            Some(n) => ordering::nested_dissection(n, dofs),
+            None => ordering::minimum_degree(pattern),
+        });
         LinearSolver {
             kind,
             symbolic: Symbolic::new(order),

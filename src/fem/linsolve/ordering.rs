@@ -1,10 +1,14 @@
-//! The fill-reducing elimination order of the symmetric factorizations: a geometric nested
-//! dissection of the structured mesh (MODEL.md §1). A region of P2 nodes (grid points
+//! The fill-reducing elimination order of the symmetric factorizations: on the structured mesh
+//! (MODEL.md §1) a geometric nested dissection, on a general mesh ([`crate::fem::mesh`]) faer's
+//! approximate minimum degree order of the Jacobian's pattern ([`minimum_degree`]). On the
+//! structured mesh: A region of P2 nodes (grid points
 //! `m = b (2n+1) + a`, see [`crate::fem::mesh`]) is split by a line of vertex nodes, an even grid
 //! line, which no element crosses: it separates the two halves of the matrix graph. Halves first,
 //! separator last; small regions in grid order.
 
+use super::sparsity::Pattern;
 use crate::fem::dofs::DofMap;
+use faer::dyn_stack::{MemBuffer, MemStack};
 
 /// Regions of at most this many grid points are not split further but ordered row by row.
 /// Measured with faer's rayon-parallel kernels (docs/performance.md, "Nested-dissection ordering"):
@@ -78,6 +82,29 @@ pub(crate) fn nested_dissection(n: usize, dofs: &DofMap) -> Vec<usize> {
     order
 }
 
+/// The approximate minimum degree order (faer's AMD, default controls) of the structurally
+/// symmetric `pattern`: the order of a general mesh. The natural order if AMD cannot run (its
+/// workspace does not fit in memory or the indices overflow): slower factorizations, same results.
+pub(crate) fn minimum_degree(pattern: &Pattern) -> Vec<usize> {
+    let n = pattern.ndof();
+    let natural = || (0..n).collect();
+    let req = faer::sparse::linalg::amd::order_scratch::<usize>(n, pattern.nnz());
+    let Ok(mut buf) = MemBuffer::try_new(req) else {
+        return natural();
+    };
+    let (mut perm, mut inv) = (vec![0usize; n], vec![0usize; n]);
+    match faer::sparse::linalg::amd::order(
+        &mut perm,
+        &mut inv,
+        pattern.faer(),
+        Default::default(),
+        MemStack::new(&mut buf),
+    ) {
+        Ok(_) => perm,
+        Err(_) => natural(),
+    }
+}
+
 /// The order and its inverse (`inv[order[k]] = k`).
 pub(crate) fn with_inverse(order: Vec<usize>) -> (Vec<usize>, Vec<usize>) {
     let mut inv = vec![0; order.len()];
@@ -99,11 +126,27 @@ mod tests {
         for (plane_strain, hydrogel) in [(false, false), (true, false), (false, true), (true, true)]
         {
             let dofs = DofMap::new(&mesh, plane_strain, hydrogel);
-            let (order, inv) = with_inverse(nested_dissection(mesh.n, &dofs));
+            let (order, inv) = with_inverse(nested_dissection(12, &dofs));
             assert_eq!(order.len(), dofs.ndof);
             for (k, &d) in order.iter().enumerate() {
                 assert_eq!(inv[d], k);
             }
+        }
+    }
+
+    /// The minimum-degree order of a general mesh's pattern is a permutation too.
+    #[test]
+    fn minimum_degree_is_a_permutation() {
+        use crate::fem::assembly::Assembler;
+        use crate::fem::material::test_material;
+        use crate::model::{Kinematics, Law};
+        let s = Mesh::unit_square(6);
+        let mesh = Mesh::from_triangles(s.vertices().to_vec(), s.triangles.clone()).unwrap();
+        let a = Assembler::new(mesh, test_material(Law::Gent, Kinematics::PlaneStrain, None));
+        let (order, inv) = with_inverse(minimum_degree(a.pattern()));
+        assert_eq!(order.len(), a.dofs.ndof);
+        for (k, &d) in order.iter().enumerate() {
+            assert_eq!(inv[d], k);
         }
     }
 }

@@ -9,7 +9,7 @@ use crate::model::{Kinematics, Law};
 /// The solver of an assembler's systems.
 fn solver(asm: &Assembler) -> LinearSolver {
     LinearSolver::new(
-        asm.mesh.n,
+        asm.mesh.grid(),
         &asm.mat,
         &asm.dofs,
         asm.pattern(),
