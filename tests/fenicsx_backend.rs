@@ -45,6 +45,13 @@
 //!   load steps: def₁, def₂ and def₂* agree to 1e-9 relative (the native values are the
 //!   expected ones, as above).
 //!
+//! - `refinement_agrees`: the published single-cell refinement (Fig. 21, `highres_singlecell`:
+//!   20 × 20 left/right mesh of [0.4, 0.6]², Gaussian dipole at x = 0.49, 0.51 with δ₀ =
+//!   0.001, f_trac = −0.04, threshold |f₀|/5, 5 levels) and a smaller case (8 × 8, δ₀ = 0.005,
+//!   3 levels) by the native `fem::refine` and by dolfinx's own marking and `mesh.refine`: the
+//!   same marked-cell, vertex and cell counts per level, the same vertex positions (as sets, to
+//!   1e-14) and the same triangles (as sets of vertex positions).
+//!
 //! - opt-in, `FENICSX_TEST_ONLY=timing`: both backends' per-step wall time on a hydrogel scene
 //!   at n = 100. `FENICSX_TEST_ONLY=<part name fragment>` runs only the matching parts.
 //!
@@ -659,11 +666,80 @@ fn probes_agree(failures: &mut Vec<String>) {
     }
 }
 
+/// See the module docs (`refinement_agrees`).
+fn refinement_agrees(failures: &mut Vec<String>) {
+    use abm_fenicsx::backend::fenicsx::refine::published_refinement;
+    use abm_fenicsx::fem::load::GaussianDipole;
+    use abm_fenicsx::fem::mesh::Mesh;
+    use abm_fenicsx::fem::refine::{published_threshold, refine_by_variation};
+    for (nx, delta0, levels) in [(20, 0.001, 5), (8, 0.005, 3)] {
+        let dip = GaussianDipole {
+            x0: [0.51, 0.5],
+            x1: [0.49, 0.5],
+            delta0,
+            traction: -0.04,
+        };
+        let (lo, hi) = ([0.4, 0.4], [0.6, 0.6]);
+        let delta = published_threshold(dip.amplitude());
+        let label = format!("refinement nx = {nx}, delta0 = {delta0}, {levels} levels");
+        let base = Mesh::rectangle(lo, hi, nx, nx).unwrap();
+        let (native, stats) = refine_by_variation(&base, |x| dip.value(x), delta, levels).unwrap();
+        let d = match published_refinement(lo, hi, nx, nx, &dip, delta, levels) {
+            Ok(d) => d,
+            Err(e) => {
+                failures.push(format!("{label}: {e}"));
+                continue;
+            }
+        };
+        let ours: Vec<_> = stats
+            .iter()
+            .map(|l| (l.marked_cells, l.vertices, l.triangles))
+            .collect();
+        println!("{label}: native {ours:?}, dolfinx {:?}", d.levels);
+        if ours != d.levels {
+            failures.push(format!("{label}: levels {ours:?} vs dolfinx {:?}", d.levels));
+        }
+        // Vertex sets: sort both, then compare position by position.
+        let sorted = |v: &[[f64; 2]]| {
+            let mut v = v.to_vec();
+            v.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+            v
+        };
+        let (a, b) = (sorted(native.vertices()), sorted(&d.vertices));
+        let worst = a
+            .iter()
+            .zip(&b)
+            .map(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()))
+            .fold(0.0f64, f64::max);
+        println!("{label}: {} vertices, largest position difference {worst:e}", a.len());
+        if a.len() != b.len() || !(worst <= 1e-14) {
+            failures.push(format!("{label}: vertices {} vs {}, worst {worst:e}", a.len(), b.len()));
+        }
+        let key = |p: [f64; 2]| ((p[0] * 1e12).round() as i64, (p[1] * 1e12).round() as i64);
+        let tris = |v: &[[f64; 2]], t: &[[usize; 3]]| {
+            let mut s: Vec<[(i64, i64); 3]> = t
+                .iter()
+                .map(|t| {
+                    let mut k = t.map(|i| key(v[i]));
+                    k.sort_unstable();
+                    k
+                })
+                .collect();
+            s.sort_unstable();
+            s
+        };
+        if tris(native.vertices(), &native.triangles) != tris(&d.vertices, &d.triangles) {
+            failures.push(format!("{label}: the triangles differ"));
+        }
+    }
+}
+
 #[test]
 fn fenicsx_backend() {
     let mut failures = Vec::new();
     type Part = fn(&mut Vec<String>);
-    let parts: [(&str, Part); 11] = [
+    let parts: [(&str, Part); 12] = [
+        ("refinement_agrees", refinement_agrees),
         ("python_errors_are_typed", python_errors_are_typed),
         ("probes_agree", probes_agree),
         ("recovery_on_fenicsx", recovery_on_fenicsx),

@@ -1,7 +1,8 @@
 //! Native finite elements (MODEL.md §1–4, §8). It imports nothing of the crate but itself and
 //! [`crate::model`].
 //!
-//! - [`mesh`], [`dofs`], `element`, `quadrature`: the structured left/right mesh (§1), the
+//! - [`mesh`], [`dofs`], `element`, `quadrature`: the structured left/right mesh (§1) and general
+//!   triangulations of a rectangle, the
 //!   unknowns (§2: P2 vector u, P1 p, η, c), the shape functions and the exact P1 mass matrix,
 //!   the 7-point degree-5 rule.
 //! - `dual`, [`material`]: the energy densities of §3 over second-order dual numbers, and their
@@ -16,6 +17,8 @@
 //!   one trait (`cholesky.rs`, `ldlt.rs`, `lu.rs`), the kept factorizations (`kept.rs`) and the
 //!   policy that picks, reuses and refines them (`linsolve/mod.rs`).
 //! - [`observables`]: the effective dipole count (§8).
+//! - [`load`]: dead body loads (the regularized dipole of the paper's Fig. 21) as a load vector.
+//! - [`refine`]: the published marking rule and Plaza refinement of general meshes.
 //! - [`error`]: why a solve failed ([`error::FemError`], [`error::LinearError`]).
 // Element kernels index several arrays by the same local dof or variable number; the loops say
 // so. `!(a > b)` is deliberate wherever a NaN must fail the check.
@@ -28,8 +31,10 @@ pub(crate) mod dual;
 pub(crate) mod element;
 pub mod error;
 pub mod linsolve;
+pub mod load;
 pub mod material;
 pub mod mesh;
 pub mod newton;
 pub mod observables;
 pub(crate) mod quadrature;
+pub mod refine;

@@ -14,6 +14,7 @@
 
 pub mod convert;
 pub mod python;
+pub mod refine;
 
 pub use python::{built_python_home, locate_fem_py, pin_python_home, PYTHONPATH_ENV};
 
