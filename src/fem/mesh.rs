@@ -337,6 +337,20 @@ impl Mesh {
         self.p2[e]
     }
 
+    /// The triangle containing `p` and `p`'s barycentric coordinates there (the first triangle
+    /// whose coordinates are all ≥ −1e-12; a linear search), None outside the mesh.
+    pub fn locate(&self, p: [f64; 2]) -> Option<(usize, [f64; 3])> {
+        (0..self.triangles.len()).find_map(|e| {
+            let x0 = self.vertices[self.triangles[e][0]];
+            let d = [p[0] - x0[0], p[1] - x0[1]];
+            let g = &self.grad_lambda[e];
+            let l1 = g[1][0] * d[0] + g[1][1] * d[1];
+            let l2 = g[2][0] * d[0] + g[2][1] * d[1];
+            let l = [1.0 - l1 - l2, l1, l2];
+            l.iter().all(|&v| v >= -1e-12).then_some((e, l))
+        })
+    }
+
     /// Physical point of barycentric coordinates `l` in triangle `e`.
     pub(crate) fn point(&self, e: usize, l: &[f64; 3]) -> [f64; 2] {
         let t = self.triangles[e];

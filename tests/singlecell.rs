@@ -1,0 +1,206 @@
+//! The general-mesh path of the native solver and the refined single cell of the paper's Fig. 21
+//! (`coupling::singlecell`, the published `highres_singlecell`).
+//!
+//! - `general_mesh_equals_structured`: one implicit Euler step with point loads on the
+//!   structured n = 8 mesh and on the same triangles given as a general mesh (other node
+//!   numbering, AMD order, other assembly split) gives the same vertex u and c to 1e-11 relative
+//!   (roundoff of a differently ordered solve; expected values: the structured path, which the
+//!   reference tests check against the published code's data).
+//! - `refined_solution_converges`: the single cell (elastic neo-Hooke plane stress, δ₀ = 0.005
+//!   on the 8 × 8 mesh of [0.4, 0.6]², f_trac = −0.01 in 2 steps) on meshes refined 1–4 times
+//!   by the published rule, against 6 times: the error of u_x at the Gaussians' centres falls
+//!   with every level, at an observed order of at least 2 per halving of the smallest cell
+//!   (measured 4.0, 3.4, 5.3 between levels 1–2, 2–3, 3–4, printed with `--nocapture`: the
+//!   refinement resolves the Gaussians, the error away from them is far smaller); the meshes and
+//!   their counts are those of the
+//!   published rule, which `tests/fenicsx_backend.rs` (`refinement_agrees`) checks against
+//!   dolfinx's.
+//! - opt-in (`--ignored`), `published_fig21`: the published refined and coarse runs (Gent and
+//!   neo-Hooke, Cahn–Hilliard, C₀ = 0.01, mob = 10, δ₀ = 0.001, f_trac = −0.04 in 40 steps of
+//!   τ = 1e-3, 5 levels or none), printing run time, mesh size, u_x at the Gaussians' centres and
+//!   the range of c, and the line profiles along y = 0.5 (docs/singlecell.md).
+use abm_fenicsx::coupling::singlecell::{point_values, SingleCell};
+use abm_fenicsx::fem::assembly::Assembler;
+use abm_fenicsx::fem::load::GaussianDipole;
+use abm_fenicsx::fem::material::{Material, Solvent};
+use abm_fenicsx::fem::mesh::Mesh;
+use abm_fenicsx::fem::newton::{Held, Newton, NewtonParams};
+use abm_fenicsx::model::{Dynamics, Kinematics, Law};
+
+fn solve_one(mesh: Mesh, mat: Material) -> (Assembler, Vec<f64>) {
+    let asm = Assembler::new(mesh, mat);
+    let mut loads = vec![0.0; asm.dofs.ndof];
+    // A horizontal dipole at (3/8, 1/2), (5/8, 1/2) and a vertical pull at (1/2, 3/4).
+    for (p, f) in [
+        ([0.375, 0.5], [2e-3, 0.0]),
+        ([0.625, 0.5], [-2e-3, 0.0]),
+        ([0.5, 0.75], [0.0, 1e-3]),
+    ] {
+        let k = (0..asm.mesh.num_vertices())
+            .find(|&k| {
+                let v = asm.mesh.vertex_coords(k);
+                (v[0] - p[0]).abs() < 1e-12 && (v[1] - p[1]).abs() < 1e-12
+            })
+            .unwrap();
+        let m = asm.mesh.vertex_node(k);
+        loads[2 * m] += f[0];
+        loads[2 * m + 1] += f[1];
+    }
+    let mut x = asm.reference_state();
+    let old = x.clone();
+    let mut nt = Newton::new(asm);
+    let p = NewtonParams {
+        atol: 1e-13,
+        rtol: 1e-13,
+        max_iterations: 20,
+    };
+    nt.solve(&mut x, &old, 1e-2, &loads, 0.02, &p, Held::Nothing, true)
+        .unwrap();
+    (nt.asm, x)
+}
+
+#[test]
+fn general_mesh_equals_structured() {
+    let solvent = || Some(Solvent::new(Dynamics::AllenCahn, 1.0, 4.0, 0.2, 5e-4, 1.0, 1.0));
+    for mat in [
+        Material::new(Law::NeoHooke, Kinematics::PlaneStress, 1.0, 2.0, None),
+        Material::new(Law::Gent, Kinematics::PlaneStrain, 1.0, 2.0, solvent()),
+    ] {
+        let s = Mesh::unit_square(8);
+        let g = Mesh::from_triangles(s.vertices().to_vec(), s.triangles.clone()).unwrap();
+        let (a, xa) = solve_one(s, mat.clone());
+        let (b, xb) = solve_one(g, mat);
+        let (ua, ub) = (a.vertex_u(&xa), b.vertex_u(&xb));
+        let scale = ua.iter().map(|u| u[0].abs().max(u[1].abs())).fold(0.0, f64::max);
+        let mut worst = 0.0f64;
+        for k in 0..ua.len() {
+            worst = worst.max((ua[k][0] - ub[k][0]).abs().max((ua[k][1] - ub[k][1]).abs()));
+        }
+        if let (Some(ca), Some(cb)) = (a.dofs.c, b.dofs.c) {
+            for k in 0..ua.len() {
+                worst = worst.max((xa[ca + k] - xb[cb + k]).abs() / 0.2 * scale);
+            }
+        }
+        println!("general vs structured: max |u| {scale:e}, worst difference {worst:e}");
+        assert!(scale > 1e-4 && worst <= 1e-11 * scale, "{worst:e} of {scale:e}");
+    }
+}
+
+fn cell(levels: usize) -> SingleCell {
+    SingleCell {
+        lo: [0.4, 0.4],
+        hi: [0.6, 0.6],
+        nx: 8,
+        ny: 8,
+        levels,
+        dipole: GaussianDipole {
+            x0: [0.51, 0.5],
+            x1: [0.49, 0.5],
+            delta0: 0.005,
+            traction: -0.01,
+        },
+        steps: 2,
+        dt: 1e-3,
+        newton: NewtonParams {
+            atol: 1e-12,
+            rtol: 1e-12,
+            max_iterations: 20,
+        },
+    }
+}
+
+#[test]
+fn refined_solution_converges() {
+    let mat = Material::new(Law::NeoHooke, Kinematics::PlaneStress, 1.0, 2.0, None);
+    let probe = |levels: usize| {
+        let c = cell(levels);
+        let r = c.run(mat.clone(), |_, _, _| {}).unwrap();
+        let asm = &r.newton.asm;
+        let hmin = (0..asm.mesh.triangles.len())
+            .map(|e| {
+                let t = asm.mesh.triangles[e];
+                let v = t.map(|k| asm.mesh.vertex_coords(k));
+                (0..3)
+                    .map(|i| (v[i][0] - v[(i + 1) % 3][0]).hypot(v[i][1] - v[(i + 1) % 3][1]))
+                    .fold(f64::MAX, f64::min)
+            })
+            .fold(f64::MAX, f64::min);
+        let u = |p| point_values(asm, &r.state, p).unwrap().0[0];
+        (u([0.51, 0.5]), u([0.49, 0.5]), hmin, asm.mesh.num_vertices())
+    };
+    let reference = probe(6);
+    let mut errors = Vec::new();
+    for levels in 1..=4 {
+        let (a, b, h, nv) = probe(levels);
+        let err = (a - reference.0).abs().max((b - reference.1).abs());
+        println!("levels {levels}: {nv} vertices, h_min {h:.3e}, u_x(x0) = {a:.6e}, error {err:.3e}");
+        errors.push((h, err));
+    }
+    println!("reference (6 levels): u_x(x0) = {:.8e}, {} vertices", reference.0, reference.3);
+    for w in errors.windows(2) {
+        let order = (w[0].1 / w[1].1).ln() / (w[0].0 / w[1].0).ln();
+        println!("observed order {order:.2}");
+        assert!(w[1].1 < w[0].1 && order >= 2.0, "{errors:?}");
+    }
+}
+
+fn published(law: Law, levels: usize) -> (SingleCell, Material) {
+    let solvent = Solvent::new(Dynamics::CahnHilliard, 0.01, 4.0, 0.2, 5e-4, 1.0, 10.0);
+    let mat = Material::new(law, Kinematics::PlaneStress, 1.0, 2.0, Some(solvent));
+    let c = SingleCell {
+        lo: [0.4, 0.4],
+        hi: [0.6, 0.6],
+        nx: 20,
+        ny: 20,
+        levels,
+        dipole: GaussianDipole {
+            x0: [0.51, 0.5],
+            x1: [0.49, 0.5],
+            delta0: 0.001,
+            traction: -0.04,
+        },
+        steps: 40,
+        dt: 1e-3,
+        // The published Newton: absolute 1e-7, legacy DOLFIN's relative 1e-9, 10 iterations.
+        newton: NewtonParams {
+            atol: 1e-7,
+            rtol: 1e-9,
+            max_iterations: 10,
+        },
+    };
+    (c, mat)
+}
+
+#[test]
+#[ignore]
+fn published_fig21() {
+    for law in [Law::NeoHooke, Law::Gent] {
+        for levels in [0, 5] {
+            let (c, mat) = published(law, levels);
+            let t = std::time::Instant::now();
+            match c.run(mat, |_, _, _| {}) {
+                Ok(r) => {
+                    let asm = &r.newton.asm;
+                    let secs = t.elapsed().as_secs_f64();
+                    let off = asm.dofs.c.unwrap();
+                    let nv = asm.dofs.n_vertices;
+                    let cs = &r.state[off..off + nv];
+                    let (lo, hi) = cs.iter().fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+                    let u = |p| point_values(asm, &r.state, p).unwrap();
+                    let its: usize = r.reports.iter().map(|r| r.newton_iterations).sum();
+                    println!(
+                        "{law:?} levels {levels}: {} vertices, {} dofs, {secs:.1} s, {its} Newton iterations, u_x(0.49, 0.5) = {:.5e}, u_x(0.51, 0.5) = {:.5e}, c in [{lo:.4}, {hi:.4}]",
+                        nv, asm.dofs.ndof, u([0.49, 0.5]).0[0], u([0.51, 0.5]).0[0]
+                    );
+                    println!("profile {law:?} {levels}: x, u_x, c along y = 0.5");
+                    for i in 0..=12 {
+                        let x = 0.47 + 0.005 * i as f64;
+                        let (uu, cc) = u([x, 0.5]);
+                        println!("  {x:.3} {:.5e} {:.5}", uu[0], cc.unwrap());
+                    }
+                }
+                Err(e) => println!("{law:?} levels {levels}: stopped after {:.1} s: {e}", t.elapsed().as_secs_f64()),
+            }
+        }
+    }
+}
