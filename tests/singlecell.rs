@@ -114,7 +114,7 @@ fn refined_solution_converges() {
     let mat = Material::new(Law::NeoHooke, Kinematics::PlaneStress, 1.0, 2.0, None);
     let probe = |levels: usize| {
         let c = cell(levels);
-        let r = c.run(mat.clone(), |_, _, _| {}).unwrap();
+        let r = c.run(mat.clone(), |_, _, _, _, _| true).unwrap();
         let asm = &r.newton.asm;
         let hmin = (0..asm.mesh.triangles.len())
             .map(|e| {
@@ -178,7 +178,7 @@ fn published_fig21() {
         for levels in [0, 5] {
             let (c, mat) = published(law, levels);
             let t = std::time::Instant::now();
-            match c.run(mat, |_, _, _| {}) {
+            match c.run(mat, |_, _, _, _, _| true) {
                 Ok(r) => {
                     let asm = &r.newton.asm;
                     let secs = t.elapsed().as_secs_f64();

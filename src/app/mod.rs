@@ -8,6 +8,7 @@
 //! - [`replay`]: following a recorded trajectory file and writing `replay.csv`;
 //! - [`probe`]: the single- and two-cell probes (`probe`), on both cores where they are
 //!   independent;
+//! - [`singlecell`]: `run` of a `[singlecell]` scene, the refined single cell of Fig. 21;
 //! - [`precision`]: the work-precision benchmark of the solver modes;
 //! - [`crosscheck`]: both backends through the same steps (with the `fenicsx` feature).
 
@@ -19,6 +20,7 @@ pub mod replay;
 pub mod resume;
 pub mod run;
 pub mod scene;
+pub mod singlecell;
 pub mod sink;
 
 use crate::backend::native::Native;

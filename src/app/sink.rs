@@ -156,6 +156,7 @@ impl OutputSink {
             step,
             t,
             n: self.scene.mesh.n,
+            points: None,
             triangles: &self.triangles,
             u: &f.u,
             c: f.c.as_deref(),

@@ -4,7 +4,7 @@
 //! its names ([`ConfigError::UnknownValue`]), each with its table path.
 
 use super::schema::{
-    BackendKind, CellsCfg, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, ProbeCfg,
+    BackendKind, CellsCfg, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, ProbeCfg, SingleCellCfg,
     ProbeKind, ProbeStart, RawScene, RunCfg, SolventCfg, SolverCfg, SolverMode, StretchCfg,
     OUTPUT_DIR_KEY,
 };
@@ -95,6 +95,7 @@ impl TableKeys {
                 ("kind", serde_names::<ProbeKind>()),
                 ("start", serde_names::<ProbeStart>()),
             ]),
+            "singlecell" => Self::of::<SingleCellCfg>(vec![]),
             "output" => TableKeys {
                 keys: std::iter::once(OUTPUT_DIR_KEY)
                     .chain(serde_names::<OutputCfg>().iter().copied())
@@ -161,6 +162,7 @@ mod tests {
         let scene = Scene {
             solvent: Some(SolventCfg::default()),
             probe: Some(ProbeCfg::default()),
+            singlecell: Some(SingleCellCfg::default()),
             ..Scene::default()
         };
         scene.to_toml().unwrap().parse().unwrap()

@@ -21,7 +21,7 @@ mod validate;
 
 pub use error::ConfigError;
 pub use schema::{
-    BackendKind, CellsCfg, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, ProbeCfg,
+    BackendKind, CellsCfg, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, ProbeCfg, SingleCellCfg,
     ProbeKind, ProbeStart, RunCfg, Scene, SolventCfg, SolverCfg, SolverMode, StretchCfg,
 };
 pub use validate::lattice_index;
@@ -135,6 +135,7 @@ impl Scene {
             solver: raw.solver,
             output,
             probe: raw.probe,
+            singlecell: raw.singlecell,
         })
     }
 
@@ -169,6 +170,7 @@ impl Scene {
                 trajectory_every: self.output.trajectory_every,
             },
             probe: self.probe.as_ref(),
+            singlecell: self.singlecell.as_ref(),
         };
         toml::to_string(&out).map_err(|e| ConfigError::Serialize {
             reason: e.to_string(),

@@ -193,6 +193,51 @@ impl Default for ProbeCfg {
     }
 }
 
+/// `[singlecell]`: the refined single cell of the paper's Fig. 21 (`abm-fenicsx run` of a scene
+/// with this table; `coupling::singlecell`): one horizontal cell as a Gaussian-regularized
+/// dipole on a locally refined mesh of the rectangle [lo, hi], the traction ramped over
+/// `run.steps` implicit Euler steps of `run.dt`. The defaults are the published
+/// `highres_singlecell/run_hydro_*_CH_0005.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default, expecting = "a table")]
+pub struct SingleCellCfg {
+    /// The rectangle: lower-left and upper-right corners (Γ_bot and Γ_top are its lower and
+    /// upper edges, clamped).
+    pub lo: [f64; 2],
+    pub hi: [f64; 2],
+    /// Squares of the base left/right mesh along x and y.
+    pub cells: [usize; 2],
+    /// Rounds of marking and refinement (`N_Refine`; 0: the coarse comparison run).
+    pub levels: usize,
+    /// δ₀: the Gaussians' standard deviation (variance d₀ = δ₀²).
+    pub delta0: f64,
+    /// The centre of the Gaussian of sign +f₀ (the published `x0 = 0.51`) and of −f₀.
+    pub x0: [f64; 2],
+    pub x1: [f64; 2],
+    /// f_trac at the end of the ramp (each Gaussian's total force; the published −0.04 pulls
+    /// the centres together).
+    pub traction: f64,
+    /// Points of each line profile through the cell centre ([x0 − 0.02, x1 + 0.02] along
+    /// the cell's line, and the same length across it).
+    pub profile_points: usize,
+}
+
+impl Default for SingleCellCfg {
+    fn default() -> Self {
+        SingleCellCfg {
+            lo: [0.4, 0.4],
+            hi: [0.6, 0.6],
+            cells: [20, 20],
+            levels: 5,
+            delta0: 0.001,
+            x0: [0.51, 0.5],
+            x1: [0.49, 0.5],
+            traction: -0.04,
+            profile_points: 241,
+        }
+    }
+}
+
 /// `[output]` without `dir` (the directory is [`Scene::output_dir`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default, expecting = "a table")]
@@ -218,6 +263,8 @@ pub struct Scene {
     pub output: OutputCfg,
     /// `[probe]` (`abm-fenicsx probe`; other commands ignore it), `None` where the file has none.
     pub probe: Option<ProbeCfg>,
+    /// `[singlecell]`: `run` computes the refined single cell instead of a cell run.
+    pub singlecell: Option<SingleCellCfg>,
 }
 
 impl Scene {
@@ -319,6 +366,7 @@ impl Default for Scene {
             solver: SolverCfg::default(),
             output: OutputCfg::default(),
             probe: None,
+            singlecell: None,
         }
     }
 }
@@ -344,6 +392,7 @@ pub(super) struct RawScene {
     #[serde(default)]
     pub solver: SolverCfg,
     pub probe: Option<ProbeCfg>,
+    pub singlecell: Option<SingleCellCfg>,
 }
 
 /// The key of the output directory in the `[output]` table (besides the [`OutputCfg`] keys).
@@ -364,6 +413,8 @@ pub(super) struct SceneOut<'a> {
     pub output: OutputOut,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub probe: Option<&'a ProbeCfg>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub singlecell: Option<&'a SingleCellCfg>,
 }
 
 /// The `[output]` table as written.

@@ -1,11 +1,15 @@
 //! [`Scene::validate`]: the range check of every value (MODEL.md §3–§5), run after loading and
 //! command-line overrides and before any work starts.
 
-use super::{ConfigError, ProbeCfg, Scene};
+use super::{ConfigError, ProbeCfg, Scene, SingleCellCfg};
 
 /// The most halvings `solver.max_cutbacks` may ask for: an increment of 2⁻³⁰ of a step is far
 /// below anything a solve can resolve.
 pub const MAX_CUTBACKS: usize = 30;
+
+/// The most refinement rounds `singlecell.levels` may ask for: each round can double the
+/// marked region's vertices; 12 rounds of the published rule are far beyond any machine.
+pub const MAX_REFINE_LEVELS: usize = 12;
 
 fn check_finite(key: &str, value: f64) -> Result<(), ConfigError> {
     if value.is_finite() {
@@ -187,6 +191,9 @@ impl Scene {
         if let Some(p) = &self.probe {
             self.validate_probe(p)?;
         }
+        if let Some(c) = &self.singlecell {
+            self.validate_singlecell(c)?;
+        }
         at_least(
             "output.fields_every",
             self.output.fields_every,
@@ -211,6 +218,69 @@ pub fn lattice_index(v: f64, n: usize) -> Option<usize> {
 }
 
 impl Scene {
+    /// `[singlecell]`: a proper rectangle, a base mesh, the cell's centres inside it, a
+    /// positive width, at least two profile points; a clamped sheet (no stretch).
+    fn validate_singlecell(&self, c: &SingleCellCfg) -> Result<(), ConfigError> {
+        for (key, p) in [
+            ("singlecell.lo", c.lo),
+            ("singlecell.hi", c.hi),
+            ("singlecell.x0", c.x0),
+            ("singlecell.x1", c.x1),
+        ] {
+            check_finite(key, p[0])?;
+            check_finite(key, p[1])?;
+        }
+        check_finite("singlecell.delta0", c.delta0)?;
+        check_finite("singlecell.traction", c.traction)?;
+        if !(c.lo[0] < c.hi[0] && c.lo[1] < c.hi[1]) {
+            return Err(out_of_range(
+                "singlecell.hi",
+                "above and right of singlecell.lo",
+                format!("[{}, {}]", c.hi[0], c.hi[1]),
+                "the corners of the rectangle",
+            ));
+        }
+        for (key, p) in [("singlecell.x0", c.x0), ("singlecell.x1", c.x1)] {
+            if !(c.lo[0] < p[0] && p[0] < c.hi[0] && c.lo[1] < p[1] && p[1] < c.hi[1]) {
+                return Err(out_of_range(
+                    key,
+                    "inside the rectangle [lo, hi]",
+                    format!("[{}, {}]", p[0], p[1]),
+                    "the centres of the cell's Gaussians",
+                ));
+            }
+        }
+        at_least("singlecell.cells", c.cells[0].min(c.cells[1]), 1, "squares of the base mesh per side")?;
+        if c.levels > MAX_REFINE_LEVELS {
+            return Err(out_of_range(
+                "singlecell.levels",
+                &format!("at most {MAX_REFINE_LEVELS}"),
+                c.levels,
+                "rounds of marking and refinement",
+            ));
+        }
+        positive("singlecell.delta0", c.delta0, "the Gaussians' standard deviation")?;
+        at_least("singlecell.profile_points", c.profile_points, 2, "points of each line profile")?;
+        at_least("run.steps", self.run.steps, 1, "load steps of the traction ramp")?;
+        if self.solver.mode != super::SolverMode::Published {
+            return Err(out_of_range(
+                "solver.mode",
+                "\"published\" in a [singlecell] scene",
+                format!("{:?}", self.solver.mode),
+                "the single cell is solved by Newton with the published stopping rule",
+            ));
+        }
+        if self.stretch.strain_max != 0.0 {
+            return Err(out_of_range(
+                "stretch.strain_max",
+                "0 in a [singlecell] scene",
+                self.stretch.strain_max,
+                "the single cell's sheet is clamped at both edges, as published",
+            ));
+        }
+        Ok(())
+    }
+
     /// `[probe]`: the ranges on the lattice and ordered, the fixed cell a cell position with an
     /// orientation code 1–4 that respects the boundary override (MODEL.md §5).
     fn validate_probe(&self, p: &ProbeCfg) -> Result<(), ConfigError> {

@@ -56,6 +56,8 @@ pub struct SingleCellRun {
     pub state: Vec<f64>,
     pub levels: Vec<Level>,
     pub reports: Vec<StepReport>,
+    /// The caller stopped the ramp early.
+    pub stopped: bool,
 }
 
 impl SingleCell {
@@ -67,11 +69,12 @@ impl SingleCell {
         refine_by_variation(&base, move |x| dip.value(x), delta, self.levels)
     }
 
-    /// Runs the ramp; `each(step, newton, state)` sees every solved state.
+    /// Runs the ramp; `each(step, report, newton, loads, state)` sees every solved state and
+    /// says whether to go on (false: the run stops there, [`SingleCellRun::stopped`]).
     pub fn run(
         &self,
         mat: Material,
-        mut each: impl FnMut(usize, &Newton, &[f64]),
+        mut each: impl FnMut(usize, &StepReport, &Newton, &[f64], &[f64]) -> bool,
     ) -> Result<SingleCellRun, SingleCellError> {
         let (mesh, levels) = self.mesh()?;
         let asm = Assembler::new(mesh, mat);
@@ -97,14 +100,24 @@ impl SingleCell {
                     traction: s * self.dipole.traction,
                     err,
                 })?;
+            let go_on = each(step, &rep, &newton, &loads, &x);
             reports.push(rep);
-            each(step, &newton, &x);
+            if !go_on {
+                return Ok(SingleCellRun {
+                    newton,
+                    state: x,
+                    levels,
+                    reports,
+                    stopped: true,
+                });
+            }
         }
         Ok(SingleCellRun {
             newton,
             state: x,
             levels,
             reports,
+            stopped: false,
         })
     }
 }

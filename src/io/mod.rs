@@ -10,6 +10,8 @@
 //! <dir>/fields/              VTU snapshots
 //! <dir>/plots/*.png          stress_strain.png, orientation.png, final.png (plots)
 //! <dir>/probe.csv, probe.png  `abm-fenicsx probe`: one row per probe, the map (probe)
+//! <dir>/singlecell.csv, profile.csv  `[singlecell]` scenes: one row per load step, the line
+//!                            profiles of the final state (singlecell)
 //! <dir>/checkpoint.bin       the state after the last row, for `resume` (checkpoint)
 //! ```
 //! Every writer flushes (or renames into place) after each record, so the files stay valid if a
@@ -18,6 +20,7 @@
 pub mod checkpoint;
 pub mod plots;
 pub mod probe;
+pub mod singlecell;
 pub mod timeseries;
 pub mod trajectory;
 pub mod vtu;
@@ -343,6 +346,7 @@ mod full_scale {
                     step,
                     t: row.t,
                     n,
+                    points: None,
                     triangles: &tris,
                     u: &u,
                     c: None,

@@ -93,6 +93,7 @@ pub(super) fn draw_final(
             margins: (top_h + 10, bottom_h + 10),
             label_width: 75,
             text,
+            map: viridis,
         };
         colour_bar(&bar, &bar_style, (lo, hi), &fmt, path)?;
     }

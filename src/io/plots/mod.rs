@@ -6,6 +6,8 @@
 //! - [`plot_final`]: the deformed sheet, triangles at x + u filled by a colour map (viridis) of
 //!   tr(C̄ − I₃), cells as red segments (`plots/final.png`).
 //! - [`plot_probe_map`]: the probe map of `abm-fenicsx probe` (`probe.png`, Figs 17–20).
+//! - [`plot_singlecell`], [`plot_profiles`]: the refined single cell (Fig. 21): concentration
+//!   on the deformed mesh around the cell, and its line profiles (`plots/singlecell*.png`).
 //! - [`plot_work_precision`]: error against seconds per step, log-log (`precision.png`).
 //!
 //! Text needs a TrueType font read at run time: `$ABM_FENICSX_FONT` if set, else DejaVu Sans
@@ -15,6 +17,7 @@
 mod final_state;
 mod probe_map;
 mod series;
+mod singlecell;
 mod style;
 mod timeseries;
 mod work_precision;
@@ -22,6 +25,7 @@ mod work_precision;
 pub use final_state::plot_final;
 pub use probe_map::{plot_probe_map, probe_minima};
 pub use series::{plot_stress_strain, Series};
+pub use singlecell::{plot_profiles, plot_singlecell, Profile};
 pub use timeseries::plot_orientation;
 pub use work_precision::{plot_work_precision, WorkPrecision, ERROR_FLOOR};
 
@@ -117,6 +121,7 @@ mod tests {
             step: 5,
             t: 0.005,
             n: 20,
+            points: None,
             triangles: &tris,
             u: &u,
             c: None,

@@ -106,6 +106,7 @@ pub(super) fn draw_probe_map(
         margins: (top_h + 10, bottom_h + 10),
         label_width: 85,
         text,
+        map: viridis,
     };
     colour_bar(&bar, &bar_style, (lo, hi), &fmt, path)?;
     root.present().map_err(&e)?;

@@ -178,6 +178,8 @@ pub(super) struct ColourBar<'a> {
     pub margins: (u32, u32),
     pub label_width: u32,
     pub text: bool,
+    /// The colour map, s ∈ [0, 1] from `lo` to `hi`.
+    pub map: fn(f64) -> RGBColor,
 }
 
 /// Draw the colour bar `style` for the values `lo..hi` into `area`, the labels by `fmt`.
@@ -205,7 +207,7 @@ pub(super) fn colour_bar(
         let s1 = (i + 1) as f64 / k as f64;
         Rectangle::new(
             [(0.0, lo + s0 * (hi - lo)), (1.0, lo + s1 * (hi - lo))],
-            viridis(s0).filled(),
+            (style.map)(s0).filled(),
         )
     }))
     .map_err(&e)?;

@@ -134,6 +134,7 @@ mod tests {
                 step,
                 t,
                 n,
+                points: None,
                 triangles: &tris,
                 u: &u,
                 c: None,

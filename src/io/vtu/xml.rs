@@ -205,6 +205,7 @@ mod tests {
             step: 7,
             t: 0.007,
             n,
+            points: None,
             triangles: &tris,
             u: &u,
             c: Some(&c),
