@@ -52,6 +52,13 @@
 //!   same marked-cell, vertex and cell counts per level, the same vertex positions (as sets, to
 //!   1e-14) and the same triangles (as sets of vertex positions).
 //!
+//! - `singlecell_agrees`: the single cell of Fig. 21 on a small refined case (8 × 8 mesh of
+//!   [0.4, 0.6]², δ₀ = 0.005, 2 levels, f_trac = −0.01 in 3 steps of τ = 1e-3, Gent
+//!   Cahn–Hilliard plane stress with the published solvent, Newton to 1e-12) by the native
+//!   `coupling::singlecell` and by dolfinx (`fem_py/singlecell.py` on dolfinx's own refined
+//!   mesh): vertex u and c agree to 1e-9 relative (the solver tolerance's reach), the same
+//!   Newton iterations per step.
+//!
 //! - opt-in, `FENICSX_TEST_ONLY=timing`: both backends' per-step wall time on a hydrogel scene
 //!   at n = 100. `FENICSX_TEST_ONLY=<part name fragment>` runs only the matching parts.
 //!
@@ -734,12 +741,74 @@ fn refinement_agrees(failures: &mut Vec<String>) {
     }
 }
 
+/// See the module docs (`singlecell_agrees`).
+fn singlecell_agrees(failures: &mut Vec<String>) {
+    use abm_fenicsx::app::singlecell::problem;
+    use abm_fenicsx::backend::fenicsx::refine::solve_singlecell;
+    use abm_fenicsx::backend::native::material_of;
+    use abm_fenicsx::config::SingleCellCfg;
+    use abm_fenicsx::coupling::singlecell::point_values;
+    let mut sc = scene(8, Law::Gent, Kinematics::PlaneStress, Some(Dynamics::CahnHilliard), 0, 3);
+    if let Some(s) = sc.solvent.as_mut() {
+        s.c0 = 0.01;
+        s.mobility = 10.0;
+    }
+    sc.run.steps = 3;
+    sc.run.dt = 1e-3;
+    sc.solver.atol = 1e-12;
+    sc.solver.rtol = 1e-12;
+    sc.solver.max_iterations = 20;
+    sc.singlecell = Some(SingleCellCfg {
+        cells: [8, 8],
+        levels: 2,
+        delta0: 0.005,
+        traction: -0.01,
+        ..SingleCellCfg::default()
+    });
+    let cfg = sc.singlecell.clone().unwrap();
+    let p = problem(&sc, &cfg);
+    let native = match p.run(material_of(&sc), |_, _, _, _, _| true) {
+        Ok(r) => r,
+        Err(e) => return failures.push(format!("singlecell native: {e}")),
+    };
+    let d = match solve_singlecell(&sc, &p) {
+        Ok(d) => d,
+        Err(e) => return failures.push(format!("singlecell fenicsx: {e}")),
+    };
+    let asm = &native.newton.asm;
+    let (mut du, mut dc, mut umax) = (0.0f64, 0.0f64, 0.0f64);
+    for (k, x) in d.vertices.iter().enumerate() {
+        let Some((u, c)) = point_values(asm, &native.state, *x) else {
+            return failures.push(format!("singlecell: dolfinx vertex {x:?} off the native mesh"));
+        };
+        umax = umax.max(u[0].abs()).max(u[1].abs());
+        du = du.max((u[0] - d.u[k][0]).abs()).max((u[1] - d.u[k][1]).abs());
+        if let (Some(c), Some(dcv)) = (c, d.c.as_ref()) {
+            dc = dc.max((c - dcv[k]).abs());
+        }
+    }
+    let its: Vec<usize> = native.reports.iter().map(|r| r.newton_iterations).collect();
+    println!(
+        "singlecell: {} vertices, max |u| {umax:e}, max |du| {du:e}, max |dc| {dc:e}, iterations native {its:?} dolfinx {:?}",
+        d.vertices.len(),
+        d.iterations
+    );
+    if d.vertices.len() != asm.mesh.num_vertices()
+        || !(du <= 1e-9 * umax)
+        || !(dc <= 1e-9 * 0.2)
+        || its != d.iterations
+    {
+        failures.push(format!("singlecell: du {du:e} of {umax:e}, dc {dc:e}, iterations {its:?} vs {:?}", d.iterations));
+    }
+}
+
 #[test]
 fn fenicsx_backend() {
     let mut failures = Vec::new();
     type Part = fn(&mut Vec<String>);
-    let parts: [(&str, Part); 12] = [
+    let parts: [(&str, Part); 13] = [
         ("refinement_agrees", refinement_agrees),
+        ("singlecell_agrees", singlecell_agrees),
         ("python_errors_are_typed", python_errors_are_typed),
         ("probes_agree", probes_agree),
         ("recovery_on_fenicsx", recovery_on_fenicsx),

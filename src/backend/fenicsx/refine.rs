@@ -1,10 +1,14 @@
 //! dolfinx's own refinement of the published single-cell mesh (`fem_py.refine`): the published
 //! marking rule evaluated by dolfinx and `dolfinx.mesh.refine` (Plaza) on the marked cells'
-//! edges, for comparison with the native [`crate::fem::refine`].
+//! edges, for comparison with the native [`crate::fem::refine`]; and the single cell of Fig. 21
+//! solved on that mesh by dolfinx (`fem_py.singlecell`), for comparison with
+//! [`crate::coupling::singlecell`].
 
 use super::convert::{describe, to_vec};
 use super::python;
 use crate::backend::SolveError;
+use crate::config::Scene;
+use crate::coupling::singlecell::SingleCell;
 use crate::fem::load::GaussianDipole;
 use pyo3::prelude::*;
 
@@ -66,6 +70,104 @@ pub fn published_refinement(
                 .map(|c| [c[0] as usize, c[1] as usize, c[2] as usize])
                 .collect(),
             levels,
+        })
+    })
+}
+
+/// The final state of a dolfinx single-cell run: vertex coordinates, u and c (None for elastic
+/// sheets) at them, Newton iterations per load step.
+#[derive(Debug, Clone)]
+pub struct SingleCellFields {
+    pub vertices: Vec<[f64; 2]>,
+    pub u: Vec<[f64; 2]>,
+    pub c: Option<Vec<f64>>,
+    pub iterations: Vec<usize>,
+}
+
+/// `fem_py.singlecell.solve_singlecell` for the problem `sc` with the material and solvent of
+/// `scene` (its `[material]` and `[solvent]` tables).
+pub fn solve_singlecell(scene: &Scene, sc: &SingleCell) -> Result<SingleCellFields, SolveError> {
+    let dir = python::locate_fem_py();
+    Python::attach(|py| -> Result<SingleCellFields, SolveError> {
+        let err = |e: PyErr| describe(py, &e);
+        if let Some(d) = &dir {
+            python::prepend_sys_path(py, d)?;
+        }
+        python::check_dolfinx(py)?;
+        let np = py.import("numpy").map_err(err)?;
+        let m = py.import("fem_py.singlecell").map_err(err)?;
+        let solvent = match &scene.solvent {
+            None => py.None().into_bound(py),
+            Some(s) => {
+                let d = pyo3::types::PyDict::new(py);
+                let dynamics = match s.dynamics {
+                    crate::config::Dynamics::CahnHilliard => "cahn-hilliard",
+                    crate::config::Dynamics::AllenCahn => "allen-cahn",
+                };
+                d.set_item("dynamics", dynamics).map_err(err)?;
+                for (k, v) in [
+                    ("c0", s.c0),
+                    ("alpha", s.alpha),
+                    ("c_bar", s.c_bar),
+                    ("gamma", s.gamma),
+                    ("mobility", s.mobility),
+                    ("n_mono", s.n_mono),
+                ] {
+                    d.set_item(k, v).map_err(err)?;
+                }
+                d.into_any()
+            }
+        };
+        let dip = &sc.dipole;
+        let mat = &scene.material;
+        let args = (
+            sc.lo.to_vec(),
+            sc.hi.to_vec(),
+            sc.nx,
+            sc.ny,
+            dip.x0.to_vec(),
+            dip.x1.to_vec(),
+            dip.delta0,
+            dip.traction,
+            crate::fem::refine::published_threshold(dip.amplitude()),
+            sc.levels,
+        );
+        let kw = pyo3::types::PyDict::new(py);
+        kw.set_item("law", super::law_name(mat.law)).map_err(err)?;
+        kw.set_item("kinematics", super::kinematics_name(mat.kinematics))
+            .map_err(err)?;
+        kw.set_item("solvent", solvent).map_err(err)?;
+        for (k, v) in [
+            ("mu", mat.mu),
+            ("jm", mat.jm),
+            ("dt", sc.dt),
+            ("atol", sc.newton.atol),
+            ("rtol", sc.newton.rtol),
+        ] {
+            kw.set_item(k, v).map_err(err)?;
+        }
+        kw.set_item("steps", sc.steps).map_err(err)?;
+        kw.set_item("max_iterations", sc.newton.max_iterations)
+            .map_err(err)?;
+        let out = m
+            .getattr("solve_singlecell")
+            .and_then(|f| f.call(args, Some(&kw)))
+            .map_err(err)?;
+        let field = |k: &str| -> Result<Vec<f64>, SolveError> {
+            to_vec(np.as_any(), &out.get_item(k).map_err(err)?).map_err(err)
+        };
+        let pairs = |v: Vec<f64>| v.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
+        let c = out.get_item("c").map_err(err)?;
+        let c = if c.is_none() {
+            None
+        } else {
+            Some(to_vec(np.as_any(), &c).map_err(err)?)
+        };
+        Ok(SingleCellFields {
+            vertices: pairs(field("x")?),
+            u: pairs(field("u")?),
+            c,
+            iterations: field("iterations")?.iter().map(|&v| v as usize).collect(),
         })
     })
 }
