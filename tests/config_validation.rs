@@ -249,7 +249,7 @@ fn unknown_keys_name_the_table_path() {
     );
     assert_eq!(
         load_err("foo = 1\n"),
-        "unknown key 'foo' (allowed: name, output, run, mesh, material, solvent, stretch, cells, solver, probe)"
+        "unknown key 'foo' (allowed: name, output, run, mesh, material, solvent, stretch, cells, solver, probe, singlecell)"
     );
     assert_eq!(
         load_err("[run]\nstep = 1\n"),
@@ -589,6 +589,55 @@ fn output_rules() {
     assert_eq!(
         invalid("[output]\ntrajectory_every = 0\n"),
         "output.trajectory_every must be >= 1, got 0 (a cell list every k-th step)"
+    );
+}
+
+#[test]
+fn singlecell_rules() {
+    // the published defaults (highres_singlecell/run_hydro_*_CH_0005.json)
+    let s = valid("[singlecell]\n");
+    let c = s.singlecell.unwrap();
+    assert_eq!((c.lo, c.hi, c.cells, c.levels), ([0.4, 0.4], [0.6, 0.6], [20, 20], 5));
+    assert_eq!((c.delta0, c.x0, c.x1, c.traction), (0.001, [0.51, 0.5], [0.49, 0.5], -0.04));
+    assert_eq!(
+        load_err("[singlecell]\nwidth = 1\n"),
+        "unknown key 'singlecell.width' (allowed: lo, hi, cells, levels, delta0, x0, x1, traction, profile_points)"
+    );
+    assert_eq!(
+        invalid("[singlecell]\ndelta0 = 0.0\n"),
+        "singlecell.delta0 must be > 0, got 0 (the Gaussians' standard deviation)"
+    );
+    assert_eq!(
+        invalid("[singlecell]\nhi = [0.3, 0.6]\n"),
+        "singlecell.hi must be above and right of singlecell.lo, got [0.3, 0.6] (the corners of the rectangle)"
+    );
+    assert_eq!(
+        invalid("[singlecell]\nx1 = [0.39, 0.5]\n"),
+        "singlecell.x1 must be inside the rectangle [lo, hi], got [0.39, 0.5] (the centres of the cell's Gaussians)"
+    );
+    assert_eq!(
+        invalid("[singlecell]\nlevels = 13\n"),
+        "singlecell.levels must be at most 12, got 13 (rounds of marking and refinement)"
+    );
+    assert_eq!(
+        invalid("[singlecell]\ncells = [0, 4]\n"),
+        "singlecell.cells must be >= 1, got 0 (squares of the base mesh per side)"
+    );
+    assert_eq!(
+        invalid("[singlecell]\nprofile_points = 1\n"),
+        "singlecell.profile_points must be >= 2, got 1 (points of each line profile)"
+    );
+    assert_eq!(
+        invalid("[singlecell]\n[stretch]\nstrain_max = 0.1\n"),
+        "stretch.strain_max must be 0 in a [singlecell] scene, got 0.1 (the single cell's sheet is clamped at both edges, as published)"
+    );
+    assert_eq!(
+        invalid("[singlecell]\n[solver]\nmode = \"linear\"\n"),
+        "solver.mode must be \"published\" in a [singlecell] scene, got Linear (the single cell is solved by Newton with the published stopping rule)"
+    );
+    assert_eq!(
+        invalid("[singlecell]\ntraction = nan\n"),
+        "singlecell.traction must be a finite number, got NaN"
     );
 }
 

@@ -55,7 +55,7 @@
 //! - `singlecell_agrees`: the single cell of Fig. 21 on a small refined case (8 × 8 mesh of
 //!   [0.4, 0.6]², δ₀ = 0.005, 2 levels, f_trac = −0.01 in 3 steps of τ = 1e-3, Gent
 //!   Cahn–Hilliard plane stress with the published solvent, Newton to 1e-12) by the native
-//!   `coupling::singlecell` and by dolfinx (`fem_py/singlecell.py` on dolfinx's own refined
+//!   `fem::singlecell` and by dolfinx (`fem_py/singlecell.py` on dolfinx's own refined
 //!   mesh): vertex u and c agree to 1e-9 relative (the solver tolerance's reach), the same
 //!   Newton iterations per step.
 //!
@@ -747,7 +747,7 @@ fn singlecell_agrees(failures: &mut Vec<String>) {
     use abm_fenicsx::backend::fenicsx::refine::solve_singlecell;
     use abm_fenicsx::backend::native::material_of;
     use abm_fenicsx::config::SingleCellCfg;
-    use abm_fenicsx::coupling::singlecell::point_values;
+    use abm_fenicsx::fem::singlecell::point_values;
     let mut sc = scene(8, Law::Gent, Kinematics::PlaneStress, Some(Dynamics::CahnHilliard), 0, 3);
     if let Some(s) = sc.solvent.as_mut() {
         s.c0 = 0.01;

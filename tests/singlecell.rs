@@ -1,5 +1,5 @@
 //! The general-mesh path of the native solver and the refined single cell of the paper's Fig. 21
-//! (`coupling::singlecell`, the published `highres_singlecell`).
+//! (`fem::singlecell`, the published `highres_singlecell`).
 //!
 //! - `general_mesh_equals_structured`: one implicit Euler step with point loads on the
 //!   structured n = 8 mesh and on the same triangles given as a general mesh (other node
@@ -15,11 +15,16 @@
 //!   their counts are those of the
 //!   published rule, which `tests/fenicsx_backend.rs` (`refinement_agrees`) checks against
 //!   dolfinx's.
+//! - `run_writes_the_outputs`: `abm-fenicsx run` of a small `[singlecell]` scene writes
+//!   `singlecell.csv` (one row per load step, u_x at the centres as the library's run),
+//!   `profile.csv` (both lines, u and c as the library's point values of the same run, to 1e-12
+//!   relative: the file's shortest round-trip form), the VTU fields on the refined mesh (as
+//!   many points as the mesh has vertices) and both plots.
 //! - opt-in (`--ignored`), `published_fig21`: the published refined and coarse runs (Gent and
 //!   neo-Hooke, Cahn–Hilliard, C₀ = 0.01, mob = 10, δ₀ = 0.001, f_trac = −0.04 in 40 steps of
 //!   τ = 1e-3, 5 levels or none), printing run time, mesh size, u_x at the Gaussians' centres and
 //!   the range of c, and the line profiles along y = 0.5 (docs/singlecell.md).
-use abm_fenicsx::coupling::singlecell::{point_values, SingleCell};
+use abm_fenicsx::fem::singlecell::{point_values, SingleCell};
 use abm_fenicsx::fem::assembly::Assembler;
 use abm_fenicsx::fem::load::GaussianDipole;
 use abm_fenicsx::fem::material::{Material, Solvent};
@@ -203,4 +208,66 @@ fn published_fig21() {
             }
         }
     }
+}
+
+#[test]
+fn run_writes_the_outputs() {
+    use abm_fenicsx::app::singlecell::{problem, profile_points};
+    use abm_fenicsx::backend::native::material_of;
+    use abm_fenicsx::config::Scene;
+    let dir = std::env::temp_dir().join(format!("abm_singlecell_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene_path = dir.join("small.toml");
+    std::fs::write(
+        &scene_path,
+        "[run]\nsteps = 3\n[solvent]\ndynamics = \"cahn-hilliard\"\nc0 = 0.01\nmobility = 10.0\n\
+         [material]\nlaw = \"gent\"\n[singlecell]\ncells = [8, 8]\nlevels = 2\ndelta0 = 0.005\n\
+         traction = -0.01\nprofile_points = 21\n[solver]\natol = 1e-12\nrtol = 1e-12\n\
+         max_iterations = 20\n[output]\nfields_every = 2\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_abm-fenicsx"))
+        .args(["run", scene_path.to_str().unwrap(), "--output", out.to_str().unwrap(), "--quiet"])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let scene = Scene::load(out.join("scene.toml")).unwrap();
+    let cfg = scene.singlecell.clone().unwrap();
+    let run = problem(&scene, &cfg)
+        .run(material_of(&scene), |_, _, _, _, _| true)
+        .unwrap();
+    let asm = &run.newton.asm;
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-12);
+    // singlecell.csv: header and 3 rows, the last with u_x at the centres
+    let table = std::fs::read_to_string(out.join("singlecell.csv")).unwrap();
+    let rows: Vec<&str> = table.lines().collect();
+    assert_eq!(rows.len(), 4);
+    let last: Vec<f64> = rows[3].split(',').map(|v| v.parse().unwrap()).collect();
+    let ux0 = point_values(asm, &run.state, cfg.x0).unwrap().0[0];
+    assert!(close(last[6], ux0), "{} vs {ux0}", last[6]);
+    // profile.csv: both lines, every point, the values of the library's run
+    let prof = std::fs::read_to_string(out.join("profile.csv")).unwrap();
+    let lines: Vec<&str> = prof.lines().skip(1).collect();
+    let pts = profile_points(&cfg);
+    assert_eq!(lines.len(), pts.len());
+    for (l, (line, s, x)) in lines.iter().zip(&pts) {
+        let f: Vec<&str> = l.split(',').collect();
+        assert_eq!(f[0], *line);
+        assert!(close(f[1].parse().unwrap(), *s));
+        let (u, c) = point_values(asm, &run.state, *x).unwrap();
+        assert!(close(f[4].parse().unwrap(), u[0]) && close(f[5].parse().unwrap(), u[1]), "{l}");
+        assert!(close(f[6].parse().unwrap(), c.unwrap()), "{l}");
+    }
+    // the fields on the refined mesh, steps 2 and 3 (the last)
+    for step in [2, 3] {
+        let vtu = std::fs::read_to_string(out.join(format!("fields/step_{step:06}.vtu"))).unwrap();
+        let want = format!("NumberOfPoints=\"{}\"", asm.mesh.num_vertices());
+        assert!(vtu.contains(&want), "step {step}: {want}");
+    }
+    for plot in ["singlecell.png", "singlecell_profiles.png"] {
+        assert!(out.join("plots").join(plot).is_file(), "{plot}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

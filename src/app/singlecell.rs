@@ -1,12 +1,12 @@
 //! `abm-fenicsx run` of a `[singlecell]` scene: the refined single cell of the paper's Fig. 21
-//! ([`crate::coupling::singlecell`]) on the native backend, into the scene's output directory:
+//! ([`crate::fem::singlecell`]) on the native backend, into the scene's output directory:
 //! `scene.toml`, `singlecell.csv` (one row per load step), `fields/*.vtu` with `fields.pvd` on
 //! the refined mesh (every `output.fields_every` steps and the last), and for the final state
 //! `profile.csv` and `plots/singlecell.png`, `plots/singlecell_profiles.png` ([`crate::io`]).
 
 use crate::backend::native::material_of;
 use crate::config::{BackendKind, Scene, SingleCellCfg};
-use crate::coupling::singlecell::{point_values, total_energy, SingleCell, SingleCellError};
+use crate::fem::singlecell::{point_values, total_energy, SingleCell, SingleCellError};
 use crate::fem::assembly::Assembler;
 use crate::fem::load::GaussianDipole;
 use crate::fem::newton::NewtonParams;

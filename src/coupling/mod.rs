@@ -4,8 +4,6 @@
 //!   initial solve, the one implementation that [`run`], [`resume()`] and [`replay()`] share;
 //! - `cells.rs`: cell runs, row 0 and the step loop; `stretch.rs`: runs without cells;
 //! - [`probe`]: the single- and two-cell probes of §9 (`abm-fenicsx probe`);
-//! - [`singlecell`]: the refined single cell of the paper's Fig. 21 (a Gaussian dipole on a
-//!   locally refined mesh, traction ramped);
 //! - [`Ramp`]: ε(t) and the predictor of §6 step 5; [`resume()`]: continuing from a recorded
 //!   row; [`replay()`]: following a recorded trajectory.
 //!
@@ -22,7 +20,6 @@ mod ramp;
 mod recovery;
 mod replay;
 mod resume;
-pub mod singlecell;
 mod step;
 mod stretch;
 

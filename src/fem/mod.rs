@@ -19,6 +19,8 @@
 //! - [`observables`]: the effective dipole count (§8).
 //! - [`load`]: dead body loads (the regularized dipole of the paper's Fig. 21) as a load vector.
 //! - [`refine`]: the published marking rule and Plaza refinement of general meshes.
+//! - [`singlecell`]: the refined single cell of the paper's Fig. 21 (the Gaussian dipole on the
+//!   refined mesh, traction ramped, one implicit Euler step per load step).
 //! - [`error`]: why a solve failed ([`error::FemError`], [`error::LinearError`]).
 // Element kernels index several arrays by the same local dof or variable number; the loops say
 // so. `!(a > b)` is deliberate wherever a NaN must fail the check.
@@ -38,3 +40,4 @@ pub mod newton;
 pub mod observables;
 pub(crate) mod quadrature;
 pub mod refine;
+pub mod singlecell;

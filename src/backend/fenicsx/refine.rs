@@ -2,13 +2,13 @@
 //! marking rule evaluated by dolfinx and `dolfinx.mesh.refine` (Plaza) on the marked cells'
 //! edges, for comparison with the native [`crate::fem::refine`]; and the single cell of Fig. 21
 //! solved on that mesh by dolfinx (`fem_py.singlecell`), for comparison with
-//! [`crate::coupling::singlecell`].
+//! [`crate::fem::singlecell`].
 
 use super::convert::{describe, to_vec};
 use super::python;
 use crate::backend::SolveError;
 use crate::config::Scene;
-use crate::coupling::singlecell::SingleCell;
+use crate::fem::singlecell::SingleCell;
 use crate::fem::load::GaussianDipole;
 use pyo3::prelude::*;
 

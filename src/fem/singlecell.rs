@@ -8,13 +8,13 @@
 //! The mesh: the `nx × ny` left/right mesh of [lo, hi], then `levels` rounds of marking (max − min
 //! of the P1-projected |f|² of the full-traction dipole above |f₀|/5) and Plaza refinement.
 
-use crate::fem::assembly::Assembler;
-use crate::fem::error::FemError;
-use crate::fem::load::{body_load, GaussianDipole};
-use crate::fem::material::Material;
-use crate::fem::mesh::Mesh;
-use crate::fem::newton::{locate, Held, Newton, NewtonParams};
-use crate::fem::refine::{published_threshold, refine_by_variation, Level, RefineError};
+use super::assembly::Assembler;
+use super::error::FemError;
+use super::load::{body_load, GaussianDipole};
+use super::material::Material;
+use super::mesh::Mesh;
+use super::newton::{locate, Held, Newton, NewtonParams};
+use super::refine::{published_threshold, refine_by_variation, Level, RefineError};
 use crate::model::StepReport;
 use thiserror::Error;
 
