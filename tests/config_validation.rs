@@ -597,8 +597,14 @@ fn singlecell_rules() {
     // the published defaults (highres_singlecell/run_hydro_*_CH_0005.json)
     let s = valid("[singlecell]\n");
     let c = s.singlecell.unwrap();
-    assert_eq!((c.lo, c.hi, c.cells, c.levels), ([0.4, 0.4], [0.6, 0.6], [20, 20], 5));
-    assert_eq!((c.delta0, c.x0, c.x1, c.traction), (0.001, [0.51, 0.5], [0.49, 0.5], -0.04));
+    assert_eq!(
+        (c.lo, c.hi, c.cells, c.levels),
+        ([0.4, 0.4], [0.6, 0.6], [20, 20], 5)
+    );
+    assert_eq!(
+        (c.delta0, c.x0, c.x1, c.traction),
+        (0.001, [0.51, 0.5], [0.49, 0.5], -0.04)
+    );
     assert_eq!(
         load_err("[singlecell]\nwidth = 1\n"),
         "unknown key 'singlecell.width' (allowed: lo, hi, cells, levels, delta0, x0, x1, traction, profile_points)"

@@ -704,7 +704,10 @@ fn refinement_agrees(failures: &mut Vec<String>) {
             .collect();
         println!("{label}: native {ours:?}, dolfinx {:?}", d.levels);
         if ours != d.levels {
-            failures.push(format!("{label}: levels {ours:?} vs dolfinx {:?}", d.levels));
+            failures.push(format!(
+                "{label}: levels {ours:?} vs dolfinx {:?}",
+                d.levels
+            ));
         }
         // Vertex sets: sort both, then compare position by position.
         let sorted = |v: &[[f64; 2]]| {
@@ -718,9 +721,16 @@ fn refinement_agrees(failures: &mut Vec<String>) {
             .zip(&b)
             .map(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()))
             .fold(0.0f64, f64::max);
-        println!("{label}: {} vertices, largest position difference {worst:e}", a.len());
-        if a.len() != b.len() || !(worst <= 1e-14) {
-            failures.push(format!("{label}: vertices {} vs {}, worst {worst:e}", a.len(), b.len()));
+        println!(
+            "{label}: {} vertices, largest position difference {worst:e}",
+            a.len()
+        );
+        if a.len() != b.len() || worst.is_nan() || worst > 1e-14 {
+            failures.push(format!(
+                "{label}: vertices {} vs {}, worst {worst:e}",
+                a.len(),
+                b.len()
+            ));
         }
         let key = |p: [f64; 2]| ((p[0] * 1e12).round() as i64, (p[1] * 1e12).round() as i64);
         let tris = |v: &[[f64; 2]], t: &[[usize; 3]]| {
@@ -748,7 +758,14 @@ fn singlecell_agrees(failures: &mut Vec<String>) {
     use abm_fenicsx::backend::native::material_of;
     use abm_fenicsx::config::SingleCellCfg;
     use abm_fenicsx::fem::singlecell::point_values;
-    let mut sc = scene(8, Law::Gent, Kinematics::PlaneStress, Some(Dynamics::CahnHilliard), 0, 3);
+    let mut sc = scene(
+        8,
+        Law::Gent,
+        Kinematics::PlaneStress,
+        Some(Dynamics::CahnHilliard),
+        0,
+        3,
+    );
     if let Some(s) = sc.solvent.as_mut() {
         s.c0 = 0.01;
         s.mobility = 10.0;
@@ -779,10 +796,14 @@ fn singlecell_agrees(failures: &mut Vec<String>) {
     let (mut du, mut dc, mut umax) = (0.0f64, 0.0f64, 0.0f64);
     for (k, x) in d.vertices.iter().enumerate() {
         let Some((u, c)) = point_values(asm, &native.state, *x) else {
-            return failures.push(format!("singlecell: dolfinx vertex {x:?} off the native mesh"));
+            return failures.push(format!(
+                "singlecell: dolfinx vertex {x:?} off the native mesh"
+            ));
         };
         umax = umax.max(u[0].abs()).max(u[1].abs());
-        du = du.max((u[0] - d.u[k][0]).abs()).max((u[1] - d.u[k][1]).abs());
+        du = du
+            .max((u[0] - d.u[k][0]).abs())
+            .max((u[1] - d.u[k][1]).abs());
         if let (Some(c), Some(dcv)) = (c, d.c.as_ref()) {
             dc = dc.max((c - dcv[k]).abs());
         }
@@ -794,11 +815,16 @@ fn singlecell_agrees(failures: &mut Vec<String>) {
         d.iterations
     );
     if d.vertices.len() != asm.mesh.num_vertices()
-        || !(du <= 1e-9 * umax)
-        || !(dc <= 1e-9 * 0.2)
+        || du.is_nan()
+        || du > 1e-9 * umax
+        || dc.is_nan()
+        || dc > 1e-9 * 0.2
         || its != d.iterations
     {
-        failures.push(format!("singlecell: du {du:e} of {umax:e}, dc {dc:e}, iterations {its:?} vs {:?}", d.iterations));
+        failures.push(format!(
+            "singlecell: du {du:e} of {umax:e}, dc {dc:e}, iterations {its:?} vs {:?}",
+            d.iterations
+        ));
     }
 }
 

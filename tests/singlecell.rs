@@ -24,12 +24,12 @@
 //!   neo-Hooke, Cahn–Hilliard, C₀ = 0.01, mob = 10, δ₀ = 0.001, f_trac = −0.04 in 40 steps of
 //!   τ = 1e-3, 5 levels or none), printing run time, mesh size, u_x at the Gaussians' centres and
 //!   the range of c, and the line profiles along y = 0.5 (docs/singlecell.md).
-use abm_fenicsx::fem::singlecell::{point_values, SingleCell};
 use abm_fenicsx::fem::assembly::Assembler;
 use abm_fenicsx::fem::load::GaussianDipole;
 use abm_fenicsx::fem::material::{Material, Solvent};
 use abm_fenicsx::fem::mesh::Mesh;
 use abm_fenicsx::fem::newton::{Held, Newton, NewtonParams};
+use abm_fenicsx::fem::singlecell::{point_values, SingleCell};
 use abm_fenicsx::model::{Dynamics, Kinematics, Law};
 
 fn solve_one(mesh: Mesh, mat: Material) -> (Assembler, Vec<f64>) {
@@ -66,7 +66,17 @@ fn solve_one(mesh: Mesh, mat: Material) -> (Assembler, Vec<f64>) {
 
 #[test]
 fn general_mesh_equals_structured() {
-    let solvent = || Some(Solvent::new(Dynamics::AllenCahn, 1.0, 4.0, 0.2, 5e-4, 1.0, 1.0));
+    let solvent = || {
+        Some(Solvent::new(
+            Dynamics::AllenCahn,
+            1.0,
+            4.0,
+            0.2,
+            5e-4,
+            1.0,
+            1.0,
+        ))
+    };
     for mat in [
         Material::new(Law::NeoHooke, Kinematics::PlaneStress, 1.0, 2.0, None),
         Material::new(Law::Gent, Kinematics::PlaneStrain, 1.0, 2.0, solvent()),
@@ -76,7 +86,10 @@ fn general_mesh_equals_structured() {
         let (a, xa) = solve_one(s, mat.clone());
         let (b, xb) = solve_one(g, mat);
         let (ua, ub) = (a.vertex_u(&xa), b.vertex_u(&xb));
-        let scale = ua.iter().map(|u| u[0].abs().max(u[1].abs())).fold(0.0, f64::max);
+        let scale = ua
+            .iter()
+            .map(|u| u[0].abs().max(u[1].abs()))
+            .fold(0.0, f64::max);
         let mut worst = 0.0f64;
         for k in 0..ua.len() {
             worst = worst.max((ua[k][0] - ub[k][0]).abs().max((ua[k][1] - ub[k][1]).abs()));
@@ -87,7 +100,10 @@ fn general_mesh_equals_structured() {
             }
         }
         println!("general vs structured: max |u| {scale:e}, worst difference {worst:e}");
-        assert!(scale > 1e-4 && worst <= 1e-11 * scale, "{worst:e} of {scale:e}");
+        assert!(
+            scale > 1e-4 && worst <= 1e-11 * scale,
+            "{worst:e} of {scale:e}"
+        );
     }
 }
 
@@ -131,17 +147,27 @@ fn refined_solution_converges() {
             })
             .fold(f64::MAX, f64::min);
         let u = |p| point_values(asm, &r.state, p).unwrap().0[0];
-        (u([0.51, 0.5]), u([0.49, 0.5]), hmin, asm.mesh.num_vertices())
+        (
+            u([0.51, 0.5]),
+            u([0.49, 0.5]),
+            hmin,
+            asm.mesh.num_vertices(),
+        )
     };
     let reference = probe(6);
     let mut errors = Vec::new();
     for levels in 1..=4 {
         let (a, b, h, nv) = probe(levels);
         let err = (a - reference.0).abs().max((b - reference.1).abs());
-        println!("levels {levels}: {nv} vertices, h_min {h:.3e}, u_x(x0) = {a:.6e}, error {err:.3e}");
+        println!(
+            "levels {levels}: {nv} vertices, h_min {h:.3e}, u_x(x0) = {a:.6e}, error {err:.3e}"
+        );
         errors.push((h, err));
     }
-    println!("reference (6 levels): u_x(x0) = {:.8e}, {} vertices", reference.0, reference.3);
+    println!(
+        "reference (6 levels): u_x(x0) = {:.8e}, {} vertices",
+        reference.0, reference.3
+    );
     for w in errors.windows(2) {
         let order = (w[0].1 / w[1].1).ln() / (w[0].0 / w[1].0).ln();
         println!("observed order {order:.2}");
@@ -190,7 +216,9 @@ fn published_fig21() {
                     let off = asm.dofs.c.unwrap();
                     let nv = asm.dofs.n_vertices;
                     let cs = &r.state[off..off + nv];
-                    let (lo, hi) = cs.iter().fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+                    let (lo, hi) = cs
+                        .iter()
+                        .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
                     let u = |p| point_values(asm, &r.state, p).unwrap();
                     let its: usize = r.reports.iter().map(|r| r.newton_iterations).sum();
                     println!(
@@ -204,7 +232,10 @@ fn published_fig21() {
                         println!("  {x:.3} {:.5e} {:.5}", uu[0], cc.unwrap());
                     }
                 }
-                Err(e) => println!("{law:?} levels {levels}: stopped after {:.1} s: {e}", t.elapsed().as_secs_f64()),
+                Err(e) => println!(
+                    "{law:?} levels {levels}: stopped after {:.1} s: {e}",
+                    t.elapsed().as_secs_f64()
+                ),
             }
         }
     }
@@ -229,7 +260,13 @@ fn run_writes_the_outputs() {
     .unwrap();
     let out = dir.join("out");
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_abm-fenicsx"))
-        .args(["run", scene_path.to_str().unwrap(), "--output", out.to_str().unwrap(), "--quiet"])
+        .args([
+            "run",
+            scene_path.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
         .status()
         .unwrap();
     assert!(status.success());
@@ -257,7 +294,10 @@ fn run_writes_the_outputs() {
         assert_eq!(f[0], *line);
         assert!(close(f[1].parse().unwrap(), *s));
         let (u, c) = point_values(asm, &run.state, *x).unwrap();
-        assert!(close(f[4].parse().unwrap(), u[0]) && close(f[5].parse().unwrap(), u[1]), "{l}");
+        assert!(
+            close(f[4].parse().unwrap(), u[0]) && close(f[5].parse().unwrap(), u[1]),
+            "{l}"
+        );
         assert!(close(f[6].parse().unwrap(), c.unwrap()), "{l}");
     }
     // the fields on the refined mesh, steps 2 and 3 (the last)

@@ -6,11 +6,11 @@
 
 use crate::backend::native::material_of;
 use crate::config::{BackendKind, Scene, SingleCellCfg};
-use crate::fem::singlecell::{point_values, total_energy, SingleCell, SingleCellError};
 use crate::fem::assembly::Assembler;
 use crate::fem::load::GaussianDipole;
 use crate::fem::newton::NewtonParams;
 use crate::fem::refine::Level;
+use crate::fem::singlecell::{point_values, total_energy, SingleCell, SingleCellError};
 use crate::io::plots::{plot_profiles, plot_singlecell};
 use crate::io::singlecell::{write_profiles, ProfilePoint, SingleCellRow, SingleCellWriter};
 use crate::io::{IoError, OutputDir, Snapshot};
@@ -142,7 +142,10 @@ pub fn run_singlecell(
     on_step: &mut dyn FnMut(usize),
     stop: &AtomicBool,
 ) -> Result<SingleCellEnd, SingleCellAppError> {
-    let cfg = scene.singlecell.as_ref().ok_or(SingleCellAppError::NoTable)?;
+    let cfg = scene
+        .singlecell
+        .as_ref()
+        .ok_or(SingleCellAppError::NoTable)?;
     if scene.run.backend != BackendKind::Native {
         return Err(SingleCellAppError::Backend);
     }
@@ -215,7 +218,13 @@ pub fn run_singlecell(
     let points: Vec<ProfilePoint> = profile_points(cfg)
         .into_iter()
         .filter_map(|(line, s, p)| {
-            point_values(asm, x, p).map(|(u, c)| ProfilePoint { line, s, x: p, u, c })
+            point_values(asm, x, p).map(|(u, c)| ProfilePoint {
+                line,
+                s,
+                x: p,
+                u,
+                c,
+            })
         })
         .collect();
     write_profiles(&out.path("profile.csv"), &points)?;

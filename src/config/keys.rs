@@ -4,9 +4,9 @@
 //! its names ([`ConfigError::UnknownValue`]), each with its table path.
 
 use super::schema::{
-    BackendKind, CellsCfg, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, ProbeCfg, SingleCellCfg,
-    ProbeKind, ProbeStart, RawScene, RunCfg, SolventCfg, SolverCfg, SolverMode, StretchCfg,
-    OUTPUT_DIR_KEY,
+    BackendKind, CellsCfg, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, ProbeCfg,
+    ProbeKind, ProbeStart, RawScene, RunCfg, SingleCellCfg, SolventCfg, SolverCfg, SolverMode,
+    StretchCfg, OUTPUT_DIR_KEY,
 };
 use super::ConfigError;
 use serde::de::{self, DeserializeOwned, Deserializer, Visitor};

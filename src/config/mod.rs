@@ -21,8 +21,9 @@ mod validate;
 
 pub use error::ConfigError;
 pub use schema::{
-    BackendKind, CellsCfg, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, ProbeCfg, SingleCellCfg,
-    ProbeKind, ProbeStart, RunCfg, Scene, SolventCfg, SolverCfg, SolverMode, StretchCfg,
+    BackendKind, CellsCfg, Dynamics, Kinematics, Law, MaterialCfg, MeshCfg, OutputCfg, ProbeCfg,
+    ProbeKind, ProbeStart, RunCfg, Scene, SingleCellCfg, SolventCfg, SolverCfg, SolverMode,
+    StretchCfg,
 };
 pub use validate::lattice_index;
 

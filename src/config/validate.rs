@@ -250,7 +250,12 @@ impl Scene {
                 ));
             }
         }
-        at_least("singlecell.cells", c.cells[0].min(c.cells[1]), 1, "squares of the base mesh per side")?;
+        at_least(
+            "singlecell.cells",
+            c.cells[0].min(c.cells[1]),
+            1,
+            "squares of the base mesh per side",
+        )?;
         if c.levels > MAX_REFINE_LEVELS {
             return Err(out_of_range(
                 "singlecell.levels",
@@ -259,9 +264,23 @@ impl Scene {
                 "rounds of marking and refinement",
             ));
         }
-        positive("singlecell.delta0", c.delta0, "the Gaussians' standard deviation")?;
-        at_least("singlecell.profile_points", c.profile_points, 2, "points of each line profile")?;
-        at_least("run.steps", self.run.steps, 1, "load steps of the traction ramp")?;
+        positive(
+            "singlecell.delta0",
+            c.delta0,
+            "the Gaussians' standard deviation",
+        )?;
+        at_least(
+            "singlecell.profile_points",
+            c.profile_points,
+            2,
+            "points of each line profile",
+        )?;
+        at_least(
+            "run.steps",
+            self.run.steps,
+            1,
+            "load steps of the traction ramp",
+        )?;
         if self.solver.mode != super::SolverMode::Published {
             return Err(out_of_range(
                 "solver.mode",

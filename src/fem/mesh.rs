@@ -158,12 +158,7 @@ impl Mesh {
     /// The `nx × ny` left/right mesh of the rectangle [x0, x1] × [y0, y1] as a general mesh
     /// (vertex k = j (nx+1) + i at (x0 + i (x1−x0)/nx, y0 + j (y1−y0)/ny), the triangles of
     /// [`Mesh::unit_square`]'s pattern): the published code's `RectangleMesh(..., "left/right")`.
-    pub fn rectangle(
-        lo: [f64; 2],
-        hi: [f64; 2],
-        nx: usize,
-        ny: usize,
-    ) -> Result<Mesh, MeshError> {
+    pub fn rectangle(lo: [f64; 2], hi: [f64; 2], nx: usize, ny: usize) -> Result<Mesh, MeshError> {
         let nvx = nx + 1;
         let mut triangles = Vec::with_capacity(2 * nx * ny);
         for iy in 0..ny {
@@ -181,12 +176,7 @@ impl Mesh {
         }
         let (hx, hy) = ((hi[0] - lo[0]) / nx as f64, (hi[1] - lo[1]) / ny as f64);
         let vertices = (0..nvx * (ny + 1))
-            .map(|k| {
-                [
-                    lo[0] + hx * (k % nvx) as f64,
-                    lo[1] + hy * (k / nvx) as f64,
-                ]
-            })
+            .map(|k| [lo[0] + hx * (k % nvx) as f64, lo[1] + hy * (k / nvx) as f64])
             .collect();
         Mesh::from_triangles(vertices, triangles)
     }
@@ -443,7 +433,10 @@ mod tests {
         for e in 0..g.triangles.len() {
             assert!((g.area[e] - s.area[e]).abs() < 1e-15);
             for (slot, &(a, b)) in LOCAL_EDGES.iter().enumerate() {
-                let (x, y) = (g.vertex_coords(g.triangles[e][a]), g.vertex_coords(g.triangles[e][b]));
+                let (x, y) = (
+                    g.vertex_coords(g.triangles[e][a]),
+                    g.vertex_coords(g.triangles[e][b]),
+                );
                 let c = g.p2_coords(g.p2[e][3 + slot]);
                 assert!((c[0] - 0.5 * (x[0] + y[0])).abs() < 1e-15);
                 assert!((c[1] - 0.5 * (x[1] + y[1])).abs() < 1e-15);
@@ -467,7 +460,11 @@ mod tests {
         ));
         assert!(matches!(
             Mesh::from_triangles(v, vec![[0, 1, 2], [0, 1, 3], [0, 1, 4]]),
-            Err(MeshError::NonConforming { a: 0, b: 1, count: 3 })
+            Err(MeshError::NonConforming {
+                a: 0,
+                b: 1,
+                count: 3
+            })
         ));
     }
 }

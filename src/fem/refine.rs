@@ -142,9 +142,8 @@ fn longest_edges(mesh: &Mesh) -> Vec<(usize, bool)> {
     mesh.triangles
         .iter()
         .map(|t| {
-            let len = EDGES.map(|(a, b)| {
-                edge_length(mesh.vertex_coords(t[a]), mesh.vertex_coords(t[b]))
-            });
+            let len =
+                EDGES.map(|(a, b)| edge_length(mesh.vertex_coords(t[a]), mesh.vertex_coords(t[b])));
             let (mut best, mut max, mut min) = (0, 0.0, f64::MAX);
             for (i, &l) in len.iter().enumerate() {
                 min = l.min(min);
@@ -230,7 +229,13 @@ pub fn plaza(mesh: &Mesh, cells: &[bool]) -> Result<Mesh, RefineError> {
             triangles.push(*t);
             continue;
         }
-        let local = |i: usize| if i < 3 { t[i] } else { mid[tri_edges[e][i - 3]] };
+        let local = |i: usize| {
+            if i < 3 {
+                t[i]
+            } else {
+                mid[tri_edges[e][i - 3]]
+            }
+        };
         let (le, uniform) = long[e];
         for c in children(le, uniform, m) {
             triangles.push(c.map(local));

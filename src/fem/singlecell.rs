@@ -92,7 +92,11 @@ impl SingleCell {
                 *l = s * u;
             }
             let old = x.clone();
-            let held = if step == 1 { Held::Nothing } else { Held::LastEnd };
+            let held = if step == 1 {
+                Held::Nothing
+            } else {
+                Held::LastEnd
+            };
             let rep = newton
                 .solve(&mut x, &old, self.dt, &loads, 0.0, &self.newton, held, true)
                 .map_err(|err| SingleCellError::Solve {

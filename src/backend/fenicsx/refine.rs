@@ -8,8 +8,8 @@ use super::convert::{describe, to_vec};
 use super::python;
 use crate::backend::SolveError;
 use crate::config::Scene;
-use crate::fem::singlecell::SingleCell;
 use crate::fem::load::GaussianDipole;
+use crate::fem::singlecell::SingleCell;
 use pyo3::prelude::*;
 
 /// A mesh refined by dolfinx: vertex coordinates, triangles (vertex indices) and per level

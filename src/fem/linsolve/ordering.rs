@@ -142,7 +142,10 @@ mod tests {
         use crate::model::{Kinematics, Law};
         let s = Mesh::unit_square(6);
         let mesh = Mesh::from_triangles(s.vertices().to_vec(), s.triangles.clone()).unwrap();
-        let a = Assembler::new(mesh, test_material(Law::Gent, Kinematics::PlaneStrain, None));
+        let a = Assembler::new(
+            mesh,
+            test_material(Law::Gent, Kinematics::PlaneStrain, None),
+        );
         let (order, inv) = with_inverse(minimum_degree(a.pattern()));
         assert_eq!(order.len(), a.dofs.ndof);
         for (k, &d) in order.iter().enumerate() {

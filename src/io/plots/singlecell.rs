@@ -14,14 +14,26 @@ use std::path::Path;
 
 /// Red (s = 0) – white (½) – blue (1), the paper's `bwr_r`.
 fn red_white_blue(s: f64) -> RGBColor {
-    let s = if s.is_finite() { s.clamp(0.0, 1.0) } else { 0.5 };
+    let s = if s.is_finite() {
+        s.clamp(0.0, 1.0)
+    } else {
+        0.5
+    };
     let lerp = |a: f64, b: f64, t: f64| (a + (b - a) * t).round() as u8;
     if s < 0.5 {
         let t = s / 0.5;
-        RGBColor(lerp(180.0, 255.0, t), lerp(4.0, 255.0, t), lerp(38.0, 255.0, t))
+        RGBColor(
+            lerp(180.0, 255.0, t),
+            lerp(4.0, 255.0, t),
+            lerp(38.0, 255.0, t),
+        )
     } else {
         let t = (s - 0.5) / 0.5;
-        RGBColor(lerp(255.0, 59.0, t), lerp(255.0, 76.0, t), lerp(255.0, 192.0, t))
+        RGBColor(
+            lerp(255.0, 59.0, t),
+            lerp(255.0, 76.0, t),
+            lerp(255.0, 192.0, t),
+        )
     }
 }
 
@@ -46,13 +58,19 @@ pub fn plot_singlecell(
         })
         .collect();
     let ([x0, x1], [y0, y1]) = window;
-    let MapLayout { size, bar_w, top_h, bottom_h } = map_layout((x1 - x0, y1 - y0), text, 130, 700.0);
+    let MapLayout {
+        size,
+        bar_w,
+        top_h,
+        bottom_h,
+    } = map_layout((x1 - x0, y1 - y0), text, 130, 700.0);
     let root = BitMapBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).map_err(&e)?;
     let (main, bar) = root.split_horizontally(size.0 - bar_w);
     let (lo, hi) = c_range;
     let inside = |t: &[usize; 3]| {
-        t.iter().any(|&k| (x0..=x1).contains(&pos[k].0) && (y0..=y1).contains(&pos[k].1))
+        t.iter()
+            .any(|&k| (x0..=x1).contains(&pos[k].0) && (y0..=y1).contains(&pos[k].1))
     };
     let mut chart = map_chart(&main, (x0..x1, y0..y1), title, text, path)?;
     let c = snap.c;
@@ -68,7 +86,10 @@ pub fn plot_singlecell(
     let grey = RGBColor(90, 90, 90).mix(0.35);
     chart
         .draw_series(snap.triangles.iter().filter(|t| inside(t)).map(|t| {
-            PathElement::new(vec![pos[t[0]], pos[t[1]], pos[t[2]], pos[t[0]]], grey.stroke_width(1))
+            PathElement::new(
+                vec![pos[t[0]], pos[t[1]], pos[t[2]], pos[t[0]]],
+                grey.stroke_width(1),
+            )
         }))
         .map_err(&e)?;
     let red = RGBColor(220, 20, 20);
@@ -80,7 +101,11 @@ pub fn plot_singlecell(
         )))
         .map_err(&e)?;
     chart
-        .draw_series([a, b].into_iter().map(|p| Circle::new((p[0], p[1]), 6, red.filled())))
+        .draw_series(
+            [a, b]
+                .into_iter()
+                .map(|p| Circle::new((p[0], p[1]), 6, red.filled())),
+        )
         .map_err(&e)?;
     if c.is_some() {
         let bar_style = ColourBar {
@@ -90,7 +115,13 @@ pub fn plot_singlecell(
             text,
             map: red_white_blue,
         };
-        colour_bar(&bar, &bar_style, (lo, hi), &|v: &f64| format!("{v:.2}"), path)?;
+        colour_bar(
+            &bar,
+            &bar_style,
+            (lo, hi),
+            &|v: &f64| format!("{v:.2}"),
+            path,
+        )?;
     }
     root.present().map_err(&e)?;
     Ok(())
@@ -113,7 +144,11 @@ pub fn plot_profiles(
     let root = BitMapBackend::new(path, (900, 800)).into_drawing_area();
     root.fill(&WHITE).map_err(&e)?;
     let (top, bottom) = root.split_vertically(400);
-    let colours = [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44)];
+    let colours = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+    ];
     for (area, lines, name) in [(&top, ux, "u_x"), (&bottom, c, "c")] {
         let xs = padded_range(lines.iter().flat_map(|l| l.1.iter().map(|p| p.0)), 0.0);
         let ys = padded_range(lines.iter().flat_map(|l| l.1.iter().map(|p| p.1)), 0.05);
