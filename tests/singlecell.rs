@@ -107,20 +107,22 @@ fn general_mesh_equals_structured() {
     }
 }
 
-fn cell(levels: usize) -> SingleCell {
+/// The cell of the published box [0.4, 0.6]² (centres 0.49, 0.51 on y = 0.5) on an n × n base
+/// mesh, ramped over `steps` steps of τ = 1e-3.
+fn box_cell(n: usize, levels: usize, delta0: f64, traction: f64, steps: usize) -> SingleCell {
     SingleCell {
         lo: [0.4, 0.4],
         hi: [0.6, 0.6],
-        nx: 8,
-        ny: 8,
+        nx: n,
+        ny: n,
         levels,
         dipole: GaussianDipole {
             x0: [0.51, 0.5],
             x1: [0.49, 0.5],
-            delta0: 0.005,
-            traction: -0.01,
+            delta0,
+            traction,
         },
-        steps: 2,
+        steps,
         dt: 1e-3,
         newton: NewtonParams {
             atol: 1e-12,
@@ -128,6 +130,10 @@ fn cell(levels: usize) -> SingleCell {
             max_iterations: 20,
         },
     }
+}
+
+fn cell(levels: usize) -> SingleCell {
+    box_cell(8, levels, 0.005, -0.01, 2)
 }
 
 #[test]
@@ -178,26 +184,14 @@ fn refined_solution_converges() {
 fn published(law: Law, levels: usize) -> (SingleCell, Material) {
     let solvent = Solvent::new(Dynamics::CahnHilliard, 0.01, 4.0, 0.2, 5e-4, 1.0, 10.0);
     let mat = Material::new(law, Kinematics::PlaneStress, 1.0, 2.0, Some(solvent));
+    // The published Newton: absolute 1e-7, legacy DOLFIN's relative 1e-9, 10 iterations.
     let c = SingleCell {
-        lo: [0.4, 0.4],
-        hi: [0.6, 0.6],
-        nx: 20,
-        ny: 20,
-        levels,
-        dipole: GaussianDipole {
-            x0: [0.51, 0.5],
-            x1: [0.49, 0.5],
-            delta0: 0.001,
-            traction: -0.04,
-        },
-        steps: 40,
-        dt: 1e-3,
-        // The published Newton: absolute 1e-7, legacy DOLFIN's relative 1e-9, 10 iterations.
         newton: NewtonParams {
             atol: 1e-7,
             rtol: 1e-9,
             max_iterations: 10,
         },
+        ..box_cell(20, levels, 0.001, -0.04, 40)
     };
     (c, mat)
 }

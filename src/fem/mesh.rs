@@ -78,6 +78,27 @@ fn geometry(x: [[f64; 2]; 3]) -> ([[f64; 2]; 3], f64) {
     ([gl0, gl1, gl2], 0.5 * det.abs())
 }
 
+/// The triangles of the `nx × ny` left/right pattern (module docs) on the vertices
+/// k = j (nx+1) + i, row by row.
+fn left_right_triangles(nx: usize, ny: usize) -> Vec<[usize; 3]> {
+    let nv = nx + 1;
+    let mut triangles = Vec::with_capacity(2 * nx * ny);
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let v0 = iy * nv + ix;
+            let (v1, v2, v3) = (v0 + 1, v0 + nv, v0 + 1 + nv);
+            if (ix + iy) % 2 == 1 {
+                triangles.push([v0, v1, v2]);
+                triangles.push([v1, v2, v3]);
+            } else {
+                triangles.push([v0, v1, v3]);
+                triangles.push([v0, v2, v3]);
+            }
+        }
+    }
+    triangles
+}
+
 /// The local vertex pairs of the edges opposite vertex 0, 1, 2 (P2 slots 3, 4, 5).
 pub(crate) const LOCAL_EDGES: [(usize, usize); 3] = [(1, 2), (0, 2), (0, 1)];
 
@@ -85,22 +106,7 @@ impl Mesh {
     /// The `n × n` left/right mesh (`n ≥ 1`).
     pub fn unit_square(n: usize) -> Mesh {
         let nv = n + 1;
-        let mut triangles = Vec::with_capacity(2 * n * n);
-        for iy in 0..n {
-            for ix in 0..n {
-                let v0 = iy * nv + ix;
-                let v1 = v0 + 1;
-                let v2 = v0 + nv;
-                let v3 = v1 + nv;
-                if (ix + iy) % 2 == 1 {
-                    triangles.push([v0, v1, v2]);
-                    triangles.push([v1, v2, v3]);
-                } else {
-                    triangles.push([v0, v1, v3]);
-                    triangles.push([v0, v2, v3]);
-                }
-            }
-        }
+        let triangles = left_right_triangles(n, n);
         let ng = 2 * n + 1;
         let grid = |k: usize| (2 * (k % nv), 2 * (k / nv));
         let mut p2 = Vec::with_capacity(triangles.len());
@@ -160,20 +166,7 @@ impl Mesh {
     /// [`Mesh::unit_square`]'s pattern): the published code's `RectangleMesh(..., "left/right")`.
     pub fn rectangle(lo: [f64; 2], hi: [f64; 2], nx: usize, ny: usize) -> Result<Mesh, MeshError> {
         let nvx = nx + 1;
-        let mut triangles = Vec::with_capacity(2 * nx * ny);
-        for iy in 0..ny {
-            for ix in 0..nx {
-                let v0 = iy * nvx + ix;
-                let (v1, v2, v3) = (v0 + 1, v0 + nvx, v0 + 1 + nvx);
-                if (ix + iy) % 2 == 1 {
-                    triangles.push([v0, v1, v2]);
-                    triangles.push([v1, v2, v3]);
-                } else {
-                    triangles.push([v0, v1, v3]);
-                    triangles.push([v0, v2, v3]);
-                }
-            }
-        }
+        let triangles = left_right_triangles(nx, ny);
         let (hx, hy) = ((hi[0] - lo[0]) / nx as f64, (hi[1] - lo[1]) / ny as f64);
         let vertices = (0..nvx * (ny + 1))
             .map(|k| [lo[0] + hx * (k % nvx) as f64, lo[1] + hy * (k / nvx) as f64])

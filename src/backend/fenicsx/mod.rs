@@ -29,6 +29,25 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
 
+/// `f(py, numpy, module)` with `fem_py` on the path ([`locate_fem_py`]), dolfinx checked and
+/// `module` imported.
+pub(crate) fn with_module<T>(
+    module: &str,
+    f: impl FnOnce(Python<'_>, &Bound<'_, PyModule>, &Bound<'_, PyModule>) -> Result<T, SolveError>,
+) -> Result<T, SolveError> {
+    let dir = locate_fem_py();
+    Python::attach(|py| {
+        let err = |e: PyErr| describe(py, &e);
+        if let Some(d) = &dir {
+            python::prepend_sys_path(py, d)?;
+        }
+        python::check_dolfinx(py)?;
+        let np = py.import("numpy").map_err(err)?;
+        let m = py.import(module).map_err(err)?;
+        f(py, &np, &m)
+    })
+}
+
 /// The dolfinx hydrogel behind the [`Backend`] trait.
 pub struct Fenicsx {
     /// The `fem_py.solver.Hydrogel` instance.
@@ -100,14 +119,8 @@ impl Fenicsx {
     pub fn new(scene: &Scene) -> Result<Fenicsx, SolveError> {
         let t0 = std::time::Instant::now();
         let dir = locate_fem_py();
-        let mut me = Python::attach(|py| -> Result<Fenicsx, SolveError> {
+        let mut me = with_module("fem_py.solver", |py, np, solver| {
             let err = |e: PyErr| describe(py, &e);
-            if let Some(d) = &dir {
-                python::prepend_sys_path(py, d)?;
-            }
-            python::check_dolfinx(py)?;
-            let np = py.import("numpy").map_err(err)?;
-            let solver = py.import("fem_py.solver").map_err(err)?;
             let kw = hydrogel_kwargs(py, scene).map_err(err)?;
             let m = &scene.material;
             let obj = solver
@@ -121,8 +134,8 @@ impl Fenicsx {
                 .map_err(|e| solve_error(py, solver.as_any(), e))?;
             Ok(Fenicsx {
                 obj: obj.unbind(),
-                solver: solver.into_any().unbind(),
-                np: np.into_any().unbind(),
+                solver: solver.clone().into_any().unbind(),
+                np: np.clone().into_any().unbind(),
                 n: scene.mesh.n,
                 solve_start: Vec::new(),
                 fem_py_dir: dir.clone(),

@@ -5,7 +5,7 @@
 //! [`crate::fem::singlecell`].
 
 use super::convert::{describe, to_vec};
-use super::python;
+use super::with_module;
 use crate::backend::SolveError;
 use crate::config::Scene;
 use crate::fem::load::GaussianDipole;
@@ -32,15 +32,8 @@ pub fn published_refinement(
     delta: f64,
     levels: usize,
 ) -> Result<RefinedMesh, SolveError> {
-    let dir = python::locate_fem_py();
-    Python::attach(|py| -> Result<RefinedMesh, SolveError> {
+    with_module("fem_py.refine", |py, np, m| {
         let err = |e: PyErr| describe(py, &e);
-        if let Some(d) = &dir {
-            python::prepend_sys_path(py, d)?;
-        }
-        python::check_dolfinx(py)?;
-        let np = py.import("numpy").map_err(err)?;
-        let m = py.import("fem_py.refine").map_err(err)?;
         let out = m
             .getattr("published_refinement")
             .and_then(|f| {
@@ -87,15 +80,8 @@ pub struct SingleCellFields {
 /// `fem_py.singlecell.solve_singlecell` for the problem `sc` with the material and solvent of
 /// `scene` (its `[material]` and `[solvent]` tables).
 pub fn solve_singlecell(scene: &Scene, sc: &SingleCell) -> Result<SingleCellFields, SolveError> {
-    let dir = python::locate_fem_py();
-    Python::attach(|py| -> Result<SingleCellFields, SolveError> {
+    with_module("fem_py.singlecell", |py, np, m| {
         let err = |e: PyErr| describe(py, &e);
-        if let Some(d) = &dir {
-            python::prepend_sys_path(py, d)?;
-        }
-        python::check_dolfinx(py)?;
-        let np = py.import("numpy").map_err(err)?;
-        let m = py.import("fem_py.singlecell").map_err(err)?;
         let solvent = match &scene.solvent {
             None => py.None().into_bound(py),
             Some(s) => {
