@@ -45,6 +45,20 @@
 //!   load steps: def₁, def₂ and def₂* agree to 1e-9 relative (the native values are the
 //!   expected ones, as above).
 //!
+//! - `refinement_agrees`: the published single-cell refinement (Fig. 21, `highres_singlecell`:
+//!   20 × 20 left/right mesh of [0.4, 0.6]², Gaussian dipole at x = 0.49, 0.51 with δ₀ =
+//!   0.001, f_trac = −0.04, threshold |f₀|/5, 5 levels) and a smaller case (8 × 8, δ₀ = 0.005,
+//!   3 levels) by the native `fem::refine` and by dolfinx's own marking and `mesh.refine`: the
+//!   same marked-cell, vertex and cell counts per level, the same vertex positions (as sets, to
+//!   1e-14) and the same triangles (as sets of vertex positions).
+//!
+//! - `singlecell_agrees`: the single cell of Fig. 21 on a small refined case (8 × 8 mesh of
+//!   [0.4, 0.6]², δ₀ = 0.005, 2 levels, f_trac = −0.01 in 3 steps of τ = 1e-3, Gent
+//!   Cahn–Hilliard plane stress with the published solvent, Newton to 1e-12) by the native
+//!   `fem::singlecell` and by dolfinx (`fem_py/singlecell.py` on dolfinx's own refined
+//!   mesh): vertex u and c agree to 1e-9 relative (the solver tolerance's reach), the same
+//!   Newton iterations per step.
+//!
 //! - opt-in, `FENICSX_TEST_ONLY=timing`: both backends' per-step wall time on a hydrogel scene
 //!   at n = 100. `FENICSX_TEST_ONLY=<part name fragment>` runs only the matching parts.
 //!
@@ -659,11 +673,168 @@ fn probes_agree(failures: &mut Vec<String>) {
     }
 }
 
+/// See the module docs (`refinement_agrees`).
+fn refinement_agrees(failures: &mut Vec<String>) {
+    use abm_fenicsx::backend::fenicsx::refine::published_refinement;
+    use abm_fenicsx::fem::load::GaussianDipole;
+    use abm_fenicsx::fem::mesh::Mesh;
+    use abm_fenicsx::fem::refine::{published_threshold, refine_by_variation};
+    for (nx, delta0, levels) in [(20, 0.001, 5), (8, 0.005, 3)] {
+        let dip = GaussianDipole {
+            x0: [0.51, 0.5],
+            x1: [0.49, 0.5],
+            delta0,
+            traction: -0.04,
+        };
+        let (lo, hi) = ([0.4, 0.4], [0.6, 0.6]);
+        let delta = published_threshold(dip.amplitude());
+        let label = format!("refinement nx = {nx}, delta0 = {delta0}, {levels} levels");
+        let base = Mesh::rectangle(lo, hi, nx, nx).unwrap();
+        let (native, stats) = refine_by_variation(&base, |x| dip.value(x), delta, levels).unwrap();
+        let d = match published_refinement(lo, hi, nx, nx, &dip, delta, levels) {
+            Ok(d) => d,
+            Err(e) => {
+                failures.push(format!("{label}: {e}"));
+                continue;
+            }
+        };
+        let ours: Vec<_> = stats
+            .iter()
+            .map(|l| (l.marked_cells, l.vertices, l.triangles))
+            .collect();
+        println!("{label}: native {ours:?}, dolfinx {:?}", d.levels);
+        if ours != d.levels {
+            failures.push(format!(
+                "{label}: levels {ours:?} vs dolfinx {:?}",
+                d.levels
+            ));
+        }
+        // Vertex sets: sort both, then compare position by position.
+        let sorted = |v: &[[f64; 2]]| {
+            let mut v = v.to_vec();
+            v.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+            v
+        };
+        let (a, b) = (sorted(native.vertices()), sorted(&d.vertices));
+        let worst = a
+            .iter()
+            .zip(&b)
+            .map(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()))
+            .fold(0.0f64, f64::max);
+        println!(
+            "{label}: {} vertices, largest position difference {worst:e}",
+            a.len()
+        );
+        if a.len() != b.len() || worst.is_nan() || worst > 1e-14 {
+            failures.push(format!(
+                "{label}: vertices {} vs {}, worst {worst:e}",
+                a.len(),
+                b.len()
+            ));
+        }
+        let key = |p: [f64; 2]| ((p[0] * 1e12).round() as i64, (p[1] * 1e12).round() as i64);
+        let tris = |v: &[[f64; 2]], t: &[[usize; 3]]| {
+            let mut s: Vec<[(i64, i64); 3]> = t
+                .iter()
+                .map(|t| {
+                    let mut k = t.map(|i| key(v[i]));
+                    k.sort_unstable();
+                    k
+                })
+                .collect();
+            s.sort_unstable();
+            s
+        };
+        if tris(native.vertices(), &native.triangles) != tris(&d.vertices, &d.triangles) {
+            failures.push(format!("{label}: the triangles differ"));
+        }
+    }
+}
+
+/// See the module docs (`singlecell_agrees`).
+fn singlecell_agrees(failures: &mut Vec<String>) {
+    use abm_fenicsx::app::singlecell::problem;
+    use abm_fenicsx::backend::fenicsx::refine::solve_singlecell;
+    use abm_fenicsx::backend::native::material_of;
+    use abm_fenicsx::config::SingleCellCfg;
+    use abm_fenicsx::fem::singlecell::point_values;
+    let mut sc = scene(
+        8,
+        Law::Gent,
+        Kinematics::PlaneStress,
+        Some(Dynamics::CahnHilliard),
+        0,
+        3,
+    );
+    if let Some(s) = sc.solvent.as_mut() {
+        s.c0 = 0.01;
+        s.mobility = 10.0;
+    }
+    sc.run.steps = 3;
+    sc.run.dt = 1e-3;
+    sc.solver.atol = 1e-12;
+    sc.solver.rtol = 1e-12;
+    sc.solver.max_iterations = 20;
+    sc.singlecell = Some(SingleCellCfg {
+        cells: [8, 8],
+        levels: 2,
+        delta0: 0.005,
+        traction: -0.01,
+        ..SingleCellCfg::default()
+    });
+    let cfg = sc.singlecell.clone().unwrap();
+    let p = problem(&sc, &cfg);
+    let native = match p.run(material_of(&sc), |_, _, _, _, _| true) {
+        Ok(r) => r,
+        Err(e) => return failures.push(format!("singlecell native: {e}")),
+    };
+    let d = match solve_singlecell(&sc, &p) {
+        Ok(d) => d,
+        Err(e) => return failures.push(format!("singlecell fenicsx: {e}")),
+    };
+    let asm = &native.newton.asm;
+    let (mut du, mut dc, mut umax) = (0.0f64, 0.0f64, 0.0f64);
+    for (k, x) in d.vertices.iter().enumerate() {
+        let Some((u, c)) = point_values(asm, &native.state, *x) else {
+            return failures.push(format!(
+                "singlecell: dolfinx vertex {x:?} off the native mesh"
+            ));
+        };
+        umax = umax.max(u[0].abs()).max(u[1].abs());
+        du = du
+            .max((u[0] - d.u[k][0]).abs())
+            .max((u[1] - d.u[k][1]).abs());
+        if let (Some(c), Some(dcv)) = (c, d.c.as_ref()) {
+            dc = dc.max((c - dcv[k]).abs());
+        }
+    }
+    let its: Vec<usize> = native.reports.iter().map(|r| r.newton_iterations).collect();
+    println!(
+        "singlecell: {} vertices, max |u| {umax:e}, max |du| {du:e}, max |dc| {dc:e}, iterations native {its:?} dolfinx {:?}",
+        d.vertices.len(),
+        d.iterations
+    );
+    if d.vertices.len() != asm.mesh.num_vertices()
+        || du.is_nan()
+        || du > 1e-9 * umax
+        || dc.is_nan()
+        || dc > 1e-9 * 0.2
+        || its != d.iterations
+    {
+        failures.push(format!(
+            "singlecell: du {du:e} of {umax:e}, dc {dc:e}, iterations {its:?} vs {:?}",
+            d.iterations
+        ));
+    }
+}
+
 #[test]
 fn fenicsx_backend() {
     let mut failures = Vec::new();
     type Part = fn(&mut Vec<String>);
-    let parts: [(&str, Part); 11] = [
+    let parts: [(&str, Part); 13] = [
+        ("refinement_agrees", refinement_agrees),
+        ("singlecell_agrees", singlecell_agrees),
         ("python_errors_are_typed", python_errors_are_typed),
         ("probes_agree", probes_agree),
         ("recovery_on_fenicsx", recovery_on_fenicsx),

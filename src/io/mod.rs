@@ -10,6 +10,8 @@
 //! <dir>/fields/              VTU snapshots
 //! <dir>/plots/*.png          stress_strain.png, orientation.png, final.png (plots)
 //! <dir>/probe.csv, probe.png  `abm-fenicsx probe`: one row per probe, the map (probe)
+//! <dir>/singlecell.csv, profile.csv  `[singlecell]` scenes: one row per load step, the line
+//!                            profiles of the final state (singlecell)
 //! <dir>/checkpoint.bin       the state after the last row, for `resume` (checkpoint)
 //! <dir>/ensemble.csv         `abm-fenicsx ensemble`: statistics over seeds per step (ensemble)
 //! ```
@@ -20,6 +22,7 @@ pub mod checkpoint;
 pub mod ensemble;
 pub mod plots;
 pub mod probe;
+pub mod singlecell;
 pub mod timeseries;
 pub mod trajectory;
 pub mod vtu;
@@ -348,6 +351,7 @@ mod full_scale {
                     step,
                     t: row.t,
                     n,
+                    points: None,
                     triangles: &tris,
                     u: &u,
                     c: None,
