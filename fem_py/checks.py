@@ -14,7 +14,8 @@ and a state must satisfy (MODEL.md §3)
 - finite state and values                     (else :class:`~fem_py.errors.NonFinite`).
 
 Each error reports the worst point (largest |φ − ½|, largest tr(C̄ − I₃), smallest det F) and
-its coordinates.
+its coordinates.  On P > 1 ranks each rank checks its own cells and the worst point of all ranks
+decides (:func:`fem_py.parallel.pick`), so every rank raises the same error or none.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import ufl
 from dolfinx import fem
 
 from . import forms
+from .parallel import pick
 from .errors import GentLimit, NonFinite, NonPositiveJacobian, PhiOutOfRange
 
 #: Components of the ``checks`` vector of forms.build_forms, in order.
@@ -38,11 +40,12 @@ class StateChecks:
 
     Args:
         checks: the UFL vector ``build_forms(...)["checks"]``.
-        mesh: the dolfinx mesh; num_cells: its number of (local) cells.
+        mesh: the dolfinx mesh; num_cells: its number of (owned) cells.
         variant: the :class:`fem_py.forms.Variant`; jm: the Gent limit J_m.
     """
 
     def __init__(self, checks, mesh, num_cells: int, variant: forms.Variant, jm: float):
+        self._comm = mesh.comm
         qp, qw = basix.make_quadrature(basix.CellType.triangle, forms.QUADRATURE_DEGREE)
         #: the quadrature weights (reference triangle, sum ½)
         self.weights = qw
@@ -71,20 +74,30 @@ class StateChecks:
         each as (value, x, y) under the keys "det_f", "gent", "phi_min", "phi_max" (None where
         the scene has no such limit)."""
         vals = self.values()
+        lowest = self._global(lambda a, b: a[0] < b[0])
+        highest = self._global(lambda a, b: a[0] > b[0])
 
-        def at(a, pick):
-            c, p = np.unravel_index(pick(a), a.shape)
+        def at(a, choose):
+            if a.size == 0:
+                return None
+            c, p = np.unravel_index(choose(a), a.shape)
             return (float(a[c, p]), *self._location(c, p))
 
         trc, det, phi = vals[..., 0], vals[..., 1], vals[..., 2]
         gent = self._variant.law == "gent"
         sol = self._variant.hydrogel
         return {
-            "det_f": at(det, np.argmin),
-            "gent": at(trc / self._jm, np.argmax) if gent else None,
-            "phi_min": at(phi, np.argmin) if sol else None,
-            "phi_max": at(phi, np.argmax) if sol else None,
+            "det_f": lowest(at(det, np.argmin)),
+            "gent": highest(at(trc / self._jm, np.argmax)) if gent else None,
+            "phi_min": lowest(at(phi, np.argmin)) if sol else None,
+            "phi_max": highest(at(phi, np.argmax)) if sol else None,
         }
+
+    def _global(self, better):
+        """A rank's candidate → the best one of all ranks (itself on one process)."""
+        if self._comm.size == 1:
+            return lambda candidate: candidate
+        return lambda candidate: pick(self._comm, candidate, better)
 
     def check(self, state: np.ndarray, converged: bool) -> None:
         """Raise the matching SolveError if the state vector ``state`` (the values behind the
@@ -92,25 +105,42 @@ class StateChecks:
 
         Intermediate iterates: only what makes the energy undefined (Gent limit, φ ∉ (0,1),
         J̄ ≤ 0, non-finite).  The converged state: also det F > 0."""
-        if not np.all(np.isfinite(state)):
+        # each test: this rank's worst offending point as (score, error arguments), or None;
+        # the worst of all ranks raises (scores compared as numbers, ties to the lower rank)
+        worst = self._global(lambda a, b: a[0] > b[0])
+        if worst(None if np.all(np.isfinite(state)) else (0.0,)) is not None:
             raise NonFinite("state")
         vals = self.values()
         trc, det, phi, jbar = vals[..., 0], vals[..., 1], vals[..., 2], vals[..., 3]
         if self._variant.hydrogel:
             bad = (phi <= 0) | (phi >= 1) | (jbar <= 0) | ~np.isfinite(phi)
+            found = None
             if np.any(bad):
                 score = np.where(bad, np.nan_to_num(np.abs(phi - 0.5), nan=np.inf), -1.0)
                 score[jbar <= 0] = np.inf
                 c, p = np.unravel_index(np.argmax(score), score.shape)
-                raise PhiOutOfRange(float(phi[c, p]), *self._location(c, p))
+                found = (float(score[c, p]), float(phi[c, p]), *self._location(c, p))
+            found = worst(found)
+            if found is not None:
+                raise PhiOutOfRange(*found[1:])
         if self._variant.law == "gent":
             bad = ~(trc < self._jm)
+            found = None
             if np.any(bad):
-                c, p = np.unravel_index(np.argmax(np.nan_to_num(trc, nan=np.inf)), trc.shape)
-                raise GentLimit(float(trc[c, p]), self._jm, *self._location(c, p))
+                score = np.nan_to_num(trc, nan=np.inf)
+                c, p = np.unravel_index(np.argmax(score), trc.shape)
+                found = (float(score[c, p]), float(trc[c, p]), self._jm, *self._location(c, p))
+            found = worst(found)
+            if found is not None:
+                raise GentLimit(*found[1:])
         if converged:
+            found = None
             if np.any(~(det > 0)):
-                c, p = np.unravel_index(np.argmin(np.nan_to_num(det, nan=-np.inf)), det.shape)
-                raise NonPositiveJacobian(float(det[c, p]), *self._location(c, p))
-        if not np.all(np.isfinite(vals)):
+                score = -np.nan_to_num(det, nan=-np.inf)
+                c, p = np.unravel_index(np.argmax(score), det.shape)
+                found = (float(score[c, p]), float(det[c, p]), *self._location(c, p))
+            found = worst(found)
+            if found is not None:
+                raise NonPositiveJacobian(*found[1:])
+        if worst(None if np.all(np.isfinite(vals)) else (0.0,)) is not None:
             raise NonFinite("quadrature values")

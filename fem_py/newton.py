@@ -20,6 +20,11 @@ q_old), and the final solve of an ABM step starts from the same state as the ten
 (MODEL.md §6), so the Jacobians at the starting points of the latest :data:`KEPT_STARTS` solves
 that made an iteration are kept, each with its own LU factors: a first iteration from bitwise
 the same (state, τ) reuses them.  Later iterations share one working matrix and KSP.
+
+On P > 1 ranks (:mod:`fem_py.parallel`) the matrices and vectors are distributed PETSc objects
+and the LU is MUMPS's parallel one; every decision is taken on global values that are the same
+on every rank: the residual norm is rank 0's ‖R‖₂ of the global vector, a finite update and a
+reusable factorization need every rank's agreement, so every rank takes the same branch.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ from typing import Callable, Dict, Optional, Tuple
 import numpy as np
 from petsc4py import PETSc
 
+from .parallel import all_of, broadcast
 from .errors import (LineSearchFailure, LinearSolverError, NewtonDivergence, NonFinite,
                      SolveError, Stagnation)
 
@@ -156,6 +162,7 @@ class Newton:
                  linear_solver: Optional[str], timings: Timings):
         self.atol, self.rtol, self.max_iterations = float(atol), float(rtol), int(max_iterations)
         self._comm, self._q, self._b, self._A = comm, q, b, A
+        self._parallel = comm.size > 1
         self._dx = b.duplicate()
         self._new_matrix = new_matrix
         self._assemble_residual = assemble_residual
@@ -185,6 +192,8 @@ class Newton:
         self._assemble_residual()
         self._add_time("residual", t0)
         r = self._b.norm(PETSc.NormType.NORM_2)
+        if self._parallel:
+            r = broadcast(self._comm, r)
         if not np.isfinite(r):
             self._check_state(False)
             raise NonFinite("residual")
@@ -197,7 +206,10 @@ class Newton:
         assembled now (factorized at its solve)."""
         q = self._q.x.array
         for entry in self._starts:
-            if entry["dt"] == tau and np.array_equal(entry["q"], q):
+            same = entry["dt"] == tau and np.array_equal(entry["q"], q)
+            if self._parallel:
+                same = all_of(self._comm, same)
+            if same:
                 self._starts.remove(entry)
                 self._starts.append(entry)
                 self.reused_factorizations += 1
@@ -225,7 +237,10 @@ class Newton:
         reason = ksp.getConvergedReason()
         if reason < 0:
             raise LinearSolverError(f"LU solve failed (KSP reason {reason})")
-        if not np.all(np.isfinite(self._dx.array)):
+        finite = bool(np.all(np.isfinite(self._dx.array)))
+        if self._parallel:
+            finite = all_of(self._comm, finite)
+        if not finite:
             raise NonFinite("Newton update")
 
     def solve(self, tau: float) -> Tuple[int, float, float]:
@@ -281,9 +296,10 @@ class Newton:
             self._direction(self._ksp)
             x = self._q.x.array.copy()
             dx = self._dx.array.copy()
+            owned = dx.size  # the owned entries come first; the ghosts follow by scatter
             theta, accepted = 1.0, None
             for _ in range(LINE_SEARCH_HALVINGS + 1):
-                self._q.x.array[:] = x - theta * dx
+                self._q.x.array[:owned] = x[:owned] - theta * dx
                 self._q.x.scatter_forward()
                 try:
                     self._timed_check_state(True)

@@ -10,13 +10,21 @@ Newton in :mod:`fem_py.newton`, validity checks in :mod:`fem_py.checks`, dof boo
 :mod:`fem_py.dofs`, errors in :mod:`fem_py.errors`, all re-exported here for the Rust side).
 
 Only plain numpy arrays go in and out.  Vertex arrays are indexed ``k = j*(n+1) + i`` for the
-vertex (x, y) = (i/n, j/n).  The state vector (``save``/``restore``) is in dolfinx's own dof
-order and is only meant to be handed back to a ``Hydrogel`` built with the same arguments.
+vertex (x, y) = (i/n, j/n).  The state vector (``save``/``restore``) is in the dof order of the
+serial space (dolfinx's own order on one process) and is only meant to be handed back to a
+``Hydrogel`` built with the same arguments, on any number of ranks.
 
 The forms are compiled once in the constructor; everything that changes from step to step (top
 boundary value, τ, loads, old state) goes through ``fem.Constant``s and Function/numpy vectors.
 
-Serial only (the mesh lives on one process; ``comm`` must have size 1).
+Parallel (:mod:`fem_py.parallel`): under ``mpirun -n P`` with P > 1 the mesh is created on
+``COMM_WORLD`` and distributed by dolfinx (each rank assembles its cells, PETSc and MUMPS solve
+the global system); the loads go on the owning rank's vertex dofs; everything the Rust side
+reads (vertex values in the order k, energy, stress, extremes, the saved state, the Newton
+report and its errors) is global and bitwise the same on every rank.  On one process the
+communicator is ``COMM_SELF`` and the code path is the serial one.  The test helpers
+:meth:`Hydrogel.residual`, :meth:`Hydrogel.jacobian_action`, :meth:`Hydrogel.load_vector` and
+:meth:`Hydrogel.set_old` work on the rank's own (owned) entries.
 """
 
 from __future__ import annotations
@@ -34,10 +42,11 @@ import dolfinx.fem.petsc as fpetsc
 
 from . import forms
 from .checks import StateChecks
-from .dofs import TOP, DofMaps, boundary_conditions
+from .dofs import TOP, DofMaps, StateOrder, boundary_conditions
 from .errors import (GentLimit, LinearSolverError, LineSearchFailure, NewtonDivergence,
                      NonFinite, NonPositiveJacobian, PhiOutOfRange, SolveError, Stagnation)
 from .newton import DEFAULT_LU_PACKAGE, Newton, Timings
+from .parallel import default_comm, ordered_sum
 
 __all__ = [
     "Hydrogel", "SolveError", "NewtonDivergence", "Stagnation", "LineSearchFailure", "GentLimit", "NonPositiveJacobian",
@@ -75,7 +84,9 @@ class Hydrogel:
             ``solvent`` then), else a dict with exactly the keys :data:`SOLVENT_KEYS`:
             ``dynamics`` ("cahn-hilliard" | "allen-cahn"), ``c0``, ``alpha``, ``c_bar``,
             ``gamma``, ``mobility``, ``n_mono`` (MODEL.md §3–§4).
-        comm: MPI communicator of size 1 (not a scene value; default COMM_SELF).
+        comm: MPI communicator of the mesh (not a scene value; default
+            :func:`fem_py.parallel.default_comm`: COMM_WORLD under mpirun with P > 1, else
+            COMM_SELF).
         linear_solver: PETSc LU factorization package ("mumps", "petsc", "superlu", ...; not a
             scene value); "mumps" falls back to PETSc's default LU if MUMPS is not available.
     """
@@ -83,9 +94,10 @@ class Hydrogel:
     def __init__(self, n: int, law: str, kinematics: str, *, mu: float, jm: float,
                  atol: float, rtol: float, max_iterations: int, recover: bool,
                  solvent: Optional[dict] = None,
-                 comm=MPI.COMM_SELF, linear_solver: str = DEFAULT_LU_PACKAGE):
-        if comm.size != 1:
-            raise ValueError("fem_py.Hydrogel runs on a single process (communicator size 1)")
+                 comm=None, linear_solver: str = DEFAULT_LU_PACKAGE):
+        comm = default_comm() if comm is None else comm
+        self.comm = comm
+        self._parallel = comm.size > 1
         self.n = int(n)
         dyn = None
         if solvent is not None:
@@ -146,13 +158,20 @@ class Hydrogel:
         self._frozen = None
         self.compile_time = time.perf_counter() - t0
 
-        self.dofs = DofMaps(self.V, Vu, v.field_names, msh, self.n, self.num_cells)
+        self.dofs = DofMaps(self.V, Vu, v.field_names, msh, self.n, self.num_cells, comm)
         self.num_vertices = self.dofs.num_vertices
+        im = self.V.dofmap.index_map
+        self._num_global_dofs = im.size_global * self.V.dofmap.index_map_bs
+        self._order = None
+        if self._parallel:
+            self._order = StateOrder(
+                comm, _components(self.V, Vu, v), lambda: self._serial_components(), self.n,
+                self.dofs.owned, self.q.x.array.size, self._num_global_dofs)
 
         # ---- linear algebra and Newton (MODEL.md §4, §6) ---------------------------------------
         self._A = fpetsc.create_matrix(self._J)
         self._b = fpetsc.create_vector(self._R)
-        self._f = np.zeros(self.q.x.array.size)
+        self._f = np.zeros(self.dofs.owned)
         self._timings = Timings()
         #: a step whose Newton fails is retried with the line-search Newton (README,
         #: "Recovery"); ``damped``: the last step needed it
@@ -200,22 +219,35 @@ class Hydrogel:
         self.q_old.x.array[:] = self.q.x.array
 
     def save(self) -> np.ndarray:
-        """Copy of the full state vector (dolfinx dof order), shape (ndofs,)."""
+        """Copy of the full state vector (the serial dof order; on P > 1 ranks gathered, the
+        same on every rank), shape (ndofs,)."""
+        if self._parallel:
+            return self._order.gather(self.q.x.array)
         return self.q.x.array.copy()
 
     def restore(self, state) -> None:
-        """Set the state from a vector returned by :meth:`save` of an identical Hydrogel."""
+        """Set the state from a vector returned by :meth:`save` of an identical Hydrogel (on
+        any number of ranks)."""
         a = np.asarray(state, dtype=float)
-        if a.shape != self.q.x.array.shape:
-            raise ValueError(f"state has shape {a.shape}, expected {self.q.x.array.shape}")
+        if a.shape != (self._num_global_dofs,):
+            raise ValueError(f"state has shape {a.shape}, expected ({self._num_global_dofs},)")
         if not np.all(np.isfinite(a)):
             raise NonFinite("restored state")
-        self.q.x.array[:] = a
+        self.q.x.array[:] = self._order.local(a) if self._parallel else a
         self.q.x.scatter_forward()
+
+    def _serial_components(self):
+        """The component subspaces of the serial space (rank 0 builds it for the state order
+        of :class:`fem_py.dofs.StateOrder`)."""
+        msh = dmesh.create_unit_square(MPI.COMM_SELF, self.n, self.n, dmesh.CellType.triangle,
+                                       diagonal=dmesh.DiagonalType.left_right)
+        V = fem.FunctionSpace(msh, forms.make_element(self.variant))
+        return _components(V, V.sub(0) if self._mixed else V, self.variant)
 
     @property
     def num_dofs(self) -> int:
-        return self.q.x.array.size
+        """The global number of dofs (the length of :meth:`save`)."""
+        return self._num_global_dofs
 
     # ---- loads (MODEL.md §5): nodal forces on the P2 vertex dofs of u --------------------------
     def set_loads(self, i, j, fx, fy) -> None:
@@ -324,7 +356,8 @@ class Hydrogel:
     def vertex_u(self) -> np.ndarray:
         """Vertex values of u, shape (N, 2), N = (n+1)², row k = j(n+1)+i ↔ vertex (i/n, j/n)."""
         x = self.q.x.array
-        return np.stack([x[self.dofs.ux], x[self.dofs.uy]], axis=1)
+        return np.stack([self.dofs.vertex_values(x, "ux"), self.dofs.vertex_values(x, "uy")],
+                        axis=1)
 
     def vertex_trc(self) -> np.ndarray:
         """tr(C̄ − I₃) at the vertices: mean over the adjacent cells of each cell's quadrature
@@ -338,7 +371,7 @@ class Hydrogel:
         fv = self.dofs.field_vertex
         out = {"u": self.vertex_u()}
         for name in ("c", "eta", "p"):
-            out[name] = x[fv[name]].copy() if name in fv else None
+            out[name] = self.dofs.vertex_values(x, name).copy() if name in fv else None
         out["trc"] = self.vertex_trc()
         return out
 
@@ -349,11 +382,17 @@ class Hydrogel:
 
     def energy(self) -> float:
         """E = ∫ W dx of MODEL.md §3 (point loads excluded)."""
-        return float(fem.assemble_scalar(self._E))
+        return self._integral(self._E)
 
     def stress(self) -> float:
         """σ_eng = ∫_{Γ_top} n·P n ds of MODEL.md §8."""
-        return float(fem.assemble_scalar(self._S))
+        return self._integral(self._S)
+
+    def _integral(self, form) -> float:
+        """An assembled scalar form: this rank's cells, or on P > 1 ranks all ranks' parts
+        added in rank order (:func:`fem_py.parallel.ordered_sum`)."""
+        value = float(fem.assemble_scalar(form))
+        return ordered_sum(self.comm, value) if self._parallel else value
 
     # ---- test helper: the functional whose gradient is R (see forms.frozen_functional) ---------
     def frozen_value(self, frozen_state) -> float:
@@ -366,4 +405,11 @@ class Hydrogel:
             self._frozen = fem.form(forms.frozen_functional(
                 self.q, self._qhat, self.q_old, self.variant, self.prm, self.dt, self.mesh))
         self._qhat.x.array[:] = frozen_state
-        return float(fem.assemble_scalar(self._frozen))
+        return self._integral(self._frozen)
+
+
+def _components(V, Vu, variant: forms.Variant):
+    """The scalar component subspaces of V in the order of :class:`fem_py.dofs.StateOrder`:
+    u_x, u_y, then the P1 fields in element order."""
+    return [Vu.sub(0), Vu.sub(1)] + [V.sub(i) for i, name in enumerate(variant.field_names)
+                                      if name != "u"]
