@@ -3,11 +3,20 @@
 //! parses the arguments, calls [`abm_fenicsx::app`] and the coupled loop, draws the progress
 //! bar and prints the one-line results; errors end in one line on stderr and a non-zero exit
 //! (130 after Ctrl-C, as shells expect).
+//!
+//! Under `mpirun -n P` (P > 1; README, "Parallel (MPI)") only `run` and `resume` with the
+//! fenicsx backend run; rank 0 prints and writes, the other ranks have their stdout and stderr
+//! on /dev/null ([`silence`]). A successful rank finalizes MPI; a failed one exits non-zero
+//! without it, which makes `mpirun` end every rank (no rank is left waiting in a collective):
+//! rank 0 at once, after its error line; another rank after [`FOLLOWER_ERROR_WAIT`], so that
+//! rank 0, which fails at the same point in the same way, finishes its outputs first, and it
+//! prints its error only if it is still running then (the error was its own).
 
 use abm_fenicsx::app::replay::replay_file;
 use abm_fenicsx::app::resume::resume_point;
 use abm_fenicsx::app::run::{run_in_dir, RunEnd, RunEvent};
 use abm_fenicsx::app::scene::load_scene;
+use abm_fenicsx::backend::mpi::{self, World};
 use abm_fenicsx::config::{BackendKind, ProbeStart, Scene, SolverMode};
 use abm_fenicsx::coupling::RunSummary;
 use anyhow::{bail, Result};
@@ -21,6 +30,9 @@ use std::sync::Arc;
 
 /// The exit status of a run stopped by Ctrl-C (128 + SIGINT).
 const EXIT_INTERRUPTED: u8 = 130;
+
+/// How long a rank > 0 that failed waits for rank 0 to end the job (module doc).
+const FOLLOWER_ERROR_WAIT: std::time::Duration = std::time::Duration::from_secs(120);
 
 mod cli;
 use cli::{BackendArg, Cli, Command, ModeArg, StartArg};
@@ -80,6 +92,11 @@ fn load(path: &Path, o: Overrides) -> Result<Scene> {
 
 fn stop_flag() -> Arc<AtomicBool> {
     let stop = Arc::new(AtomicBool::new(false));
+    if World::current().parallel() {
+        // under mpirun the ranks must stop at the same step: Ctrl-C ends the job (mpirun's
+        // default), and `resume` continues from the last checkpoint
+        return stop;
+    }
     let s = stop.clone();
     // Ctrl-C: finish the current step, then stop with all outputs consistent. A second Ctrl-C
     // after the flag is set is ignored (the step in flight is always completed).
@@ -433,10 +450,81 @@ fn stderr_is_terminal() -> bool {
     std::io::stderr().is_terminal()
 }
 
+/// Ranks > 0 under mpirun print nothing: their stdout and stderr (Python's too) go to
+/// /dev/null. Returns the original stderr, for an error only this rank has.
+fn silence() -> Option<std::fs::File> {
+    use std::os::fd::{AsRawFd, FromRawFd};
+    let null = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/null")
+        .ok()?;
+    // SAFETY: plain descriptor calls on descriptors this process owns; `saved` is a new
+    // descriptor that only the returned File owns.
+    unsafe {
+        let saved = libc::dup(2);
+        if saved < 0 {
+            return None;
+        }
+        libc::dup2(null.as_raw_fd(), 1);
+        libc::dup2(null.as_raw_fd(), 2);
+        Some(std::fs::File::from_raw_fd(saved))
+    }
+}
+
+/// Under mpirun with P > 1: only `run` and `resume` (module doc).
+fn parallel_refusal(command: &Command) -> Option<&'static str> {
+    let name = match command {
+        Command::Run { .. } | Command::Resume { .. } => return None,
+        Command::Ensemble(_) => "ensemble",
+        Command::Probe { .. } => "probe",
+        Command::Replay { .. } => "replay",
+        Command::Crosscheck { .. } => "crosscheck",
+        Command::Precision { .. } => "precision",
+    };
+    Some(name)
+}
+
+/// MPI_Finalize before a successful exit (a rank of an mpirun job must call it).
+fn finalize() -> Result<()> {
+    #[cfg(feature = "fenicsx")]
+    abm_fenicsx::backend::fenicsx::finalize_mpi()?;
+    Ok(())
+}
+
+/// The exit of a failed command (module doc): the error line, or under mpirun on a rank > 0
+/// first the wait for rank 0.
+fn fail(e: &anyhow::Error, world: World, stderr: Option<std::fs::File>) -> ExitCode {
+    use std::io::Write;
+    let line = format!("{e}").replace('\n', " ");
+    if world.is_lead() {
+        eprintln!("error: {line}");
+        return ExitCode::FAILURE;
+    }
+    if !mpi::mpi_started() {
+        // before MPI every rank runs the same deterministic code: rank 0 has said it
+        return ExitCode::FAILURE;
+    }
+    std::thread::sleep(FOLLOWER_ERROR_WAIT);
+    if let Some(mut f) = stderr {
+        let _ = writeln!(f, "error (rank {} of {}): {line}", world.rank, world.size);
+    }
+    ExitCode::FAILURE
+}
+
 fn main() -> ExitCode {
     #[cfg(feature = "fenicsx")]
     abm_fenicsx::backend::fenicsx::pin_python_home();
     let cli = Cli::parse();
+    let world = World::current();
+    let stderr = if world.is_lead() { None } else { silence() };
+    if world.parallel() {
+        if let Some(name) = parallel_refusal(&cli.command) {
+            let e = anyhow::anyhow!(
+                "`{name}` runs on one process; under mpirun only `run` and `resume` (--backend fenicsx)"
+            );
+            return fail(&e, world, stderr);
+        }
+    }
     let outcome = match cli.command {
         Command::Run {
             scene,
@@ -540,13 +628,16 @@ fn main() -> ExitCode {
             load(&scene, o).and_then(|s| precision(s, args))
         }
     };
+    let outcome = outcome.and_then(|o| {
+        if world.parallel() {
+            finalize()?;
+        }
+        Ok(o)
+    });
     match outcome {
         Ok(Outcome::Done) => ExitCode::SUCCESS,
         Ok(Outcome::Interrupted) => ExitCode::from(EXIT_INTERRUPTED),
         Ok(Outcome::Disagrees) => ExitCode::FAILURE,
-        Err(e) => {
-            eprintln!("error: {}", format!("{e}").replace('\n', " "));
-            ExitCode::FAILURE
-        }
+        Err(e) => fail(&e, world, stderr),
     }
 }

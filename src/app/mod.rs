@@ -24,6 +24,7 @@ pub mod run;
 pub mod scene;
 pub mod sink;
 
+use crate::backend::mpi::World;
 use crate::backend::native::Native;
 use crate::backend::{Backend, SolveError};
 use crate::config::{BackendKind, Scene};
@@ -35,10 +36,16 @@ pub enum BackendError {
     Solve(#[from] SolveError),
     #[error("this build has no fenicsx backend (rebuild with the default feature `fenicsx`)")]
     NotBuilt,
+    #[error("{}", crate::backend::mpi::NATIVE_REFUSAL)]
+    NativeUnderMpi,
 }
 
-/// The backend the scene asks for (`run.backend`).
+/// The backend the scene asks for (`run.backend`); under `mpirun` with P > 1 only the fenicsx
+/// one ([`crate::backend::mpi`]).
 pub fn make_backend(scene: &Scene) -> Result<Box<dyn Backend>, BackendError> {
+    if scene.run.backend == BackendKind::Native && World::current().parallel() {
+        return Err(BackendError::NativeUnderMpi);
+    }
     match scene.run.backend {
         BackendKind::Native => Ok(Box::new(Native::new(scene))),
         #[cfg(feature = "fenicsx")]

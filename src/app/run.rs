@@ -1,10 +1,12 @@
 //! `abm-fenicsx run` and `resume`: the coupled loop into an output directory. The caller sees
 //! every finished row (for a progress bar) and gets back how the loop ended, how the outputs
 //! were finished, and the backend's notes, also when the loop failed (the outputs then hold
-//! every row up to the last good step).
+//! every row up to the last good step). Under `mpirun` with P > 1 rank 0 writes the outputs and
+//! the other ranks follow its backend calls without writing ([`super::sink`]).
 
-use super::sink::{OutputSink, SinkError};
+use super::sink::{FollowerSink, OutputSink, SinkError};
 use super::{make_backend, BackendError};
+use crate::backend::mpi::World;
 use crate::backend::Backend;
 use crate::config::Scene;
 use crate::coupling::{self, CouplingError, ResumePoint, RunSummary, StepRecord, StepSink};
@@ -42,10 +44,34 @@ pub enum RunEvent<'a> {
     Note(&'a str),
 }
 
+/// Rank 0's (or the only process's) output directory, or another rank's follower.
+enum Sink {
+    Files(OutputSink),
+    Follower(FollowerSink),
+}
+
+impl Sink {
+    fn finish(&mut self, backend: &mut dyn Backend) -> Result<(), SinkError> {
+        match self {
+            Sink::Files(s) => s.finish(backend),
+            Sink::Follower(s) => s.finish(backend),
+        }
+    }
+}
+
+impl StepSink for Sink {
+    fn record(&mut self, rec: &StepRecord, backend: &dyn Backend) -> Result<(), CouplingError> {
+        match self {
+            Sink::Files(s) => s.record(rec, backend),
+            Sink::Follower(s) => s.record(rec, backend),
+        }
+    }
+}
+
 /// The output sink, and every row and note handed to the caller too; the rows' recovery counted
 /// (for the end-of-run note, also when the loop fails).
 struct Tee<'a> {
-    out: &'a mut OutputSink,
+    out: &'a mut Sink,
     on_event: &'a mut dyn FnMut(RunEvent),
     seen: RunSummary,
 }
@@ -73,8 +99,9 @@ pub fn run_in_dir(
 ) -> Result<RunEnd, StartError> {
     let mut backend = make_backend(scene)?;
     let mut out = match from {
-        None => OutputSink::create(scene)?,
-        Some(at) => OutputSink::resume(scene, at.step)?,
+        _ if !World::current().is_lead() => Sink::Follower(FollowerSink::new(scene)),
+        None => Sink::Files(OutputSink::create(scene)?),
+        Some(at) => Sink::Files(OutputSink::resume(scene, at.step)?),
     };
     let mut tee = Tee {
         out: &mut out,

@@ -7,8 +7,16 @@
 //! the checkpoint's step (a row written after it, by a run killed between the two writes, is
 //! dropped, as are snapshots of later steps; each file is replaced through a rename, so a kill
 //! during the resume loses nothing) and the run goes on appending.
+//!
+//! Under `mpirun -n P` (P > 1, [`crate::backend::mpi`]) rank 0 has the [`OutputSink`] and every
+//! other rank a [`FollowerSink`], which writes nothing but makes the same backend calls in the
+//! same order (the fenicsx backend's vertex fields, state and restore are collective): a row
+//! asks the backend for everything first and writes its files after, so a file that fails on
+//! rank 0 leaves the ranks in step; rank 0 then makes no further backend call (its run ends in
+//! the error, and `mpirun` ends the others).
 
-use crate::backend::{Backend, SolveError};
+use crate::backend::mpi::World;
+use crate::backend::{Backend, SolveError, VertexFields};
 use crate::config::Scene;
 use crate::coupling::{CouplingError, StepRecord, StepSink};
 use crate::fem::mesh::Mesh;
@@ -37,6 +45,13 @@ pub struct OutputSink {
     /// The last row's state and cells (for the last snapshot and the final picture).
     last_state: Option<LastState>,
     last_snapshot: Option<usize>,
+    /// A row's file could not be written.
+    files_failed: bool,
+}
+
+/// Whether the row of `step` gets a VTU snapshot (and so asks the backend for its fields).
+fn snapshot_due(scene: &Scene, step: usize) -> bool {
+    step == 0 || step.is_multiple_of(scene.output.fields_every)
 }
 
 /// A file cut in the middle of its last line (a run killed while writing it) loses that line.
@@ -139,6 +154,7 @@ impl OutputSink {
             rows,
             last_state: None,
             last_snapshot,
+            files_failed: false,
         })
     }
 
@@ -147,10 +163,9 @@ impl OutputSink {
         step: usize,
         t: f64,
         cells: &[(usize, usize, u8)],
-        backend: &dyn Backend,
+        f: &VertexFields,
         final_plot: bool,
     ) -> Result<(), SinkError> {
-        let f = backend.vertex_fields()?;
         let segments = lattice_segments(self.scene.mesh.n, cells);
         let snap = Snapshot {
             step,
@@ -175,11 +190,14 @@ impl OutputSink {
         Ok(())
     }
 
-    /// Last snapshot and plots. `backend` is restored to the last recorded state if it moved on.
+    /// Last snapshot and plots. `backend` is restored to the last recorded state if it moved on
+    /// (not after a failed file under mpirun: the other ranks are no longer in step).
     pub fn finish(&mut self, backend: &mut dyn Backend) -> Result<(), SinkError> {
-        if let Some((step, t, state, cells)) = self.last_state.take() {
+        let in_step = !(self.files_failed && World::current().parallel());
+        if let Some((step, t, state, cells)) = self.last_state.take().filter(|_| in_step) {
             backend.restore(&state)?;
-            self.snapshot(step, t, &cells, backend, true)?;
+            let f = backend.vertex_fields()?;
+            self.snapshot(step, t, &cells, &f, true)?;
         }
         if self.scene.cells.count == 0 {
             let curve = Series::stress_strain(self.scene.name.clone(), &self.rows);
@@ -193,6 +211,29 @@ impl OutputSink {
 
 impl StepSink for OutputSink {
     fn record(&mut self, rec: &StepRecord, backend: &dyn Backend) -> Result<(), CouplingError> {
+        // the backend first, the files after (module doc; FollowerSink makes the same calls)
+        let fields = if snapshot_due(&self.scene, rec.step) {
+            Some(backend.vertex_fields().map_err(out)?)
+        } else {
+            None
+        };
+        let state = backend.save().map_err(out)?;
+        let written = self.write_row(rec, fields.as_ref(), state, backend.name());
+        self.files_failed |= written.is_err();
+        written
+    }
+}
+
+impl OutputSink {
+    /// The files of one row: timeseries, trajectory, snapshot (with `fields` when due) and
+    /// checkpoint (with `state`).
+    fn write_row(
+        &mut self,
+        rec: &StepRecord,
+        fields: Option<&VertexFields>,
+        state: Vec<f64>,
+        backend: &str,
+    ) -> Result<(), CouplingError> {
         let n = self.scene.mesh.n;
         let n_dipole = match &self.dipoles {
             Some(d) => d.count(&crate::abm::point_loads(
@@ -229,22 +270,58 @@ impl StepSink for OutputSink {
                 tw.write_step(rec.step, &cells).map_err(out)?;
             }
         }
-        if rec.step == 0 || rec.step.is_multiple_of(self.scene.output.fields_every) {
-            self.snapshot(rec.step, rec.t, &cells, backend, false)
+        if let Some(f) = fields {
+            self.snapshot(rec.step, rec.t, &cells, f, false)
                 .map_err(out)?;
         }
         let ck = Checkpoint {
             step: rec.step,
-            backend: backend.name().to_string(),
+            backend: backend.to_string(),
             n,
             scene_toml: self.scene_toml.clone(),
-            state: backend.save().map_err(out)?,
+            state,
             cells,
             rng: rec.rng.as_ref().map(|r| r.state()),
         };
         ck.write(&self.dir.checkpoint_path()).map_err(out)?;
         // the checkpoint's state and cells are also the last row's, for `finish`
         self.last_state = Some((rec.step, rec.t, ck.state, ck.cells));
+        Ok(())
+    }
+}
+
+/// The sink of the ranks other than 0 under `mpirun` (module doc): the backend calls of
+/// [`OutputSink`], in its order, and no file.
+pub struct FollowerSink {
+    scene: Scene,
+    /// The last row's state (restored by [`FollowerSink::finish`], as `OutputSink::finish`).
+    last_state: Option<Vec<f64>>,
+}
+
+impl FollowerSink {
+    pub fn new(scene: &Scene) -> FollowerSink {
+        FollowerSink {
+            scene: scene.clone(),
+            last_state: None,
+        }
+    }
+
+    /// The backend calls of [`OutputSink::finish`].
+    pub fn finish(&mut self, backend: &mut dyn Backend) -> Result<(), SinkError> {
+        if let Some(state) = self.last_state.take() {
+            backend.restore(&state)?;
+            backend.vertex_fields()?;
+        }
+        Ok(())
+    }
+}
+
+impl StepSink for FollowerSink {
+    fn record(&mut self, rec: &StepRecord, backend: &dyn Backend) -> Result<(), CouplingError> {
+        if snapshot_due(&self.scene, rec.step) {
+            backend.vertex_fields().map_err(out)?;
+        }
+        self.last_state = Some(backend.save().map_err(out)?);
         Ok(())
     }
 }

@@ -7,6 +7,7 @@
 
 #[cfg(feature = "fenicsx")]
 pub mod fenicsx;
+pub mod mpi;
 pub mod native;
 
 use crate::config::{Kinematics, Scene};
@@ -37,6 +38,15 @@ pub enum SolveError {
         kind: String,
         message: String,
         traceback: String,
+    },
+    /// mpirun started this process as one of several, but mpi4py sees another world (an mpirun
+    /// of another MPI than the one mpi4py was built with).
+    #[error("mpirun started rank {rank} of {size}, but mpi4py sees rank {mpi_rank} of {mpi_size}: run Debian's mpirun (openmpi-bin), the MPI of python3-mpi4py")]
+    MpiMismatch {
+        rank: usize,
+        size: usize,
+        mpi_rank: usize,
+        mpi_size: usize,
     },
     /// dolfinx 0.5 cannot be imported.
     #[error("the fenicsx backend needs dolfinx 0.5.2: apt-get install python3-dolfinx (Debian 12) ({detail})")]

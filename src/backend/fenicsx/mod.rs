@@ -2,7 +2,14 @@
 //!
 //! This is the only module that touches Python. One interpreter per process (PyO3's
 //! `auto-initialize`, the libpython that `PYO3_PYTHON=/usr/bin/python3` linked against); MPI is
-//! initialised once, by the first `import mpi4py` (the `Hydrogel` runs on `MPI.COMM_SELF`).
+//! initialised once, by the first `import mpi4py`. On one process the `Hydrogel` runs on
+//! `MPI.COMM_SELF`; under `mpirun -n P` (P > 1, [`crate::backend::mpi::World`]) on
+//! `MPI.COMM_WORLD`: dolfinx distributes the mesh, PETSc with MUMPS the solve, and every value
+//! this module reads back (vertex fields in the order k, the state vector in the serial dof
+//! order, energy, stress, extremes, the step report and its errors) is global and bitwise the
+//! same on every rank (`fem_py.parallel`), so every rank's coupled loop takes the same steps.
+//! [`Fenicsx::new`] checks that mpi4py sees the world `mpirun` announced
+//! ([`SolveError::MpiMismatch`]); [`finalize_mpi`] ends MPI before a successful exit.
 //! Several [`Fenicsx`] values may live in one process; every call attaches to the interpreter
 //! with [`Python::attach`], so calls from several threads serialise on the GIL (tests that use
 //! this backend belong in one test binary, run serially).
@@ -18,7 +25,7 @@ pub mod python;
 pub use python::{built_python_home, locate_fem_py, pin_python_home, PYTHONPATH_ENV};
 
 use super::{
-    check_loads, Backend, Extremes, SolveError, Start, StepReport, VertexFields, VertexLoad,
+    check_loads, mpi, Backend, Extremes, SolveError, Start, StepReport, VertexFields, VertexLoad,
 };
 use crate::config::{Dynamics, Kinematics, Law, Scene};
 use crate::model::Extreme;
@@ -93,6 +100,41 @@ fn hydrogel_kwargs<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'py, P
     Ok(kw)
 }
 
+/// mpi4py's `COMM_WORLD` (imported here, which initialises MPI: [`mpi::mark_mpi_started`])
+/// must be the world of the launcher's environment ([`mpi::World::current`]).
+fn check_world(py: Python<'_>) -> Result<(), SolveError> {
+    let (mpi_rank, mpi_size) = py
+        .import("fem_py.parallel")
+        .and_then(|m| m.call_method0("world"))
+        .and_then(|w| w.extract::<(usize, usize)>())
+        .map_err(|e| describe(py, &e))?;
+    mpi::mark_mpi_started();
+    let w = mpi::World::current();
+    if (w.rank, w.size) != (mpi_rank, mpi_size) {
+        return Err(SolveError::MpiMismatch {
+            rank: w.rank,
+            size: w.size,
+            mpi_rank,
+            mpi_size,
+        });
+    }
+    Ok(())
+}
+
+/// `MPI_Finalize` (`fem_py.parallel.finalize`) if this process started MPI: a process of an
+/// `mpirun` job that exits without it counts as failed. Call it once, before a successful exit.
+pub fn finalize_mpi() -> Result<(), SolveError> {
+    if !mpi::mpi_started() {
+        return Ok(());
+    }
+    Python::attach(|py| {
+        py.import("fem_py.parallel")
+            .and_then(|m| m.call_method0("finalize"))
+            .map(|_| ())
+            .map_err(|e| describe(py, &e))
+    })
+}
+
 impl Fenicsx {
     /// Embed Python, import `fem_py` and dolfinx, and build the `Hydrogel` of the scene
     /// (mesh.n, material, solvent, solver.atol/rtol/max_iterations).
@@ -105,6 +147,7 @@ impl Fenicsx {
                 python::prepend_sys_path(py, d)?;
             }
             python::check_dolfinx(py)?;
+            check_world(py)?;
             let np = py.import("numpy").map_err(err)?;
             let solver = py.import("fem_py.solver").map_err(err)?;
             let kw = hydrogel_kwargs(py, scene).map_err(err)?;
