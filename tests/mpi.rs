@@ -27,6 +27,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+mod common;
+use common::decision_key;
+
 /// Relative tolerance of the continuous values (module doc).
 const TOL: f64 = 1e-8;
 
@@ -119,19 +122,6 @@ fn vtu_u(path: &Path) -> Vec<f64> {
     out
 }
 
-fn counts(r: &TimeseriesRow) -> [usize; 8] {
-    [
-        r.vertical,
-        r.horizontal,
-        r.diagonal,
-        r.moved,
-        r.reverted,
-        r.newton_iterations,
-        r.line_searches,
-        r.cutbacks,
-    ]
-}
-
 /// The largest |a − b| over max |a| (1 if a is 0).
 fn rel(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
@@ -151,7 +141,12 @@ fn same_run(label: &str, one: &Path, two: &Path, failures: &mut Vec<String>) {
     }
     let r1 = read_timeseries(one.join("timeseries.csv")).unwrap();
     let r2 = read_timeseries(two.join("timeseries.csv")).unwrap();
-    if r1.len() != r2.len() || r1.iter().zip(&r2).any(|(a, b)| counts(a) != counts(b)) {
+    if r1.len() != r2.len()
+        || r1
+            .iter()
+            .zip(&r2)
+            .any(|(a, b)| decision_key(a) != decision_key(b))
+    {
         failures.push(format!("{label}: timeseries counts differ"));
     }
     let n_dipole = |r: &[TimeseriesRow]| r.iter().map(|r| r.n_dipole).collect::<Vec<_>>();
@@ -170,7 +165,7 @@ fn same_run(label: &str, one: &Path, two: &Path, failures: &mut Vec<String>) {
     }
     println!("{label}: 2 ranks vs 1: energy {de:.2e}, stress {ds:.2e}, u {du:.2e} relative");
     for (what, d) in [("energy", de), ("stress", ds), ("u", du)] {
-        if !(d < TOL) {
+        if d.is_nan() || d >= TOL {
             failures.push(format!("{label}: {what} differs by {d:e} relative"));
         }
     }

@@ -24,6 +24,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 mod common;
+use common::decision_key;
 use common::fake::FakeBackend;
 
 fn tmp(tag: &str) -> PathBuf {
@@ -107,20 +108,7 @@ fn assert_same_rows(whole: &Path, resumed: &Path, tol: f64) {
     let (a, b) = (rows(whole), rows(resumed));
     assert_eq!(a.len(), b.len());
     for (x, y) in a.iter().zip(&b) {
-        let key = |r: &TimeseriesRow| {
-            (
-                r.step,
-                r.vertical,
-                r.horizontal,
-                r.diagonal,
-                r.moved,
-                r.reverted,
-                r.newton_iterations,
-                r.t.to_bits(),
-                r.strain.to_bits(),
-            )
-        };
-        assert_eq!(key(x), key(y), "row {}", x.step);
+        assert_eq!(decision_key(x), decision_key(y), "row {}", x.step);
         for (what, a, b, tol) in [
             ("energy", x.energy, y.energy, tol),
             ("stress", x.stress, y.stress, tol),

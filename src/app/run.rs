@@ -46,7 +46,7 @@ pub enum RunEvent<'a> {
 
 /// Rank 0's (or the only process's) output directory, or another rank's follower.
 enum Sink {
-    Files(OutputSink),
+    Files(Box<OutputSink>),
     Follower(FollowerSink),
 }
 
@@ -100,8 +100,8 @@ pub fn run_in_dir(
     let mut backend = make_backend(scene)?;
     let mut out = match from {
         _ if !World::current().is_lead() => Sink::Follower(FollowerSink::new(scene)),
-        None => Sink::Files(OutputSink::create(scene)?),
-        Some(at) => Sink::Files(OutputSink::resume(scene, at.step)?),
+        None => Sink::Files(Box::new(OutputSink::create(scene)?)),
+        Some(at) => Sink::Files(Box::new(OutputSink::resume(scene, at.step)?)),
     };
     let mut tee = Tee {
         out: &mut out,

@@ -49,9 +49,10 @@ pub struct OutputSink {
     files_failed: bool,
 }
 
-/// Whether the row of `step` gets a VTU snapshot (and so asks the backend for its fields).
-fn snapshot_due(scene: &Scene, step: usize) -> bool {
-    step == 0 || step.is_multiple_of(scene.output.fields_every)
+/// Whether the row of `step` gets a VTU snapshot (and so asks the backend for its fields), with
+/// `fields_every` of the scene's `[output]`.
+fn snapshot_due(fields_every: usize, step: usize) -> bool {
+    step == 0 || step.is_multiple_of(fields_every)
 }
 
 /// A file cut in the middle of its last line (a run killed while writing it) loses that line.
@@ -212,7 +213,7 @@ impl OutputSink {
 impl StepSink for OutputSink {
     fn record(&mut self, rec: &StepRecord, backend: &dyn Backend) -> Result<(), CouplingError> {
         // the backend first, the files after (module doc; FollowerSink makes the same calls)
-        let fields = if snapshot_due(&self.scene, rec.step) {
+        let fields = if snapshot_due(self.scene.output.fields_every, rec.step) {
             Some(backend.vertex_fields().map_err(out)?)
         } else {
             None
@@ -293,7 +294,7 @@ impl OutputSink {
 /// The sink of the ranks other than 0 under `mpirun` (module doc): the backend calls of
 /// [`OutputSink`], in its order, and no file.
 pub struct FollowerSink {
-    scene: Scene,
+    fields_every: usize,
     /// The last row's state (restored by [`FollowerSink::finish`], as `OutputSink::finish`).
     last_state: Option<Vec<f64>>,
 }
@@ -301,7 +302,7 @@ pub struct FollowerSink {
 impl FollowerSink {
     pub fn new(scene: &Scene) -> FollowerSink {
         FollowerSink {
-            scene: scene.clone(),
+            fields_every: scene.output.fields_every,
             last_state: None,
         }
     }
@@ -318,7 +319,7 @@ impl FollowerSink {
 
 impl StepSink for FollowerSink {
     fn record(&mut self, rec: &StepRecord, backend: &dyn Backend) -> Result<(), CouplingError> {
-        if snapshot_due(&self.scene, rec.step) {
+        if snapshot_due(self.fields_every, rec.step) {
             backend.vertex_fields().map_err(out)?;
         }
         self.last_state = Some(backend.save().map_err(out)?);

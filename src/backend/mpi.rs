@@ -32,8 +32,9 @@ impl World {
     /// One process (no launcher, or `-n 1`).
     pub const SINGLE: World = World { rank: 0, size: 1 };
 
-    /// From the launcher's variables ([`LAUNCHER_VARIABLES`]; the first pair that is set and
-    /// parses as 0 ≤ rank < size); [`World::SINGLE`] without them.
+    /// From the launchers' variables (`OMPI_COMM_WORLD_SIZE`/`OMPI_COMM_WORLD_RANK`, then
+    /// `PMI_SIZE`/`PMI_RANK`; the first pair that is set and parses as 0 ≤ rank < size);
+    /// [`World::SINGLE`] without them.
     pub fn from_env(var: impl Fn(&str) -> Option<String>) -> World {
         for (size, rank) in LAUNCHER_VARIABLES {
             let parse = |k: &str| var(k)?.trim().parse::<usize>().ok();
@@ -68,7 +69,7 @@ impl World {
 /// fail so that `mpirun` ends the others.
 static MPI_STARTED: AtomicBool = AtomicBool::new(false);
 
-/// Record that MPI is initialised ([`MPI_STARTED`]).
+/// Record that MPI is initialised (see [`mpi_started`]).
 pub fn mark_mpi_started() {
     MPI_STARTED.store(true, Ordering::SeqCst);
 }

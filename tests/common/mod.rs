@@ -8,7 +8,31 @@ pub mod fuzz;
 pub mod scene_file;
 pub mod variants;
 
+use abm_fenicsx::io::TimeseriesRow;
 use std::path::PathBuf;
+
+/// What must be the same in two timeseries rows of one run's decisions: step, time, strain,
+/// orientation counts, moves kept and reverted, Newton iterations, line searches, cutbacks.
+pub type DecisionKey = (usize, u64, u64, [usize; 8]);
+
+/// The [`DecisionKey`] of a row (time and strain by their bits).
+pub fn decision_key(r: &TimeseriesRow) -> DecisionKey {
+    (
+        r.step,
+        r.t.to_bits(),
+        r.strain.to_bits(),
+        [
+            r.vertical,
+            r.horizontal,
+            r.diagonal,
+            r.moved,
+            r.reverted,
+            r.newton_iterations,
+            r.line_searches,
+            r.cutbacks,
+        ],
+    )
+}
 
 /// The published seed-30 elastic run (`tests/data/README.md`).
 pub fn reference_dir() -> PathBuf {
