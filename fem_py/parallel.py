@@ -21,7 +21,7 @@ runs: the serial code path is the one of a serial build.
 
 from __future__ import annotations
 
-from typing import Any, List
+from typing import Any
 
 import numpy as np
 from mpi4py import MPI
@@ -116,10 +116,3 @@ class Gatherer:
         out[self._positions] = buf
         return out
 
-
-def gathered_lists(comm, items: List) -> List:
-    """The concatenation in rank order of every rank's list ``items``."""
-    out: List = []
-    for part in comm.allgather(items):
-        out.extend(part)
-    return out

@@ -18,7 +18,9 @@
 //!   `backend::mpi::NATIVE_REFUSAL` before any solve;
 //! - a failure on rank 0 alone (its output directory is a file; rank 1, which writes nothing,
 //!   goes on into the distributed solve) ends both ranks with a non-zero status and the error
-//!   line, not a hang ([`JOB_TIMEOUT`]).
+//!   line, not a hang ([`JOB_TIMEOUT`]);
+//! - a failure on both ranks at once (a Gent sheet stretched past its limit without cutbacks):
+//!   the one-process error line, and rank 0's outputs finished (its plot written).
 #![cfg(feature = "fenicsx")]
 
 use abm_fenicsx::backend::mpi::NATIVE_REFUSAL;
@@ -259,6 +261,37 @@ fn two_ranks_run_the_one_process_run() {
             "a failure on rank 0 alone: {}\n{stderr}",
             out.status
         ));
+    }
+    // a failure of every rank at once (a Gent sheet stretched past its limit, no cutbacks):
+    // the one-process error line, and rank 0's outputs finished
+    let stretch = dir.join("stretch.toml");
+    std::fs::write(
+        &stretch,
+        "name = \"stretch\"\n[run]\nsteps = 10\nsubsteps = 1\nbackend = \"fenicsx\"\n\
+         [mesh]\nn = 8\n[material]\nlaw = \"gent\"\nkinematics = \"plane-stress\"\n\
+         [stretch]\nstrain_max = 3.0\nramp_time = 0.01\n[cells]\ncount = 0\n\
+         [solver]\nmax_cutbacks = 0\n",
+    )
+    .unwrap();
+    let stretch = stretch.to_string_lossy().to_string();
+    let error_line = |out: &Output, d: &str| {
+        String::from_utf8_lossy(&out.stderr)
+            .lines()
+            .find(|l| l.starts_with("error"))
+            .map(|l| l.replace(d, "DIR"))
+    };
+    let (s1, s2) = (d("stretch-1"), d("stretch-2"));
+    let one = job(1, &["run", &stretch, "--output", &s1, "--quiet"]);
+    let two = job(2, &["run", &stretch, "--output", &s2, "--quiet"]);
+    let (e1, e2) = (error_line(&one, &s1), error_line(&two, &s2));
+    println!("a failure on both ranks: {e2:?}");
+    if one.status.success() || two.status.success() || e1.is_none() || e1 != e2 {
+        failures.push(format!(
+            "a failure on both ranks: {e1:?} alone, {e2:?} on 2 ranks"
+        ));
+    }
+    if !Path::new(&s2).join("plots/stress_strain.png").exists() {
+        failures.push("a failure on both ranks: rank 0 did not finish its plots".into());
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     let _ = std::fs::remove_dir_all(&dir);
