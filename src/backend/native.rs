@@ -7,7 +7,11 @@ use super::{
 use crate::config::{Scene, SolverMode};
 use crate::fem::assembly::Assembler;
 use crate::fem::chord::{Chord, ChordMode};
-use crate::fem::linear_response::LinearResponse;
+pub use crate::fem::linear_response::LinearResponse;
+/// What the coupling layer reads of the native solver's linear response (the probes by sparse
+/// solves, `coupling::linear_probe`).
+pub use crate::fem::linear_response::VertexEntry;
+pub use crate::fem::linsolve::Reach;
 use crate::fem::material::{Material, Solvent};
 use crate::fem::mesh::Mesh;
 use crate::fem::newton::{locate, Held, Newton, NewtonParams};

@@ -1,5 +1,6 @@
 //! The probes of [`super::probe`] in the `linear` solver mode with `start = "base"` and one
-//! implicit Euler step per probe, by sparse solves ([`crate::fem::linear_response`]).
+//! implicit Euler step per probe, by sparse solves (the native backend's linear response,
+//! [`crate::backend::native::Native::linear_response`]).
 //!
 //! A cell a with dipole ends p⁻, p⁺ and unit axis e = d/|d| (MODEL.md §5) has the loads
 //! f_a = t_a Σ_c e_c w_{a,c}, w_{a,c} = e_c(p⁻) − e_c(p⁺) the difference of the c-components of u
@@ -18,8 +19,7 @@
 
 use super::probe::{ProbeError, ProbePlan, ProbeValue};
 use crate::abm::{Cell, Lattice};
-use crate::fem::linear_response::{LinearResponse, VertexEntry};
-use crate::fem::linsolve::Reach;
+use crate::backend::native::{LinearResponse, Reach, VertexEntry};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// One component of a cell: e_c, w_c, w_cᵀ x₀ and the forward solve of w_c.
