@@ -17,7 +17,7 @@ use abm_fenicsx::app::resume::resume_point;
 use abm_fenicsx::app::run::{run_in_dir, RunEnd, RunEvent};
 use abm_fenicsx::app::scene::load_scene;
 use abm_fenicsx::backend::mpi::{self, World};
-use abm_fenicsx::config::{BackendKind, ProbeStart, Scene, SolverMode};
+use abm_fenicsx::config::{BackendKind, ProbeStart, Scene};
 use abm_fenicsx::coupling::RunSummary;
 use anyhow::{bail, Result};
 use clap::Parser;
@@ -25,7 +25,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 /// The exit status of a run stopped by Ctrl-C (128 + SIGINT).
@@ -206,50 +206,13 @@ fn report(scene: &Scene, end: RunEnd, from: Option<usize>) -> Result<Outcome> {
 
 fn run(scene: Scene, quiet: bool) -> Result<Outcome> {
     if scene.singlecell.is_some() {
-        return singlecell(scene, quiet);
+        return cli::singlecell::singlecell(scene, quiet);
     }
     let bar = progress_bar(scene.run.steps, 0, quiet);
     let stop = stop_flag();
     let end = run_in_dir(&scene, None, &mut progress(&bar), &stop);
     bar.finish_and_clear();
     report(&scene, end?, None)
-}
-
-/// `run` of a `[singlecell]` scene: the refined single cell of Fig. 21.
-fn singlecell(scene: Scene, quiet: bool) -> Result<Outcome> {
-    use abm_fenicsx::app::singlecell::run_singlecell;
-    let bar = progress_bar(scene.run.steps, 0, quiet);
-    let stop = stop_flag();
-    let end = run_singlecell(&scene, &mut |_| bar.inc(1), &stop);
-    bar.finish_and_clear();
-    let end = end?;
-    if let Err(e) = &end.result {
-        bail!(
-            "{}: {e} (the outputs in {} hold the steps before it)",
-            scene.name,
-            scene.output_dir.display()
-        );
-    }
-    let levels: Vec<String> = end
-        .levels
-        .iter()
-        .map(|l| format!("{}/{}", l.marked_cells, l.vertices))
-        .collect();
-    println!(
-        "{}: {} load steps in {:.1} s on a mesh of {} vertices ({} dofs; marked cells/vertices per level: [{}]); singlecell.csv, profile.csv, fields/ and plots/ in {}",
-        scene.name,
-        end.steps_done,
-        end.seconds,
-        end.vertices,
-        end.dofs,
-        levels.join(", "),
-        scene.output_dir.display()
-    );
-    if end.stopped {
-        eprintln!("stopped by Ctrl-C after step {}", end.steps_done);
-        return Ok(Outcome::Interrupted);
-    }
-    Ok(Outcome::Done)
 }
 
 fn resume(dir: &Path, steps: Option<usize>, start: bool, quiet: bool) -> Result<Outcome> {
@@ -314,181 +277,6 @@ fn crosscheck(scene: Scene, output: Option<PathBuf>, tolerance: Option<f64>) -> 
 #[cfg(not(feature = "fenicsx"))]
 fn crosscheck(_scene: Scene, _output: Option<PathBuf>, _tolerance: Option<f64>) -> Result<Outcome> {
     bail!("crosscheck needs the fenicsx backend: rebuild with the default feature `fenicsx`")
-}
-
-/// The options of `precision`.
-struct PrecisionArgs {
-    modes: Option<Vec<ModeArg>>,
-    tolerances: Option<Vec<f64>>,
-    steps: usize,
-    seeds: u64,
-    field_steps: usize,
-    trajectory: Option<PathBuf>,
-    default_output: bool,
-    quiet: bool,
-}
-
-/// Peak resident memory of this process since the last [`reset_peak_memory`] (Linux
-/// `/proc/self/status`, VmHWM), in bytes.
-fn peak_memory() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
-}
-
-/// Resets the peak resident memory to the current one (Linux: `5` to `/proc/self/clear_refs`).
-fn reset_peak_memory() {
-    let _ = std::fs::write("/proc/self/clear_refs", "5");
-}
-
-fn precision(mut scene: Scene, a: PrecisionArgs) -> Result<Outcome> {
-    use abm_fenicsx::app::precision::{precision_csv, write_outputs, Hooks, Plan, Variant};
-    if a.default_output {
-        scene.output_dir = scene.output_dir.join("precision");
-    }
-    let modes = a
-        .modes
-        .unwrap_or_else(|| vec![ModeArg::Published, ModeArg::Converged, ModeArg::Linear]);
-    let tolerances = a
-        .tolerances
-        .unwrap_or_else(|| vec![1e-4, 1e-6, 1e-8, 1e-10, 1e-12]);
-    if let Some(t) = tolerances.iter().find(|t| !(**t > 0.0 && **t < 1.0)) {
-        bail!("--tolerances: {t} is not in (0, 1)");
-    }
-    let mut variants = Vec::new();
-    for m in modes {
-        let mode = m.mode();
-        if mode == SolverMode::Converged {
-            variants.extend(
-                tolerances
-                    .iter()
-                    .map(|&tolerance| Variant { mode, tolerance }),
-            );
-        } else {
-            variants.push(Variant {
-                mode,
-                tolerance: scene.solver.tolerance,
-            });
-        }
-    }
-    let trajectory = match &a.trajectory {
-        Some(p) => Some(
-            abm_fenicsx::io::read_trajectory(p)?
-                .into_iter()
-                .map(|(_, c)| c)
-                .collect(),
-        ),
-        None => None,
-    };
-    let plan = Plan {
-        variants,
-        steps: a.steps,
-        seeds: (0..a.seeds.max(1)).map(|k| scene.run.seed + k).collect(),
-        trajectory,
-        field_samples: a.field_steps,
-    };
-    let bar = progress_bar(0, 0, a.quiet);
-    let mut progress = |done: usize, total: usize| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    };
-    let mut hooks = Hooks {
-        progress: &mut progress,
-        reset_peak: &reset_peak_memory,
-        peak: &peak_memory,
-    };
-    let results = abm_fenicsx::app::precision::precision(&scene, &plan, &mut hooks);
-    bar.finish_and_clear();
-    let results = results?;
-    let dir = &scene.output_dir;
-    write_outputs(dir, &results)?;
-    print!("{}", precision_csv(&results));
-    println!("precision.csv and precision.png in {}", dir.display());
-    Ok(Outcome::Done)
-}
-
-fn probe(scene: Scene, threads: Option<usize>, quiet: bool) -> Result<Outcome> {
-    use abm_fenicsx::app::probe::{probe_scene, write_probe_outputs, ProbeHooks};
-    let threads = threads
-        .or_else(|| std::thread::available_parallelism().ok().map(|n| n.get()))
-        .unwrap_or(1);
-    if threads == 0 {
-        bail!("--threads must be at least 1");
-    }
-    let stretch_steps = scene.probe.as_ref().map_or(0, |p| p.stretch_steps);
-    let bar = progress_bar(0, 0, quiet);
-    if !quiet && stderr_is_terminal() {
-        bar.set_style(
-            ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}  {per_sec}  ETA {eta}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-    }
-    // The bar counts the pre-stretch's load steps first (if any), then the probes.
-    let count = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
-    let total = |n: usize| {
-        count.store(n, Ordering::Relaxed);
-        let (len, what) = if stretch_steps > 0 {
-            (stretch_steps, "pre-stretch load steps")
-        } else {
-            (n, "probes")
-        };
-        bar.set_length(len as u64);
-        bar.set_message(what);
-    };
-    let stretch_step = |k: usize| bar.set_position(k as u64);
-    let probe_done = || {
-        if done.fetch_add(1, Ordering::Relaxed) == 0 && stretch_steps > 0 {
-            bar.set_length(count.load(Ordering::Relaxed) as u64);
-            bar.set_position(0);
-            bar.set_message("probes");
-            bar.reset_eta();
-        }
-        bar.inc(1);
-    };
-    let hooks = ProbeHooks {
-        total: &total,
-        stretch_step: &stretch_step,
-        probe: &probe_done,
-    };
-    let stop = stop_flag();
-    let end = probe_scene(&scene, threads, &hooks, &stop);
-    bar.finish_and_clear();
-    let end = end?;
-    for note in &end.notes {
-        eprintln!("note: {note}");
-    }
-    write_probe_outputs(&scene, &end.values)?;
-    let per = end.probe_seconds / end.values.len().max(1) as f64;
-    let base = if end.base.top != 0.0 {
-        format!(
-            "base stretched to {:.6} in {:.1} s, ",
-            end.base.top, end.base_seconds
-        )
-    } else {
-        String::new()
-    };
-    let how = if end.by_linear_response {
-        ", by the linear response of the base"
-    } else {
-        ""
-    };
-    println!(
-        "{}: {} of {} probes in {:.1} s on {} thread(s){how} ({base}{:.4} s per probe); probe.csv and probe.png in {}",
-        scene.name,
-        end.values.len(),
-        end.total,
-        end.probe_seconds,
-        end.threads,
-        per,
-        scene.output_dir.display()
-    );
-    if end.stopped {
-        eprintln!("stopped by Ctrl-C: probe.csv holds the probes done");
-        return Ok(Outcome::Interrupted);
-    }
-    Ok(Outcome::Done)
 }
 
 fn stderr_is_terminal() -> bool {
@@ -614,7 +402,7 @@ fn main() -> ExitCode {
                 }),
                 ..Overrides::default()
             };
-            load(&scene, o).and_then(|s| probe(s, threads, quiet))
+            load(&scene, o).and_then(|s| cli::probe::probe(s, threads, quiet))
         }
         Command::Replay {
             scene,
@@ -660,7 +448,7 @@ fn main() -> ExitCode {
                 output,
                 ..Overrides::default()
             };
-            let args = PrecisionArgs {
+            let args = cli::precision::PrecisionArgs {
                 modes,
                 tolerances,
                 steps,
@@ -670,7 +458,7 @@ fn main() -> ExitCode {
                 default_output,
                 quiet,
             };
-            load(&scene, o).and_then(|s| precision(s, args))
+            load(&scene, o).and_then(|s| cli::precision::precision(s, args))
         }
     };
     let outcome = outcome.and_then(|o| {

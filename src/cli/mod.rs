@@ -1,8 +1,11 @@
 //! The command line's grammar (INTERFACE.md, README "Command line"): the subcommands, their
-//! arguments and help lines, parsed by clap; `main.rs` carries them out, and [`ensemble`] the
-//! `ensemble` command.
+//! arguments and help lines, parsed by clap; `main.rs` carries them out; the longer
+//! commands have a module each: [`ensemble`], [`precision`], [`probe`], [`singlecell`].
 
 pub(crate) mod ensemble;
+pub(crate) mod precision;
+pub(crate) mod probe;
+pub(crate) mod singlecell;
 
 use abm_fenicsx::config::SolverMode;
 use clap::{Args, Parser, Subcommand, ValueEnum};

@@ -1,0 +1,100 @@
+//! `abm-fenicsx precision`: the work-precision benchmark of the solver modes
+//! ([`abm_fenicsx::app::precision`]) with a progress bar and the process's peak memory.
+
+use super::ModeArg;
+use crate::{progress_bar, Outcome};
+use abm_fenicsx::config::{Scene, SolverMode};
+use anyhow::{bail, Result};
+use std::path::PathBuf;
+
+/// The options of `precision`.
+pub(crate) struct PrecisionArgs {
+    pub(crate) modes: Option<Vec<ModeArg>>,
+    pub(crate) tolerances: Option<Vec<f64>>,
+    pub(crate) steps: usize,
+    pub(crate) seeds: u64,
+    pub(crate) field_steps: usize,
+    pub(crate) trajectory: Option<PathBuf>,
+    pub(crate) default_output: bool,
+    pub(crate) quiet: bool,
+}
+
+/// Peak resident memory of this process since the last [`reset_peak_memory`] (Linux
+/// `/proc/self/status`, VmHWM), in bytes.
+fn peak_memory() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Resets the peak resident memory to the current one (Linux: `5` to `/proc/self/clear_refs`).
+fn reset_peak_memory() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+pub(crate) fn precision(mut scene: Scene, a: PrecisionArgs) -> Result<Outcome> {
+    use abm_fenicsx::app::precision::{precision_csv, write_outputs, Hooks, Plan, Variant};
+    if a.default_output {
+        scene.output_dir = scene.output_dir.join("precision");
+    }
+    let modes = a
+        .modes
+        .unwrap_or_else(|| vec![ModeArg::Published, ModeArg::Converged, ModeArg::Linear]);
+    let tolerances = a
+        .tolerances
+        .unwrap_or_else(|| vec![1e-4, 1e-6, 1e-8, 1e-10, 1e-12]);
+    if let Some(t) = tolerances.iter().find(|t| !(**t > 0.0 && **t < 1.0)) {
+        bail!("--tolerances: {t} is not in (0, 1)");
+    }
+    let mut variants = Vec::new();
+    for m in modes {
+        let mode = m.mode();
+        if mode == SolverMode::Converged {
+            variants.extend(
+                tolerances
+                    .iter()
+                    .map(|&tolerance| Variant { mode, tolerance }),
+            );
+        } else {
+            variants.push(Variant {
+                mode,
+                tolerance: scene.solver.tolerance,
+            });
+        }
+    }
+    let trajectory = match &a.trajectory {
+        Some(p) => Some(
+            abm_fenicsx::io::read_trajectory(p)?
+                .into_iter()
+                .map(|(_, c)| c)
+                .collect(),
+        ),
+        None => None,
+    };
+    let plan = Plan {
+        variants,
+        steps: a.steps,
+        seeds: (0..a.seeds.max(1)).map(|k| scene.run.seed + k).collect(),
+        trajectory,
+        field_samples: a.field_steps,
+    };
+    let bar = progress_bar(0, 0, a.quiet);
+    let mut progress = |done: usize, total: usize| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    };
+    let mut hooks = Hooks {
+        progress: &mut progress,
+        reset_peak: &reset_peak_memory,
+        peak: &peak_memory,
+    };
+    let results = abm_fenicsx::app::precision::precision(&scene, &plan, &mut hooks);
+    bar.finish_and_clear();
+    let results = results?;
+    let dir = &scene.output_dir;
+    write_outputs(dir, &results)?;
+    print!("{}", precision_csv(&results));
+    println!("precision.csv and precision.png in {}", dir.display());
+    Ok(Outcome::Done)
+}
