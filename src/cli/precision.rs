@@ -89,12 +89,16 @@ pub(crate) fn precision(mut scene: Scene, a: PrecisionArgs) -> Result<Outcome> {
         reset_peak: &reset_peak_memory,
         peak: &peak_memory,
     };
-    let results = abm_fenicsx::app::precision::precision(&scene, &plan, &mut hooks);
+    let dir = scene.output_dir.clone();
+    let results = abm_fenicsx::app::precision::precision(&scene, &plan, &dir, &mut hooks);
     bar.finish_and_clear();
     let results = results?;
-    let dir = &scene.output_dir;
-    write_outputs(dir, &results)?;
+    write_outputs(&dir, &results)?;
     print!("{}", precision_csv(&results));
-    println!("precision.csv and precision.png in {}", dir.display());
+    println!(
+        "precision.csv and precision.png in {} (finished pieces in {}: the same command again reads them)",
+        dir.display(),
+        dir.join("parts").display()
+    );
     Ok(Outcome::Done)
 }

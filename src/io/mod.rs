@@ -13,6 +13,7 @@
 //! <dir>/singlecell.csv, profile.csv  `[singlecell]` scenes: one row per load step, the line
 //!                            profiles of the final state (singlecell)
 //! <dir>/checkpoint.bin       the state after the last row, for `resume` (checkpoint)
+//! <dir>/parts/              `abm-fenicsx precision`: the benchmark's finished pieces (precision)
 //! <dir>/ensemble.csv         `abm-fenicsx ensemble`: statistics over seeds per step (ensemble)
 //! ```
 //! Every writer flushes (or renames into place) after each record, so the files stay valid if a
@@ -21,6 +22,7 @@
 pub mod checkpoint;
 pub mod ensemble;
 pub mod plots;
+pub mod precision;
 pub mod probe;
 pub mod singlecell;
 pub mod timeseries;
@@ -63,6 +65,9 @@ pub enum IoError {
     /// format version's.
     #[error("checkpoint {}: {reason}", path.display())]
     Checkpoint { path: PathBuf, reason: String },
+    /// A `parts/` directory of `abm-fenicsx precision` that cannot be continued.
+    #[error("{}: {reason}", path.display())]
+    Parts { path: PathBuf, reason: String },
     /// Inconsistent data handed to a writer (e.g. a field of the wrong length).
     #[error("invalid output data: {0}")]
     Data(String),

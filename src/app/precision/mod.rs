@@ -15,19 +15,24 @@
 //!   units of the combined standard error.
 //!
 //! The ensemble runs are interleaved (seed outer, variant inner) so that a slow moment of a
-//! shared machine hits every variant alike.
+//! shared machine hits every variant alike. Each piece (the reference run, a variant's field
+//! errors and replay, one seed's run of one variant) is kept in `DIR/parts/` once finished
+//! ([`crate::io::precision`]), and a later call with the same plan reads it instead.
 
-use crate::abm::{point_loads, Cell, Lattice};
+use crate::abm::{point_loads, Cell, Lattice, Orientation};
 use crate::backend::native::Native;
 use crate::backend::{Backend, Start};
 use crate::config::{Scene, SolverMode};
 use crate::coupling::{self, CouplingError, StepRecord, StepSink};
 use crate::fem::observables::DipoleCounter;
-use crate::io::plots::{plot_work_precision, WorkPrecision};
-use crate::io::{write_atomically, IoError};
+use crate::io::precision::{FieldPart, PartsPlan, PrecisionParts, ReferencePart, SeedPart};
+use crate::io::IoError;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use thiserror::Error;
+
+mod output;
+pub use output::{precision_csv, precision_plots, write_outputs};
 
 /// The tolerance of the reference solves the field errors are measured against (`converged`).
 /// Not 1e-13: on the stretched neo-Hooke Allen–Cahn scene the residual bottoms out at 7e-15
@@ -46,6 +51,15 @@ impl Variant {
     pub fn label(&self) -> String {
         match self.mode {
             SolverMode::Converged => format!("converged {:.0e}", self.tolerance),
+            m => m.name().to_string(),
+        }
+    }
+
+    /// The variant's name in file names (`parts/`): the mode, and for `converged` the exact
+    /// tolerance (`converged-1e-6`), so that tolerances the label rounds alike stay apart.
+    pub fn key(&self) -> String {
+        match self.mode {
+            SolverMode::Converged => format!("converged-{:e}", self.tolerance),
             m => m.name().to_string(),
         }
     }
@@ -177,6 +191,10 @@ pub enum PrecisionError {
     NoCells,
     #[error("the N_dipole normalisation cannot be computed on this mesh")]
     Dipoles,
+    #[error(transparent)]
+    Io(#[from] IoError),
+    #[error("internal error: {0}")]
+    Internal(String),
 }
 
 /// Keeps the rows, and the solved states of the first `keep_states` rows.
@@ -269,10 +287,38 @@ pub struct Hooks<'a> {
     pub peak: &'a dyn Fn() -> Option<u64>,
 }
 
-/// The whole benchmark (module doc).
+/// The reference run (published mode, the scene's seed): its cell lists and first `samples`
+/// solved states, from `parts` when an earlier run of the benchmark finished it.
+fn reference_part(
+    reference: &Scene,
+    samples: usize,
+    parts: &PrecisionParts,
+) -> Result<ReferencePart, PrecisionError> {
+    if let Some(r) = parts.reference(samples)? {
+        return Ok(r);
+    }
+    let run = run_native(reference, samples).map_err(|source| PrecisionError::Run {
+        variant: "reference".into(),
+        source,
+    })?;
+    let part = ReferencePart {
+        cells: run
+            .rows
+            .iter()
+            .map(|r| r.cells.iter().map(|c| c.to_triple()).collect())
+            .collect(),
+        states: run.states,
+    };
+    parts.write_reference(reference.mesh.n, &part)?;
+    Ok(part)
+}
+
+/// The whole benchmark (module doc). Finished pieces are kept in `dir/parts/`
+/// ([`crate::io::precision`]) and read instead of computed when the same benchmark runs again.
 pub fn precision(
     scene: &Scene,
     plan: &Plan,
+    dir: &Path,
     hooks: &mut Hooks,
 ) -> Result<Vec<VariantResult>, PrecisionError> {
     if scene.cells.count == 0 {
@@ -286,43 +332,57 @@ pub fn precision(
         (hooks.progress)(done, total);
     };
 
-    // The reference run: published mode, the scene's seed.
     let mut reference = scene.clone();
     reference.run.steps = plan.steps;
     reference.solver.mode = SolverMode::Published;
     let samples = plan.field_samples.min(plan.steps);
-    let refrun = run_native(&reference, samples).map_err(|source| PrecisionError::Run {
-        variant: "reference".into(),
-        source,
-    })?;
-    tick(hooks);
-    let recorded: Vec<Vec<(usize, usize, u8)>> = match &plan.trajectory {
-        Some(t) => t.clone(),
-        None => refrun
-            .rows
-            .iter()
-            .map(|r| r.cells.iter().map(|c| c.to_triple()).collect())
-            .collect(),
+    let mut blank = reference.clone();
+    blank.output_dir = Default::default();
+    let parts = PrecisionParts::open(
+        dir,
+        &PartsPlan {
+            scene_toml: blank.to_toml().map_err(IoError::from)?,
+            steps: plan.steps,
+            field_samples: samples,
+            trajectory: plan.trajectory.clone(),
+        },
+    )?;
+    let pending_fields = plan
+        .variants
+        .iter()
+        .map(|v| parts.field(&v.key()).map(|p| p.is_none()))
+        .collect::<Result<Vec<bool>, IoError>>()?;
+    // The reference run is needed by a field part still to compute.
+    let refrun = if pending_fields.iter().any(|&p| p) {
+        Some(reference_part(&reference, samples, &parts)?)
+    } else {
+        None
     };
-    let tight = Variant {
-        mode: SolverMode::Converged,
-        tolerance: REFERENCE_TOLERANCE,
-    }
-    .scene(&reference);
-    let mut tight_b = Native::new(&tight);
+    tick(hooks);
     let lat = Lattice::new(scene.mesh.n);
     let mut ref_u = Vec::new();
-    for k in 0..refrun.states.len().min(refrun.rows.len() - 1) {
-        let cells = &refrun.rows[k + 1].cells;
-        let u =
-            field_solve(&tight, &mut tight_b, &refrun.states[k], cells, k).map_err(|source| {
-                PrecisionError::Field {
-                    variant: "reference".into(),
-                    step: k + 1,
-                    source,
-                }
+    if let Some(r) = &refrun {
+        let tight = Variant {
+            mode: SolverMode::Converged,
+            tolerance: REFERENCE_TOLERANCE,
+        }
+        .scene(&reference);
+        let mut tight_b = Native::new(&tight);
+        for k in 0..r.states.len().min(r.cells.len().saturating_sub(1)) {
+            let u = field_solve(
+                &tight,
+                &mut tight_b,
+                &r.states[k],
+                &cells_of(&r.cells[k + 1])?,
+                k,
+            )
+            .map_err(|source| PrecisionError::Field {
+                variant: "reference".into(),
+                step: k + 1,
+                source,
             })?;
-        ref_u.push(u);
+            ref_u.push(u);
+        }
     }
 
     let mut results: Vec<VariantResult> = plan
@@ -335,132 +395,125 @@ pub fn precision(
         })
         .collect();
     for (v, res) in plan.variants.iter().zip(results.iter_mut()) {
-        let vs = v.scene(&reference);
-        let mut b = Native::new(&vs);
-        for (k, u_ref) in ref_u.iter().enumerate() {
-            let cells = &refrun.rows[k + 1].cells;
-            let u = field_solve(&vs, &mut b, &refrun.states[k], cells, k).map_err(|source| {
-                PrecisionError::Field {
-                    variant: v.label(),
-                    step: k + 1,
-                    source,
-                }
-            })?;
-            res.field_error_u = res.field_error_u.max(rel_u(&u, u_ref));
-            res.field_error_def = res.field_error_def.max(rel_def(&lat, cells, &u, u_ref));
-        }
+        let part = match (parts.field(&v.key())?, &refrun) {
+            (Some(p), _) => p,
+            (None, None) => unreachable_reference()?,
+            (None, Some(r)) => field_part(v, &reference, r, &ref_u, &lat, plan)?,
+        };
+        parts.write_field(&v.key(), &part)?;
+        res.field_error_u = part.field_error_u;
+        res.field_error_def = part.field_error_def;
+        res.agree = part.agree;
+        res.non_tie = part.non_tie;
         tick(hooks);
-        let mut b = Native::new(&vs);
-        let rep = coupling::replay(&vs, &mut b, &recorded, None, &AtomicBool::new(false)).map_err(
-            |source| PrecisionError::Run {
-                variant: v.label(),
-                source,
-            },
-        )?;
-        res.agree = rep.agree();
-        res.non_tie = rep.agree() + rep.differ();
         tick(hooks);
     }
 
     let dipoles =
         DipoleCounter::new(scene.mesh.n, scene.cells.traction).ok_or(PrecisionError::Dipoles)?;
-    let mut peaks = vec![None::<u64>; nv];
     for &seed in &plan.seeds {
-        for (i, v) in plan.variants.iter().enumerate() {
-            let mut vs = v.scene(&reference);
-            vs.run.seed = seed;
-            (hooks.reset_peak)();
-            let run = run_native(&vs, 0).map_err(|source| PrecisionError::Run {
-                variant: v.label(),
-                source,
-            })?;
-            if let Some(p) = (hooks.peak)() {
-                peaks[i] = Some(peaks[i].map_or(p, |q: u64| q.max(p)));
+        for (v, res) in plan.variants.iter().zip(results.iter_mut()) {
+            let part = match parts.seed(seed, &v.key())? {
+                Some(p) => p,
+                None => {
+                    let mut vs = v.scene(&reference);
+                    vs.run.seed = seed;
+                    (hooks.reset_peak)();
+                    let run = run_native(&vs, 0).map_err(|source| PrecisionError::Run {
+                        variant: v.label(),
+                        source,
+                    })?;
+                    let finals = run.rows.last().map(|last| {
+                        let n_dipole = dipoles.count(&point_loads(
+                            &last.cells,
+                            scene.mesh.n,
+                            scene.cells.traction,
+                        ));
+                        [
+                            last.counts.vertical as f64,
+                            last.counts.horizontal as f64,
+                            last.counts.diagonal as f64,
+                            n_dipole,
+                        ]
+                    });
+                    let part = SeedPart {
+                        seconds: run.rows.iter().skip(1).map(|r| r.wall_seconds).collect(),
+                        peak_bytes: (hooks.peak)(),
+                        finals,
+                    };
+                    parts.write_seed(seed, &v.key(), &part)?;
+                    part
+                }
+            };
+            res.seconds.extend(&part.seconds);
+            if let Some(p) = part.peak_bytes {
+                res.peak_bytes = Some(res.peak_bytes.map_or(p, |q| q.max(p)));
             }
-            let res = &mut results[i];
-            res.seconds
-                .extend(run.rows.iter().skip(1).map(|r| r.wall_seconds));
-            if let Some(last) = run.rows.last() {
-                let n_dipole = dipoles.count(&point_loads(
-                    &last.cells,
-                    scene.mesh.n,
-                    scene.cells.traction,
-                ));
-                res.finals.push([
-                    last.counts.vertical as f64,
-                    last.counts.horizontal as f64,
-                    last.counts.diagonal as f64,
-                    n_dipole,
-                ]);
-            }
+            res.finals.extend(part.finals);
             tick(hooks);
         }
-    }
-    for (res, p) in results.iter_mut().zip(peaks) {
-        res.peak_bytes = p;
     }
     Ok(results)
 }
 
-/// `precision.csv`: one row per variant; the ensemble columns `*_z` are the difference to the
-/// first `published` variant in units of the combined standard error.
-pub fn precision_csv(results: &[VariantResult]) -> String {
-    let published = results
+/// The cells of a recorded cell list (orientation codes checked when the list was read).
+fn cells_of(triples: &[(usize, usize, u8)]) -> Result<Vec<Cell>, PrecisionError> {
+    triples
         .iter()
-        .find(|r| r.label == SolverMode::Published.name());
-    let mut out = String::from(
-        "variant,s_per_step_median,s_per_step_q25,s_per_step_q75,peak_rss_mb,field_error_u,field_error_def,decision_agreement,non_tie_decisions,seeds,vertical_mean,vertical_se,vertical_z,horizontal_mean,horizontal_se,horizontal_z,diagonal_mean,diagonal_se,diagonal_z,n_dipole_mean,n_dipole_se,n_dipole_z\n",
-    );
-    for r in results {
-        let [med, q25, q75] = r.seconds_quantiles();
-        let peak = r
-            .peak_bytes
-            .map_or(String::new(), |b| format!("{:.1}", b as f64 / 1e6));
-        out.push_str(&format!(
-            "{},{med:.6},{q25:.6},{q75:.6},{peak},{:e},{:e},{:.6},{},{}",
-            r.label,
-            r.field_error_u,
-            r.field_error_def,
-            r.agreement(),
-            r.non_tie,
-            r.finals.len()
-        ));
-        for k in 0..4 {
-            let e = r.estimate(k);
-            let z = published.map_or(f64::NAN, |p| e.z(&p.estimate(k)));
-            out.push_str(&format!(",{},{},{z:.3}", e.mean, e.se));
-        }
-        out.push('\n');
-    }
-    out
+        .map(|&(i, j, o)| {
+            Orientation::from_code(o)
+                .map(|o| Cell::new(i, j, o))
+                .ok_or_else(|| PrecisionError::Internal(format!("cell [{i}, {j}, {o}]")))
+        })
+        .collect()
 }
 
-/// The work-precision diagram: the vertex-u field error of each variant against its median
-/// seconds per step, one curve per mode (the `converged` tolerances along one curve).
-pub fn precision_plots(path: &Path, results: &[VariantResult]) -> Result<(), IoError> {
-    let mut curves: Vec<WorkPrecision> = Vec::new();
-    for r in results {
-        let mode = r.mode.name().to_string();
-        let point = (r.seconds_quantiles()[0], r.field_error_u);
-        match curves.iter_mut().find(|c| c.label == mode) {
-            Some(c) => c.points.push(point),
-            None => curves.push(WorkPrecision {
-                label: mode,
-                points: vec![point],
-            }),
-        }
-    }
-    plot_work_precision(path, &curves, "max |u - u_ref| / max |u_ref|")
+/// A field part is computed only with the reference at hand ([`precision`] loads it whenever
+/// one is pending); reaching this is a defect, reported as an error rather than a panic.
+fn unreachable_reference() -> Result<FieldPart, PrecisionError> {
+    Err(PrecisionError::Internal(
+        "a field part is pending without the reference run".into(),
+    ))
 }
 
-/// `precision.csv` and `precision.png` into `dir`.
-pub fn write_outputs(dir: &Path, results: &[VariantResult]) -> Result<(), IoError> {
-    std::fs::create_dir_all(dir).map_err(|e| IoError::io(dir, e))?;
-    write_atomically(
-        &dir.join("precision.csv"),
-        precision_csv(results).as_bytes(),
+/// One variant's field errors on the reference states and its replay of the recording.
+fn field_part(
+    v: &Variant,
+    reference: &Scene,
+    r: &ReferencePart,
+    ref_u: &[Vec<[f64; 2]>],
+    lat: &Lattice,
+    plan: &Plan,
+) -> Result<FieldPart, PrecisionError> {
+    let vs = v.scene(reference);
+    let mut b = Native::new(&vs);
+    let (mut eu, mut ed) = (0.0f64, 0.0f64);
+    for (k, u_ref) in ref_u.iter().enumerate() {
+        let cells = cells_of(&r.cells[k + 1])?;
+        let u = field_solve(&vs, &mut b, &r.states[k], &cells, k).map_err(|source| {
+            PrecisionError::Field {
+                variant: v.label(),
+                step: k + 1,
+                source,
+            }
+        })?;
+        eu = eu.max(rel_u(&u, u_ref));
+        ed = ed.max(rel_def(lat, &cells, &u, u_ref));
+    }
+    let recorded = plan.trajectory.as_ref().unwrap_or(&r.cells);
+    let mut b = Native::new(&vs);
+    let rep = coupling::replay(&vs, &mut b, recorded, None, &AtomicBool::new(false)).map_err(
+        |source| PrecisionError::Run {
+            variant: v.label(),
+            source,
+        },
     )?;
-    precision_plots(&dir.join("precision.png"), results)
+    Ok(FieldPart {
+        field_error_u: eu,
+        field_error_def: ed,
+        agree: rep.agree(),
+        non_tie: rep.agree() + rep.differ(),
+    })
 }
 
 #[cfg(test)]
