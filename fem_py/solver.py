@@ -306,6 +306,11 @@ class Hydrogel:
             self.top.value = top
 
     # ---- one implicit Euler step (MODEL.md §4) -------------------------------------------------
+    def set_stopping(self, atol: float, rtol: float) -> None:
+        """Replace the stopping rule's atol and rtol for the following steps (the ``converged``
+        mode sets them per solve from the loads: src/backend/fenicsx ``converged_rule``)."""
+        self._newton.atol, self._newton.rtol = float(atol), float(rtol)
+
     def step(self, top: float, dt: float) -> Tuple[int, float, float]:
         """One implicit Euler step of size dt from the current state (q_old and initial guess)
         with u = (0, top) on Γ_top and u = 0 on Γ_bot.

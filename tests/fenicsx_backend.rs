@@ -31,8 +31,12 @@
 //! - `python_errors_are_typed`: a Gent sheet stretched past its limit in one step arrives as
 //!   `SolveError::GentLimit` or `NotConverged` (not a string), with the state unchanged; with
 //!   recovery on, the line-search retry's failure as `FemError::LineSearch`.
-//! - the native `converged` mode (1e-12) against fenicsx's Newton at 1e-12: states to 1e-9,
-//!   the same decisions.
+//! - the native `converged` mode (1e-12) against fenicsx's Newton in `converged` mode at 1e-12:
+//!   states to 1e-9, the same decisions.
+//! - `converged_rule_on_fenicsx`: fenicsx's `converged` mode stops by the converged rule
+//!   (‖R‖ ≤ max(tolerance · max(‖f‖, ‖R₀‖), 1e-14 μ), ‖f‖ worked out in the test): fewer Newton
+//!   iterations at 1e-3 than at 1e-12, within 1e-3 of the 1e-12 solution; `linear` is refused
+//!   with a message naming the mode.
 //! - `recovery_on_fenicsx`: a tolerance below roundoff (Gent Cahn–Hilliard plane strain, n = 16,
 //!   atol = rtol = 1e-11) is a stagnation on both backends, after the same number of
 //!   iterations (one rule, written in src/fem/newton.rs and fem_py/newton.py); and a Gent
@@ -70,7 +74,7 @@
 use abm_fenicsx::app::crosscheck::{crosscheck, CrosscheckReport};
 use abm_fenicsx::backend::fenicsx::Fenicsx;
 use abm_fenicsx::backend::native::Native;
-use abm_fenicsx::backend::{Backend, FemError, SolveError, Start};
+use abm_fenicsx::backend::{Backend, FemError, SolveError, Start, VertexLoad};
 use abm_fenicsx::config::{Dynamics, Kinematics, Law, Scene, SolventCfg, SolverMode};
 use abm_fenicsx::coupling::{self, VecSink};
 use std::sync::atomic::AtomicBool;
@@ -222,6 +226,86 @@ fn converged_mode_agrees_with_fenicsx(failures: &mut Vec<String>) {
             }
             Err(e) => failures.push(format!("{label}: {e}")),
         }
+    }
+}
+
+/// The fenicsx backend in `converged` mode stops its Newton iteration by the converged rule
+/// ‖R‖ ≤ max(tolerance · max(‖f‖, ‖R₀‖), 1e-14 μ) (‖f‖ worked out here from the loads, two on
+/// one vertex adding up), so a loose tolerance takes fewer iterations than a tight one and
+/// lands within its share of the tight solution; `linear` is refused, naming the mode.
+fn converged_rule_on_fenicsx(failures: &mut Vec<String>) {
+    let mut s = scene(16, Law::NeoHooke, Kinematics::PlaneStress, None, 0, 1);
+    s.solver.mode = SolverMode::Linear;
+    match Fenicsx::new(&s) {
+        Err(e @ SolveError::ModeUnsupported { .. }) => {
+            let msg = e.to_string();
+            if !(msg.contains("\"linear\"") && msg.contains("native")) {
+                failures.push(format!("linear on fenicsx: {msg}"));
+            }
+        }
+        Err(e) => failures.push(format!("linear on fenicsx gave {e}")),
+        Ok(_) => failures.push("linear on fenicsx was accepted".into()),
+    }
+    s.solver.mode = SolverMode::Converged;
+    let load = |i, j, f| VertexLoad { i, j, f };
+    let loads = [
+        load(5, 8, [0.0, 1e-2]),
+        load(5, 9, [0.0, -1e-2]),
+        load(10, 8, [3e-2, 0.0]),
+        load(10, 8, [1e-2, 0.0]),
+    ];
+    let f_norm = (1e-4f64 + 1e-4 + 16e-4).sqrt();
+    let mut iterations = Vec::new();
+    let mut fields = Vec::new();
+    for tol in [1e-3, 1e-12] {
+        s.solver.tolerance = tol;
+        let solved = Fenicsx::new(&s).and_then(|mut fx| {
+            fx.set_loads(&loads)?;
+            let r = fx.step(0.0, 1e-3, Start::New)?;
+            Ok((r, fx.vertex_u()?))
+        });
+        let (r, u) = match solved {
+            Ok(x) => x,
+            Err(e) => return failures.push(format!("converged on fenicsx at {tol:e}: {e}")),
+        };
+        let target = (tol * f_norm.max(r.initial_residual)).max(1e-14);
+        println!(
+            "converged rule on fenicsx, tolerance {tol:e}: {} iterations, |R| {:.3e} (target {target:.3e})",
+            r.newton_iterations, r.final_residual
+        );
+        if r.final_residual > target {
+            failures.push(format!(
+                "converged on fenicsx at {tol:e}: |R| = {:e} above {target:e}",
+                r.final_residual
+            ));
+        }
+        iterations.push(r.newton_iterations);
+        fields.push(u);
+    }
+    if iterations[0] >= iterations[1] {
+        failures.push(format!(
+            "converged on fenicsx: {} iterations at 1e-3, {} at 1e-12",
+            iterations[0], iterations[1]
+        ));
+    }
+    let scale = fields[1]
+        .iter()
+        .map(|v| v[0].hypot(v[1]))
+        .fold(0.0, f64::max);
+    let diff = fields[0]
+        .iter()
+        .zip(&fields[1])
+        .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+        .fold(0.0, f64::max);
+    println!(
+        "converged rule on fenicsx: 1e-3 against 1e-12, max |du| / max |u| = {:.2e}",
+        diff / scale
+    );
+    if diff > 1e-3 * scale {
+        failures.push(format!(
+            "converged on fenicsx at 1e-3: {:e} relative from the 1e-12 solution",
+            diff / scale
+        ));
     }
 }
 
@@ -832,7 +916,8 @@ fn singlecell_agrees(failures: &mut Vec<String>) {
 fn fenicsx_backend() {
     let mut failures = Vec::new();
     type Part = fn(&mut Vec<String>);
-    let parts: [(&str, Part); 13] = [
+    let parts: [(&str, Part); 14] = [
+        ("converged_rule_on_fenicsx", converged_rule_on_fenicsx),
         ("refinement_agrees", refinement_agrees),
         ("singlecell_agrees", singlecell_agrees),
         ("python_errors_are_typed", python_errors_are_typed),

@@ -17,7 +17,8 @@
 //! [`STRESS_ABS_FLOOR`], and the cell lists are identical; NaN anywhere fails. `passed` = every
 //! row within tolerance. The relative tolerances follow the scene's solver ([`Tolerances::of`]):
 //! tol = max(floor, [`SOLVER_SAFETY`]·ε) with ε the solver's relative accuracy (`published`:
-//! max(atol, rtol); `converged`: `solver.tolerance`; `linear`: [`LINEAR_ACCURACY`]) and the
+//! max(atol, rtol); `converged`: `solver.tolerance` on both backends; `linear` has no fenicsx
+//! counterpart, so the fenicsx backend refuses it before anything runs) and the
 //! floors [`U_REL_TOL`] (u, c) and [`ENERGY_REL_TOL`] (E, σ); `--tolerance` sets both.
 //! [`step_line`] and [`CrosscheckReport::summary_line`] are the lines the command prints;
 //! `crosscheck.csv` is written into `out` when given.
@@ -50,7 +51,8 @@ pub const STRESS_ABS_FLOOR: f64 = 1e-14;
 pub const SOLVER_SAFETY: f64 = 10.0;
 
 /// The relative accuracy assumed of the `linear` mode (its error next to the point loads is a
-/// few % of max |u| at traction 1e-3, docs/performance.md).
+/// few % of max |u| at traction 1e-3, docs/performance.md); for completeness of
+/// [`Tolerances::of`]: a crosscheck of a `linear` scene stops at the fenicsx backend's refusal.
 pub const LINEAR_ACCURACY: f64 = 1e-1;
 
 /// The relative tolerances of a crosscheck.

@@ -48,6 +48,10 @@ pub enum SolveError {
         mpi_rank: usize,
         mpi_size: usize,
     },
+    /// A solver mode this backend does not have (`linear` is the native solver's linear
+    /// response of its kept factorization).
+    #[error("solver.mode = \"{mode}\" needs the native backend; with the fenicsx backend use mode \"converged\" or \"published\"")]
+    ModeUnsupported { mode: &'static str },
     /// dolfinx 0.5 cannot be imported.
     #[error("the fenicsx backend needs dolfinx 0.5.2: apt-get install python3-dolfinx (Debian 12) ({detail})")]
     DolfinxMissing { detail: String },

@@ -28,7 +28,8 @@ pub use python::{built_python_home, locate_fem_py, pin_python_home, PYTHONPATH_E
 use super::{
     check_loads, mpi, Backend, Extremes, SolveError, Start, StepReport, VertexFields, VertexLoad,
 };
-use crate::config::{Dynamics, Kinematics, Law, Scene};
+use crate::config::{Dynamics, Kinematics, Law, Scene, SolverMode};
+use crate::fem::chord::RESIDUAL_FLOOR;
 use crate::model::Extreme;
 use convert::{describe, optional_field, solve_error, to_pairs, to_vec};
 use numpy::PyArray1;
@@ -70,6 +71,34 @@ pub struct Fenicsx {
     pub fem_py_dir: Option<PathBuf>,
     /// Seconds spent importing and building the forms in [`Fenicsx::new`].
     pub setup_seconds: f64,
+    /// `converged` mode: `solver.tolerance` and μ, for the stopping rule of each solve
+    /// ([`converged_rule`]); `None` in `published` mode (atol, rtol as given).
+    converged: Option<(f64, f64)>,
+    /// ‖f‖₂ of the nodal load vector set last.
+    load_norm: f64,
+}
+
+/// The `converged` mode's stopping rule (README "Solver modes", `fem::chord`) as the published
+/// rule's two numbers: ‖R‖ ≤ max(tolerance · max(‖f‖, ‖R₀‖), [`RESIDUAL_FLOOR`] μ) is
+/// ‖R‖ < atol or ‖R‖/‖R₀‖ < rtol with atol = max(tolerance ‖f‖, RESIDUAL_FLOOR μ) and
+/// rtol = tolerance (up to the strictness of the comparisons). Newton's iterates then stop at
+/// the same accuracy as the native chord iteration.
+pub fn converged_rule(tolerance: f64, mu: f64, load_norm: f64) -> (f64, f64) {
+    ((tolerance * load_norm).max(RESIDUAL_FLOOR * mu), tolerance)
+}
+
+/// ‖f‖₂ of the nodal load vector of `loads` (loads on the same vertex add up).
+fn load_norm(loads: &[VertexLoad]) -> f64 {
+    let mut sum: std::collections::BTreeMap<(usize, usize), [f64; 2]> = Default::default();
+    for l in loads {
+        let e = sum.entry((l.i, l.j)).or_default();
+        e[0] += l.f[0];
+        e[1] += l.f[1];
+    }
+    sum.values()
+        .map(|f| f[0] * f[0] + f[1] * f[1])
+        .sum::<f64>()
+        .sqrt()
 }
 
 /// The scene's names of the law, kinematics and dynamics as `fem_py` spells them.
@@ -157,8 +186,19 @@ pub fn finalize_mpi() -> Result<(), SolveError> {
 
 impl Fenicsx {
     /// Embed Python, import `fem_py` and dolfinx, and build the `Hydrogel` of the scene
-    /// (mesh.n, material, solvent, solver.atol/rtol/max_iterations).
+    /// (mesh.n, material, solvent, solver.atol/rtol/max_iterations). `solver.mode` is
+    /// `published` (Newton to atol, rtol) or `converged` (Newton to the converged rule,
+    /// [`converged_rule`]); `linear` is refused ([`SolveError::ModeUnsupported`]).
     pub fn new(scene: &Scene) -> Result<Fenicsx, SolveError> {
+        let converged = match scene.solver.mode {
+            SolverMode::Published => None,
+            SolverMode::Converged => Some((scene.solver.tolerance, scene.material.mu)),
+            SolverMode::Linear => {
+                return Err(SolveError::ModeUnsupported {
+                    mode: SolverMode::Linear.name(),
+                })
+            }
+        };
         let t0 = std::time::Instant::now();
         let dir = locate_fem_py();
         let mut me = with_module("fem_py.solver", |py, np, solver| {
@@ -183,6 +223,8 @@ impl Fenicsx {
                 solve_start: Vec::new(),
                 fem_py_dir: dir.clone(),
                 setup_seconds: 0.0,
+                converged,
+                load_norm: 0.0,
             })
         })?;
         me.setup_seconds = t0.elapsed().as_secs_f64();
@@ -262,6 +304,7 @@ impl Backend for Fenicsx {
 
     fn set_loads(&mut self, loads: &[VertexLoad]) -> Result<(), SolveError> {
         check_loads(loads, self.n)?;
+        self.load_norm = load_norm(loads);
         let i: Vec<i64> = loads.iter().map(|l| l.i as i64).collect();
         let j: Vec<i64> = loads.iter().map(|l| l.j as i64).collect();
         let fx: Vec<f64> = loads.iter().map(|l| l.f[0]).collect();
@@ -277,7 +320,8 @@ impl Backend for Fenicsx {
         })
     }
 
-    /// One implicit Euler step (`Hydrogel.step`), exceptions converted by [`convert`].
+    /// One implicit Euler step (`Hydrogel.step`), exceptions converted by [`convert`]; in
+    /// `converged` mode with the stopping rule of [`converged_rule`] for the loads set.
     /// `Hydrogel.step` takes q_old as its initial guess, so `Correct` is solved as `Repeat`
     /// (the same step; only the initial guess differs).
     fn step(&mut self, top: f64, dt: f64, start: Start) -> Result<StepReport, SolveError> {
@@ -291,7 +335,13 @@ impl Backend for Fenicsx {
                 restored?;
             }
         }
+        let stopping = self
+            .converged
+            .map(|(tol, mu)| converged_rule(tol, mu, self.load_norm));
         let (its, r0, rf, damped) = self.call(|_, h, _| {
+            if let Some((atol, rtol)) = stopping {
+                h.call_method1("set_stopping", (atol, rtol))?;
+            }
             let (its, r0, rf) = h
                 .call_method1("step", (top, dt))?
                 .extract::<(usize, f64, f64)>()?;
