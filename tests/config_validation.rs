@@ -639,7 +639,7 @@ fn singlecell_rules() {
     );
     assert_eq!(
         invalid("[singlecell]\n[solver]\nmode = \"linear\"\n"),
-        "solver.mode must be \"published\" in a [singlecell] scene, got Linear (the single cell is solved by Newton with the published stopping rule)"
+        "solver.mode must be \"published\" or \"converged\" in a [singlecell] scene, got \"linear\" (the single cell is solved by Newton, to the published rule or the converged one)"
     );
     assert_eq!(
         invalid("[singlecell]\ntraction = nan\n"),

@@ -20,6 +20,11 @@
 //!   `profile.csv` (both lines, u and c as the library's point values of the same run, to 1e-12
 //!   relative: the file's shortest round-trip form), the VTU fields on the refined mesh (as
 //!   many points as the mesh has vertices) and both plots.
+//! - `converged_mode_stops_by_its_rule`: the single cell with `converged` at 1e-3 and at 1e-12
+//!   (Newton stopped by ‖R‖ ≤ max(tol · max(‖f‖, ‖R₀‖), 1e-14 μ), `fem::chord::newton_rule`):
+//!   every step's final residual meets that rule (‖f‖ worked out here from the loads the run
+//!   reports), 1e-3 takes fewer Newton iterations in all than 1e-12, and its u_x at the
+//!   centres is within 1e-3 relative of 1e-12's, which equals Newton at atol = rtol = 1e-12.
 //! - opt-in (`--ignored`), `published_fig21`: the published refined and coarse runs (Gent and
 //!   neo-Hooke, Cahn–Hilliard, C₀ = 0.01, mob = 10, δ₀ = 0.001, f_trac = −0.04 in 40 steps of
 //!   τ = 1e-3, 5 levels or none), printing run time, mesh size, u_x at the Gaussians' centres and
@@ -129,11 +134,57 @@ fn box_cell(n: usize, levels: usize, delta0: f64, traction: f64, steps: usize) -
             rtol: 1e-12,
             max_iterations: 20,
         },
+        converged: None,
     }
 }
 
 fn cell(levels: usize) -> SingleCell {
     box_cell(8, levels, 0.005, -0.01, 2)
+}
+
+#[test]
+fn converged_mode_stops_by_its_rule() {
+    let mat = Material::new(Law::NeoHooke, Kinematics::PlaneStress, 1.0, 2.0, None);
+    let run = |converged: Option<f64>| {
+        let c = SingleCell {
+            converged,
+            ..box_cell(8, 2, 0.005, -0.04, 2)
+        };
+        let tol = converged.unwrap_or(0.0);
+        let mut iterations = 0;
+        let r = c
+            .run(mat.clone(), |step, rep, _, loads, _| {
+                let f = loads.iter().map(|v| v * v).sum::<f64>().sqrt();
+                let target = (tol * f.max(rep.initial_residual)).max(1e-14);
+                println!(
+                    "tolerance {tol:e} step {step}: {} iterations, |R| {:.3e} (target {target:.3e})",
+                    rep.newton_iterations, rep.final_residual
+                );
+                if converged.is_some() {
+                    assert!(rep.final_residual <= target, "step {step}");
+                }
+                iterations += rep.newton_iterations;
+                true
+            })
+            .unwrap();
+        let u = |p| point_values(&r.newton.asm, &r.state, p).unwrap().0[0];
+        (iterations, [u([0.51, 0.5]), u([0.49, 0.5])])
+    };
+    let (it_loose, u_loose) = run(Some(1e-3));
+    let (it_tight, u_tight) = run(Some(1e-12));
+    let (_, u_newton) = run(None);
+    assert!(it_loose < it_tight, "{it_loose} against {it_tight}");
+    for k in 0..2 {
+        let scale = u_tight[k].abs();
+        assert!(
+            (u_loose[k] - u_tight[k]).abs() <= 1e-3 * scale,
+            "{u_loose:?} {u_tight:?}"
+        );
+        assert!(
+            (u_newton[k] - u_tight[k]).abs() <= 1e-9 * scale,
+            "{u_newton:?} {u_tight:?}"
+        );
+    }
 }
 
 #[test]

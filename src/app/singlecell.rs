@@ -5,7 +5,7 @@
 //! `profile.csv` and `plots/singlecell.png`, `plots/singlecell_profiles.png` ([`crate::io`]).
 
 use crate::backend::native::material_of;
-use crate::config::{BackendKind, Scene, SingleCellCfg};
+use crate::config::{BackendKind, Scene, SingleCellCfg, SolverMode};
 use crate::fem::assembly::Assembler;
 use crate::fem::load::GaussianDipole;
 use crate::fem::newton::NewtonParams;
@@ -72,6 +72,7 @@ pub fn problem(scene: &Scene, c: &SingleCellCfg) -> SingleCell {
             rtol: scene.solver.rtol,
             max_iterations: scene.solver.max_iterations,
         },
+        converged: (scene.solver.mode == SolverMode::Converged).then_some(scene.solver.tolerance),
     }
 }
 

@@ -281,12 +281,12 @@ impl Scene {
             1,
             "load steps of the traction ramp",
         )?;
-        if self.solver.mode != super::SolverMode::Published {
+        if self.solver.mode == super::SolverMode::Linear {
             return Err(out_of_range(
                 "solver.mode",
-                "\"published\" in a [singlecell] scene",
-                format!("{:?}", self.solver.mode),
-                "the single cell is solved by Newton with the published stopping rule",
+                "\"published\" or \"converged\" in a [singlecell] scene",
+                "\"linear\"",
+                "the single cell is solved by Newton, to the published rule or the converged one",
             ));
         }
         if self.stretch.strain_max != 0.0 {

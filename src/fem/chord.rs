@@ -38,6 +38,15 @@ pub const REFACTOR_CONTRACTION: f64 = 0.25;
 /// `tolerance` · max(‖f‖, ‖R₀‖) alone could never be met (‖f‖ = 0).
 pub const RESIDUAL_FLOOR: f64 = 1e-14;
 
+/// The converged rule ‖R‖ ≤ max(tolerance · max(‖f‖, ‖R₀‖), [`RESIDUAL_FLOOR`] μ) as the two
+/// numbers of the published rule (‖R‖ < atol or ‖R‖/‖R₀‖ < rtol): atol = max(tolerance ‖f‖,
+/// RESIDUAL_FLOOR μ), rtol = tolerance (equal up to the strictness of the comparisons). The
+/// solvers that iterate by Newton in `converged` mode (the fenicsx backend, the single cell)
+/// stop by it, at the accuracy of the chord iteration here.
+pub fn newton_rule(tolerance: f64, mu: f64, load_norm: f64) -> (f64, f64) {
+    ((tolerance * load_norm).max(RESIDUAL_FLOOR * mu), tolerance)
+}
+
 /// Previous sweeps the Anderson acceleration of the converged mode combines. The plain chord
 /// contracts by 0.03 at its first sweep but by 0.2–0.25 per sweep after it on the elastic
 /// seed-30 scene (the modes next to the point loads, where J has moved most); the accelerated

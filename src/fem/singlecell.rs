@@ -9,6 +9,7 @@
 //! of the P1-projected |f|² of the full-traction dipole above |f₀|/5) and Plaza refinement.
 
 use super::assembly::Assembler;
+use super::chord::newton_rule;
 use super::error::FemError;
 use super::load::{body_load, GaussianDipole};
 use super::material::Material;
@@ -47,6 +48,9 @@ pub struct SingleCell {
     /// τ of each step.
     pub dt: f64,
     pub newton: NewtonParams,
+    /// `converged` mode: each load step's Newton stops by [`newton_rule`] with this tolerance
+    /// and the step's load (atol and rtol of `newton` unused); `None`: `newton` as given.
+    pub converged: Option<f64>,
 }
 
 /// A finished run: the solver on the refined mesh, the final state, the refinement levels and
@@ -97,8 +101,20 @@ impl SingleCell {
             } else {
                 Held::LastEnd
             };
+            let params = match self.converged {
+                Some(tol) => {
+                    let f = loads.iter().map(|v| v * v).sum::<f64>().sqrt();
+                    let (atol, rtol) = newton_rule(tol, newton.asm.mat.mu, f);
+                    NewtonParams {
+                        atol,
+                        rtol,
+                        ..self.newton
+                    }
+                }
+                None => self.newton,
+            };
             let rep = newton
-                .solve(&mut x, &old, self.dt, &loads, 0.0, &self.newton, held, true)
+                .solve(&mut x, &old, self.dt, &loads, 0.0, &params, held, true)
                 .map_err(|err| SingleCellError::Solve {
                     step,
                     traction: s * self.dipole.traction,

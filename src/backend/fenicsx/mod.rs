@@ -29,7 +29,7 @@ use super::{
     check_loads, mpi, Backend, Extremes, SolveError, Start, StepReport, VertexFields, VertexLoad,
 };
 use crate::config::{Dynamics, Kinematics, Law, Scene, SolverMode};
-use crate::fem::chord::RESIDUAL_FLOOR;
+use crate::fem::chord::newton_rule;
 use crate::model::Extreme;
 use convert::{describe, optional_field, solve_error, to_pairs, to_vec};
 use numpy::PyArray1;
@@ -72,19 +72,10 @@ pub struct Fenicsx {
     /// Seconds spent importing and building the forms in [`Fenicsx::new`].
     pub setup_seconds: f64,
     /// `converged` mode: `solver.tolerance` and μ, for the stopping rule of each solve
-    /// ([`converged_rule`]); `None` in `published` mode (atol, rtol as given).
+    /// ([`newton_rule`]); `None` in `published` mode (atol, rtol as given).
     converged: Option<(f64, f64)>,
     /// ‖f‖₂ of the nodal load vector set last.
     load_norm: f64,
-}
-
-/// The `converged` mode's stopping rule (README "Solver modes", `fem::chord`) as the published
-/// rule's two numbers: ‖R‖ ≤ max(tolerance · max(‖f‖, ‖R₀‖), [`RESIDUAL_FLOOR`] μ) is
-/// ‖R‖ < atol or ‖R‖/‖R₀‖ < rtol with atol = max(tolerance ‖f‖, RESIDUAL_FLOOR μ) and
-/// rtol = tolerance (up to the strictness of the comparisons). Newton's iterates then stop at
-/// the same accuracy as the native chord iteration.
-pub fn converged_rule(tolerance: f64, mu: f64, load_norm: f64) -> (f64, f64) {
-    ((tolerance * load_norm).max(RESIDUAL_FLOOR * mu), tolerance)
 }
 
 /// ‖f‖₂ of the nodal load vector of `loads` (loads on the same vertex add up).
@@ -188,7 +179,7 @@ impl Fenicsx {
     /// Embed Python, import `fem_py` and dolfinx, and build the `Hydrogel` of the scene
     /// (mesh.n, material, solvent, solver.atol/rtol/max_iterations). `solver.mode` is
     /// `published` (Newton to atol, rtol) or `converged` (Newton to the converged rule,
-    /// [`converged_rule`]); `linear` is refused ([`SolveError::ModeUnsupported`]).
+    /// [`newton_rule`]); `linear` is refused ([`SolveError::ModeUnsupported`]).
     pub fn new(scene: &Scene) -> Result<Fenicsx, SolveError> {
         let converged = match scene.solver.mode {
             SolverMode::Published => None,
@@ -321,7 +312,7 @@ impl Backend for Fenicsx {
     }
 
     /// One implicit Euler step (`Hydrogel.step`), exceptions converted by [`convert`]; in
-    /// `converged` mode with the stopping rule of [`converged_rule`] for the loads set.
+    /// `converged` mode with the stopping rule of [`newton_rule`] for the loads set.
     /// `Hydrogel.step` takes q_old as its initial guess, so `Correct` is solved as `Repeat`
     /// (the same step; only the initial guess differs).
     fn step(&mut self, top: f64, dt: f64, start: Start) -> Result<StepReport, SolveError> {
@@ -337,7 +328,7 @@ impl Backend for Fenicsx {
         }
         let stopping = self
             .converged
-            .map(|(tol, mu)| converged_rule(tol, mu, self.load_norm));
+            .map(|(tol, mu)| newton_rule(tol, mu, self.load_norm));
         let (its, r0, rf, damped) = self.call(|_, h, _| {
             if let Some((atol, rtol)) = stopping {
                 h.call_method1("set_stopping", (atol, rtol))?;
