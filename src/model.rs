@@ -42,6 +42,17 @@ pub struct VertexLoad {
 }
 
 /// What one implicit Euler step cost.
+/// Where a solver's kept factorization was computed: the state x_b, q_old, the top boundary
+/// value and τ of that assembly (the base of the chord modes, `fem::chord`). A resume that
+/// rebuilds the factorization there takes the iterates of the uninterrupted run, bit for bit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KeptBase {
+    pub x: Vec<f64>,
+    pub x_old: Vec<f64>,
+    pub top: f64,
+    pub dt: f64,
+}
+
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StepReport {
     /// Newton iterations (0 when the initial guess already met the stopping rule).

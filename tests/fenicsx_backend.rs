@@ -619,6 +619,7 @@ fn resume_on_fenicsx(failures: &mut Vec<String>) {
             rng: ck
                 .rng
                 .and_then(|(w, i)| abm_fenicsx::abm::PyRandom::from_state(&w, i)),
+            base: ck.base,
         };
         let mut sink = OutputSink::resume(&s, at.step).map_err(|x| e(&x))?;
         let mut fresh = Fenicsx::new(&s).map_err(|x| e(&x))?;

@@ -130,10 +130,10 @@ fn random_damage_is_refused() {
     let _ = std::fs::remove_dir_all(&f.dir);
 }
 
-/// The header of `good` with `"version":2` replaced by `version`.
+/// The header of `good` with `"version":3` replaced by `version`.
 fn with_version(good: &[u8], nl: usize, version: &str) -> Vec<u8> {
     let head = std::str::from_utf8(&good[..nl]).unwrap();
-    let new = head.replacen("\"version\":2", &format!("\"version\":{version}"), 1);
+    let new = head.replacen("\"version\":3", &format!("\"version\":{version}"), 1);
     assert_ne!(new, head);
     [new.as_bytes(), &good[nl..]].concat()
 }
@@ -143,18 +143,18 @@ fn other_versions_and_foreign_files_are_refused() {
     let f = fixture("ckpt-versions");
     let path = f.dir.join("checkpoint.bin");
     let p = path.display();
-    for v in ["0", "1", "3", "99", "4294967295"] {
+    for v in ["0", "1", "4", "99", "4294967295"] {
         let msg = refused(&path, &with_version(&f.good, f.nl, v)).unwrap();
         assert_eq!(
             msg,
-            format!("checkpoint {p}: written by format version {v}, this build reads 2")
+            format!("checkpoint {p}: written by format version {v}, this build reads 2 and 3")
         );
     }
     // version 1's layout: no checksum after the state
     let v1 = with_version(&f.good[..f.good.len() - 4], f.nl, "1");
     let msg = refused(&path, &v1).unwrap();
     assert!(
-        msg.ends_with("written by format version 1, this build reads 2"),
+        msg.ends_with("written by format version 1, this build reads 2 and 3"),
         "{msg}"
     );
     let foreign: [&[u8]; 6] = [

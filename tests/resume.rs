@@ -7,8 +7,14 @@
 //!   restored random stream, def_k, the predictor and the reset after row 0;
 //! - on the native solver (a hydrogel cell scene with a stretch ramp, and a load-free Gent
 //!   stretching run) the decisions and cell lists are identical and energy and stress agree to
-//!   1e-10 relative: the kept factorizations are not part of the checkpoint, so the first solves
-//!   after a resume make other roundoff (the solves are accepted at 1e-11 relative residual);
+//!   1e-10 relative (in `published` mode Newton's kept factorization of the step's start is not
+//!   part of the checkpoint, so the first solves after a resume make other roundoff; the solves
+//!   are accepted at 1e-11 relative residual);
+//! - in the `converged` (at 1e-6) and `linear` modes on an unstretched elastic cell scene, where
+//!   the kept factorization of one step is the next one's preconditioner or base, the resumed
+//!   run is bit for bit the uninterrupted one (every row, energy and stress exactly), because
+//!   the checkpoint holds where that factorization was computed; without it (the base dropped
+//!   from the checkpoint) energies differ, so the base is what makes the resume exact;
 //! - the output directory is consistent afterwards: rows 0..=steps once each, a row that was
 //!   written after the checkpoint (a kill between the two writes) dropped, snapshots of later
 //!   steps removed from disk and from `fields.pvd`.
@@ -58,7 +64,8 @@ fn run_whole(scene: &Scene, b: &mut dyn Backend, dir: &Path) {
 }
 
 /// The run killed after row `k` into `dir`, then continued from `dir/checkpoint.bin` on
-/// `fresh` (a new backend, as in a new process).
+/// `fresh` (a new backend, as in a new process); `keep_base = false` drops the checkpoint's
+/// kept base (the resumed solver factorizes afresh).
 fn run_killed_then_resumed(
     scene: &Scene,
     b: &mut dyn Backend,
@@ -66,6 +73,7 @@ fn run_killed_then_resumed(
     dir: &Path,
     k: usize,
     after_kill: impl FnOnce(&Path),
+    keep_base: bool,
 ) {
     let mut s = scene.clone();
     s.output_dir = dir.to_path_buf();
@@ -88,6 +96,7 @@ fn run_killed_then_resumed(
         rng: ck
             .rng
             .map(|(w, i)| PyRandom::from_state(&w, i).expect("stream state")),
+        base: if keep_base { ck.base } else { None },
     };
     let mut sink = OutputSink::resume(&s, k).unwrap();
     let summary = coupling::resume(&s, fresh, &mut sink, &AtomicBool::new(false), &at).unwrap();
@@ -133,7 +142,15 @@ fn native_resume_agrees(s: &Scene, k: usize, tag: &str) {
     let whole = tmp(&format!("{tag}-whole"));
     run_whole(s, &mut Native::new(s), &whole);
     let dir = tmp(tag);
-    run_killed_then_resumed(s, &mut Native::new(s), &mut Native::new(s), &dir, k, |_| {});
+    run_killed_then_resumed(
+        s,
+        &mut Native::new(s),
+        &mut Native::new(s),
+        &dir,
+        k,
+        |_| {},
+        true,
+    );
     assert_same_rows(&whole, &dir, 1e-10);
     if s.cells.count > 0 {
         assert_same_trajectory(&whole, &dir);
@@ -171,7 +188,7 @@ fn fake_backend_resume_is_bit_exact() {
         let dir = tmp(&format!("fake-{k}"));
         let mut first = FakeBackend::new(12);
         let mut fresh = FakeBackend::new(12);
-        run_killed_then_resumed(&scene, &mut first, &mut fresh, &dir, k, |_| {});
+        run_killed_then_resumed(&scene, &mut first, &mut fresh, &dir, k, |_| {}, true);
         assert_same_rows(&whole, &dir, 0.0);
         assert_same_trajectory(&whole, &dir);
         // the killed run did the solves of step k + 1 before it failed; the resumed run redoes
@@ -221,6 +238,7 @@ fn rows_after_the_checkpoint_are_dropped() {
         &dir,
         4,
         stray,
+        true,
     );
     assert_same_rows(&whole, &dir, 0.0);
     let steps: Vec<usize> = rows(&dir).iter().map(|r| r.step).collect();
@@ -240,6 +258,49 @@ fn rows_after_the_checkpoint_are_dropped() {
     assert_eq!(listed, whole_listed);
     let _ = std::fs::remove_dir_all(dir);
     let _ = std::fs::remove_dir_all(whole);
+}
+
+/// `converged` at 1e-6 and `linear`: a resume with the checkpoint's kept base is the
+/// uninterrupted run bit for bit; one without it is not.
+#[test]
+fn chord_modes_resume_bit_exact() {
+    use abm_fenicsx::config::SolverMode;
+    for mode in [SolverMode::Converged, SolverMode::Linear] {
+        let mut s = Scene::default();
+        s.mesh.n = 12;
+        s.cells.count = 30;
+        s.run.steps = 6;
+        s.solver.mode = mode;
+        s.solver.tolerance = 1e-6;
+        s.validate().unwrap();
+        let tag = format!("{mode:?}");
+        let whole = tmp(&format!("{tag}-whole"));
+        run_whole(&s, &mut Native::new(&s), &whole);
+        let dir = tmp(&tag);
+        let without = tmp(&format!("{tag}-nobase"));
+        for (d, keep_base) in [(&dir, true), (&without, false)] {
+            let (mut first, mut fresh) = (Native::new(&s), Native::new(&s));
+            run_killed_then_resumed(&s, &mut first, &mut fresh, d, 3, |_| {}, keep_base);
+        }
+        let ck = Checkpoint::read(&dir.join("checkpoint.bin")).unwrap();
+        assert!(
+            ck.base.is_some(),
+            "{tag}: the checkpoint holds the kept base"
+        );
+        assert_same_rows(&whole, &dir, 0.0);
+        assert_same_trajectory(&whole, &dir);
+        let differ = rows(&whole)
+            .iter()
+            .zip(&rows(&without))
+            .any(|(a, b)| a.energy != b.energy);
+        assert!(
+            differ,
+            "{tag}: without the base the resumed energies are the same"
+        );
+        for d in [whole, dir, without] {
+            let _ = std::fs::remove_dir_all(d);
+        }
+    }
 }
 
 /// Native solver, hydrogel (neo-Hooke, Allen–Cahn) with cells on a stretch ramp: the resumed

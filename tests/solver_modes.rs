@@ -136,12 +136,14 @@ struct KeepAt {
     rows: Vec<StepRecord>,
     at: usize,
     state: Vec<f64>,
+    base: Option<abm_fenicsx::backend::KeptBase>,
 }
 
 impl StepSink for KeepAt {
     fn record(&mut self, rec: &StepRecord, b: &dyn Backend) -> Result<(), coupling::CouplingError> {
         if rec.step == self.at {
             self.state = b.save().unwrap();
+            self.base = b.kept_base();
         }
         self.rows.push(rec.clone());
         Ok(())
@@ -166,6 +168,7 @@ fn every_mode_keeps_the_invariants_and_resumes_to_the_same_moves() {
             rows: Vec::new(),
             at: 3,
             state: Vec::new(),
+            base: None,
         };
         coupling::run(&s, &mut Native::new(&s), &mut sink, &AtomicBool::new(false)).unwrap();
         for r in &sink.rows {
@@ -184,6 +187,7 @@ fn every_mode_keeps_the_invariants_and_resumes_to_the_same_moves() {
             state: sink.state.clone(),
             cells: row.cells.iter().map(|c| c.to_triple()).collect(),
             rng: row.rng.clone(),
+            base: sink.base.clone(),
         };
         let mut rest = VecSink::default();
         let mut b = Native::new(&s);

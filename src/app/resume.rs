@@ -139,6 +139,7 @@ pub fn resume_point(dir: &Path, steps: Option<usize>) -> Result<(Scene, ResumePo
         state: ck.state,
         cells: ck.cells,
         rng,
+        base: ck.base,
     };
     Ok((scene, at))
 }

@@ -16,7 +16,7 @@
 //! the error, and `mpirun` ends the others).
 
 use crate::backend::mpi::World;
-use crate::backend::{Backend, SolveError, VertexFields};
+use crate::backend::{Backend, KeptBase, SolveError, VertexFields};
 use crate::config::Scene;
 use crate::coupling::{CouplingError, StepRecord, StepSink};
 use crate::fem::mesh::Mesh;
@@ -220,7 +220,8 @@ impl StepSink for OutputSink {
             None
         };
         let state = backend.save().map_err(out)?;
-        let written = self.write_row(rec, fields.as_ref(), state, backend.name());
+        let base = backend.kept_base();
+        let written = self.write_row(rec, fields.as_ref(), state, base, backend.name());
         self.files_failed |= written.is_err();
         written
     }
@@ -228,12 +229,13 @@ impl StepSink for OutputSink {
 
 impl OutputSink {
     /// The files of one row: timeseries, trajectory, snapshot (with `fields` when due) and
-    /// checkpoint (with `state`).
+    /// checkpoint (with `state` and the solver's kept `base`).
     fn write_row(
         &mut self,
         rec: &StepRecord,
         fields: Option<&VertexFields>,
         state: Vec<f64>,
+        base: Option<KeptBase>,
         backend: &str,
     ) -> Result<(), CouplingError> {
         let n = self.scene.mesh.n;
@@ -284,6 +286,7 @@ impl OutputSink {
             state,
             cells,
             rng: rec.rng.as_ref().map(|r| r.state()),
+            base,
         };
         ck.write(&self.dir.checkpoint_path()).map_err(out)?;
         // the checkpoint's state and cells are also the last row's, for `finish`

@@ -13,7 +13,7 @@ pub mod native;
 use crate::config::{Kinematics, Scene};
 use crate::fem::dofs::DofMap;
 pub use crate::fem::error::FemError;
-pub use crate::model::{Extremes, StepReport, VertexLoad};
+pub use crate::model::{Extremes, KeptBase, StepReport, VertexLoad};
 use thiserror::Error;
 
 /// Why a backend call failed. Each one is a result for the caller to report, never a panic.
@@ -101,6 +101,17 @@ pub trait Backend {
     fn save(&self) -> Result<Vec<f64>, SolveError>;
     /// Back to a state returned by [`Backend::save`] of the same backend.
     fn restore(&mut self, state: &[f64]) -> Result<(), SolveError>;
+    /// Where the solver's kept factorization was computed, for a checkpoint (`None`: it keeps
+    /// none that a later solve starts from, e.g. Newton with a new factorization per iteration).
+    fn kept_base(&self) -> Option<KeptBase> {
+        None
+    }
+    /// Rebuild the kept factorization at `base` (from [`Backend::kept_base`] of the same
+    /// backend and scene): after a resume, the next solves take the uninterrupted run's iterates.
+    fn restore_kept_base(&mut self, base: &KeptBase) -> Result<(), SolveError> {
+        let _ = base;
+        Ok(())
+    }
     /// Replace all nodal point loads (several loads on one vertex add up). A load off the
     /// vertex lattice is an error ([`SolveError::LoadOffMesh`]), not dropped.
     fn set_loads(&mut self, loads: &[VertexLoad]) -> Result<(), SolveError>;

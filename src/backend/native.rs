@@ -2,7 +2,8 @@
 //! material of the scene ([`material_of`]) and its errors converted to [`SolveError::Fem`].
 
 use super::{
-    check_loads, Backend, Extremes, SolveError, Start, StepReport, VertexFields, VertexLoad,
+    check_loads, Backend, Extremes, KeptBase, SolveError, Start, StepReport, VertexFields,
+    VertexLoad,
 };
 use crate::config::{Scene, SolverMode};
 use crate::fem::assembly::Assembler;
@@ -135,6 +136,21 @@ impl Backend for Native {
         }
         self.x.copy_from_slice(state);
         self.at_last_end = false;
+        Ok(())
+    }
+    fn kept_base(&self) -> Option<KeptBase> {
+        self.mode.and(self.chord.kept_base().cloned())
+    }
+    fn restore_kept_base(&mut self, base: &KeptBase) -> Result<(), SolveError> {
+        for v in [&base.x, &base.x_old] {
+            if v.len() != self.x.len() {
+                return Err(SolveError::StateLength {
+                    got: v.len(),
+                    expected: self.x.len(),
+                });
+            }
+        }
+        self.chord.restore_base(&mut self.newton, base)?;
         Ok(())
     }
     fn set_loads(&mut self, loads: &[VertexLoad]) -> Result<(), SolveError> {

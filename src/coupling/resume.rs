@@ -9,7 +9,7 @@ use super::step::{at, predictor};
 use super::stretch::stretch_loop;
 use super::{check_mesh, CouplingError, Ramp, RunSummary, StepSink};
 use crate::abm::{DefMap, Population, PyRandom};
-use crate::backend::{Backend, SolveError};
+use crate::backend::{Backend, KeptBase, SolveError};
 use crate::config::Scene;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -23,6 +23,9 @@ pub struct ResumePoint {
     pub state: Vec<f64>,
     pub cells: Vec<(usize, usize, u8)>,
     pub rng: Option<PyRandom>,
+    /// Where the solver's kept factorization was computed (`Backend::kept_base` when the row
+    /// was recorded); rebuilt there before the first solve. `None`: the backend starts afresh.
+    pub base: Option<KeptBase>,
 }
 
 /// Why a [`ResumePoint`] does not continue this scene on this backend.
@@ -76,6 +79,11 @@ fn resume_loop(
     backend
         .restore(&point.state)
         .map_err(|e| bad(ResumeMismatch::State(e)))?;
+    if let Some(base) = &point.base {
+        backend
+            .restore_kept_base(base)
+            .map_err(|e| bad(ResumeMismatch::State(e)))?;
+    }
     let ramp = Ramp::of(scene);
     let after_row = |backend: &mut dyn Backend| match point.step.checked_sub(1) {
         Some(k) => predictor(backend, &ramp, k),

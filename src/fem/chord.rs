@@ -24,7 +24,7 @@ use super::error::{FemError, LinearError};
 use super::linear_response::LinearResponse;
 use super::linsolve::FactorRef;
 use super::newton::{locate, Newton};
-use crate::model::StepReport;
+use crate::model::{KeptBase, StepReport};
 use std::time::Instant;
 
 /// A converged-mode sweep that leaves more than this share of the residual refactorizes at the
@@ -157,8 +157,8 @@ pub enum ChordMode {
 /// kept factorization (None: the solver uses LU, nothing is kept).
 #[derive(Debug, Clone)]
 struct Base {
-    top: f64,
-    dt: f64,
+    /// Where J was assembled (state, q_old, top value, τ).
+    at: KeptBase,
     dcol: Vec<f64>,
     factor: Option<FactorRef>,
     vals: Vec<f64>,
@@ -261,13 +261,29 @@ impl Chord {
             .lin
             .factorize_kept(nt.asm.pattern(), &vals, &mut nt.timings)?;
         self.base = Some(Base {
-            top,
-            dt,
+            at: KeptBase {
+                x: x.to_vec(),
+                x_old: x_old.to_vec(),
+                top,
+                dt,
+            },
             dcol,
             factor,
             vals,
         });
         Ok(())
+    }
+
+    /// Where the kept factorization was computed (`None` before the first solve).
+    pub fn kept_base(&self) -> Option<&KeptBase> {
+        self.base.as_ref().map(|b| &b.at)
+    }
+
+    /// Rebuild the base at `at` (a resume): J assembled and factorized there, as the run that
+    /// recorded `at` had it, so the following sweeps are that run's.
+    pub fn restore_base(&mut self, nt: &mut Newton, at: &KeptBase) -> Result<(), FemError> {
+        nt.lin.set_row_scale(at.dt);
+        self.rebase(nt, &at.x, &at.x_old, at.dt, at.top)
     }
 
     /// The linear response about the base state `x` (q_old = `x`) at the top value `top` and
@@ -323,7 +339,7 @@ impl Chord {
         let r0 = self.residual(nt, x, x_old, dt, loads, top)?;
         let stale = match &self.base {
             None => true,
-            Some(b) => b.top != top || b.dt != dt,
+            Some(b) => b.at.top != top || b.at.dt != dt,
         };
         let (tolerance, max_iterations) = match mode {
             ChordMode::Converged {

@@ -7,18 +7,27 @@
 //! the random stream after the step (MODEL.md §7). Everything else a step needs follows from
 //! these: def_k from the state and the cells, the predictor from the scene's ramp.
 //!
-//! Layout (format version 2): one line of JSON (the header below, `state_len` included), a
-//! newline, the state as `state_len` little-endian f64 (exact bits, no decimal round trip), and
-//! last the CRC-32 (IEEE, little-endian u32) of every byte before it, header included.
-//! Version 1 files had no checksum; they, and any other version's, are refused with a line that
-//! names both versions. A file that is truncated anywhere or has any byte altered is an error
+//! With the state goes, when the solver keeps a factorization that later solves start from (the
+//! `converged` and `linear` modes), where it was computed ([`KeptBase`]): a resume rebuilds it
+//! there, so the resumed run takes the uninterrupted run's iterates bit for bit.
+//!
+//! Layout (format version 3): one line of JSON (the header below, `state_len` and `base_len`
+//! included), a newline, the state as `state_len` little-endian f64 (exact bits, no decimal
+//! round trip), then the kept base's state and q_old as `base_len` f64 each (none when
+//! `base_len` = 0), and last the CRC-32 (IEEE, little-endian u32) of every byte before it,
+//! header included. Version 2 files are version 3 without a base (they are read, and resume
+//! with the factorization rebuilt at the resumed state). Version 1 files had no checksum; they,
+//! and any other version's, are refused with a line that names the versions. A file that is truncated anywhere or has any byte altered is an error
 //! naming the file: a damaged checkpoint is never resumed. The header's version is read first,
 //! then the length and the checksum, then the header as a whole.
 use super::{write_atomically, IoError, LatticeCell};
+use crate::model::KeptBase;
 use std::path::Path;
 
 const FORMAT: &str = "abm-fenicsx checkpoint";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
+/// The earlier version this build still reads (no kept base).
+const READS_ALSO: u32 = 2;
 /// Bytes of the CRC-32 trailer.
 const CRC_LEN: usize = 4;
 
@@ -37,6 +46,8 @@ pub struct Checkpoint {
     pub cells: Vec<LatticeCell>,
     /// The random stream after the step: 624 words and the position (None without cells).
     pub rng: Option<(Vec<u32>, usize)>,
+    /// Where the solver's kept factorization was computed (None: it keeps none).
+    pub base: Option<KeptBase>,
 }
 
 /// The fields of the header that are read before the checksum is checked (any version's).
@@ -46,6 +57,8 @@ struct Tag {
     version: u32,
     #[serde(default)]
     state_len: usize,
+    #[serde(default)]
+    base_len: usize,
 }
 
 #[derive(serde::Serialize, serde::Deserialize)]
@@ -61,6 +74,12 @@ struct Header {
     cells: Vec<LatticeCell>,
     rng_words: Option<Vec<u32>>,
     rng_index: Option<usize>,
+    #[serde(default)]
+    base_len: usize,
+    #[serde(default)]
+    base_top: Option<f64>,
+    #[serde(default)]
+    base_dt: Option<f64>,
 }
 
 impl Checkpoint {
@@ -81,12 +100,25 @@ impl Checkpoint {
             cells: self.cells.clone(),
             rng_words,
             rng_index,
+            base_len: self.base.as_ref().map_or(0, |b| b.x.len()),
+            base_top: self.base.as_ref().map(|b| b.top),
+            base_dt: self.base.as_ref().map(|b| b.dt),
         };
+        if let Some(b) = &self.base {
+            if b.x_old.len() != b.x.len() {
+                return Err(IoError::Data(format!(
+                    "checkpoint: kept base of {} and {} values",
+                    b.x.len(),
+                    b.x_old.len()
+                )));
+            }
+        }
         let mut bytes = serde_json::to_vec(&header)
             .map_err(|e| IoError::Data(format!("checkpoint header: {e}")))?;
         bytes.push(b'\n');
         bytes.reserve(8 * self.state.len());
-        for x in &self.state {
+        let base = self.base.iter().flat_map(|b| b.x.iter().chain(&b.x_old));
+        for x in self.state.iter().chain(base) {
             bytes.extend_from_slice(&x.to_le_bytes());
         }
         let crc = crc32fast::hash(&bytes);
@@ -120,23 +152,26 @@ impl Checkpoint {
                 tag.format
             )));
         }
-        if tag.version != VERSION {
+        if tag.version != VERSION && tag.version != READS_ALSO {
             return Err(bad(format!(
-                "written by format version {}, this build reads {VERSION}",
+                "written by format version {}, this build reads {READS_ALSO} and {VERSION}",
                 tag.version
             )));
         }
         let rest = bytes.get(nl + 1..).unwrap_or_default();
         let expected = tag
-            .state_len
-            .checked_mul(8)
+            .base_len
+            .checked_mul(2)
+            .and_then(|b| b.checked_add(tag.state_len))
+            .and_then(|v| v.checked_mul(8))
             .and_then(|b| b.checked_add(CRC_LEN));
         if expected != Some(rest.len()) {
             return Err(bad(format!(
-                "{} bytes after the header, expected {} (state_len = {}, then the checksum): the file is truncated or damaged",
+                "{} bytes after the header, expected {} (state_len = {}, base_len = {}, then the checksum): the file is truncated or damaged",
                 rest.len(),
                 expected.map_or_else(|| "more than can exist".to_string(), |b| b.to_string()),
-                tag.state_len
+                tag.state_len,
+                tag.base_len
             )));
         }
         let (covered, trailer) = bytes.split_at(bytes.len() - CRC_LEN);
@@ -151,17 +186,37 @@ impl Checkpoint {
         }
         let h: Header = serde_json::from_slice(head)
             .map_err(|e| bad(format!("not a checkpoint header: {e}")))?;
-        let body = rest
-            .get(..h.state_len.saturating_mul(8))
-            .ok_or_else(|| bad("state_len differs between two readings of the header".into()))?;
-        let state = body
-            .chunks_exact(8)
-            .map(|c| {
-                let mut b = [0u8; 8];
-                b.copy_from_slice(c);
-                f64::from_le_bytes(b)
-            })
-            .collect();
+        if (h.state_len, h.base_len) != (tag.state_len, tag.base_len) {
+            return Err(bad(
+                "the lengths differ between two readings of the header".into()
+            ));
+        }
+        let values = |from: usize, len: usize| -> Vec<f64> {
+            rest.get(from * 8..(from + len) * 8)
+                .unwrap_or_default()
+                .chunks_exact(8)
+                .map(|c| {
+                    let mut b = [0u8; 8];
+                    b.copy_from_slice(c);
+                    f64::from_le_bytes(b)
+                })
+                .collect()
+        };
+        let state = values(0, h.state_len);
+        let base = match (h.base_len, h.base_top, h.base_dt) {
+            (0, None, None) => None,
+            (len, Some(top), Some(dt)) if len > 0 => Some(KeptBase {
+                x: values(h.state_len, len),
+                x_old: values(h.state_len + len, len),
+                top,
+                dt,
+            }),
+            _ => {
+                return Err(bad(
+                    "kept base: base_len, base_top and base_dt must come together".into(),
+                ))
+            }
+        };
         let rng = match (h.rng_words, h.rng_index) {
             (Some(w), Some(i)) => Some((w, i)),
             (None, None) => None,
@@ -179,6 +234,7 @@ impl Checkpoint {
             state,
             cells: h.cells,
             rng,
+            base,
         })
     }
 }
@@ -198,6 +254,12 @@ mod tests {
             state: vec![0.1 + 0.2, -0.0, 1e-300, f64::MIN_POSITIVE / 3.0, 1.0 / 3.0],
             cells: vec![(1, 2, 3), (0, 1, 1)],
             rng: Some(((0..624).map(|k| k * 7919).collect(), 5)),
+            base: Some(KeptBase {
+                x: vec![1.0 / 7.0, -2.5, 0.0, 3e-17, 1e300],
+                x_old: vec![0.5, 0.25, -0.125, 1.0 / 3.0, -0.0],
+                top: 0.05 + 0.01,
+                dt: 1e-3,
+            }),
         }
     }
 
@@ -220,6 +282,12 @@ mod tests {
         };
         none.write(&path).unwrap();
         assert_eq!(Checkpoint::read(&path).unwrap().rng, None);
+        let no_base = Checkpoint {
+            base: None,
+            ..sample()
+        };
+        no_base.write(&path).unwrap();
+        assert_eq!(Checkpoint::read(&path).unwrap(), no_base);
         let _ = std::fs::remove_dir_all(dir);
     }
 
@@ -250,15 +318,29 @@ mod tests {
         // a version 1 file: the header without a checksum after the state
         let nl = bytes.iter().position(|&b| b == b'\n').unwrap();
         let head = String::from_utf8(bytes[..nl].to_vec()).unwrap();
-        let v1 = head.replace("\"version\":2", "\"version\":1");
+        let v1 = head.replace("\"version\":3", "\"version\":1");
         assert_ne!(v1, head);
         let mut old = v1.into_bytes();
         old.extend_from_slice(&bytes[nl..bytes.len() - CRC_LEN]);
         let e = read_err(&old);
         assert!(
-            e.ends_with("checkpoint.bin: written by format version 1, this build reads 2"),
+            e.ends_with("checkpoint.bin: written by format version 1, this build reads 2 and 3"),
             "{e}"
         );
+        // a version 2 file (version 3 without a kept base) is read
+        let plain = Checkpoint {
+            base: None,
+            ..sample()
+        };
+        plain.write(&path).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let nl = bytes.iter().position(|&b| b == b'\n').unwrap();
+        let head = String::from_utf8(bytes[..nl].to_vec()).unwrap();
+        let mut v2 = head.replace("\"version\":3", "\"version\":2").into_bytes();
+        v2.extend_from_slice(&bytes[nl..bytes.len() - CRC_LEN]);
+        let crc = crc32fast::hash(&v2);
+        v2.extend_from_slice(&crc.to_le_bytes());
+        assert_eq!(Checkpoint::from_bytes(&path, &v2).unwrap(), plain);
         let e = Checkpoint::read(&dir.join("missing.bin"))
             .unwrap_err()
             .to_string();

@@ -172,6 +172,7 @@ impl PrecisionParts {
                 state: state.clone(),
                 cells: part.cells.get(k).cloned().unwrap_or_default(),
                 rng: None,
+                base: None,
             }
             .write(&self.state_path(k))?;
         }
