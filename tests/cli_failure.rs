@@ -62,6 +62,7 @@ ramp_time = 1.0
 [cells]
 count = 0
 [solver]
+mode = "published"
 atol = 1e-9
 rtol = 1e-12
 max_iterations = 25

@@ -20,6 +20,9 @@ fn cell_scene(n: usize, count: usize, steps: usize) -> Scene {
     s.mesh.n = n;
     s.cells.count = count;
     s.run.steps = steps;
+    // The published protocol: `substeps` tentative steps in every scene (the other modes skip
+    // the second substep of an elastic scene, `tests/solver_modes.rs`).
+    s.solver.mode = abm_fenicsx::config::SolverMode::Published;
     s
 }
 

@@ -13,6 +13,7 @@ fn wiggle(k: usize) -> f64 {
 }
 
 fn run(mut s: Scene, loaded: bool) {
+    s.solver.mode = abm_fenicsx::config::SolverMode::Published;
     s.solver.atol = 1e-12;
     s.solver.rtol = 1e-12;
     let mut b = Native::new(&s);

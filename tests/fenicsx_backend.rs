@@ -102,6 +102,7 @@ fn scene(
     s.cells.count = count;
     s.run.steps = steps;
     s.run.seed = 30;
+    s.solver.mode = SolverMode::Published;
     s.solver.atol = 1e-12;
     s.solver.rtol = 1e-12;
     s.solver.max_iterations = 25;
@@ -406,6 +407,7 @@ fn replay_native_recording_with_fenicsx(failures: &mut Vec<String>) {
     let label = format!("replay n40 60 cells {STEPS} steps");
     let mut s = scene(40, Law::NeoHooke, Kinematics::PlaneStress, None, 60, STEPS);
     s.run.substeps = 2;
+    s.solver.mode = SolverMode::Published;
     s.solver.atol = 1e-6;
     s.solver.rtol = 1e-6;
     s.solver.max_iterations = 50;
@@ -515,7 +517,7 @@ fn recovery_on_fenicsx(failures: &mut Vec<String>) {
         [material]\nlaw = \"gent\"\nkinematics = \"plane-strain\"\njm = 2.0\n\
         [solvent]\ndynamics = \"cahn-hilliard\"\nc0 = 0.01\nmobility = 1e5\n\
         [stretch]\nstrain_max = 1.0\nramp_time = 1.0\n[cells]\ncount = 0\n\
-        [solver]\natol = 1e-11\nrtol = 1e-11\nmax_iterations = 30\n";
+        [solver]\nmode = \"published\"\natol = 1e-11\nrtol = 1e-11\nmax_iterations = 30\n";
     let s = Scene::from_toml_str(text, "stagnation").unwrap();
     let stagnation = |b: &mut dyn Backend| {
         let r = coupling::run(&s, b, &mut VecSink::default(), &AtomicBool::new(false));
@@ -551,7 +553,7 @@ fn recovery_on_fenicsx(failures: &mut Vec<String>) {
         let text = format!(
             "[run]\nsteps = 100\ndt = 0.01\nsubsteps = 1\n[mesh]\nn = 8\n\
              [material]\nlaw = \"gent\"\njm = 2.0\n[stretch]\nstrain_max = 1.0\n\
-             ramp_time = 1.0\n[cells]\ncount = 0\n[solver]\natol = 1e-6\nrtol = 1e-9\n\
+             ramp_time = 1.0\n[cells]\ncount = 0\n[solver]\nmode = \"published\"\natol = 1e-6\nrtol = 1e-9\n\
              max_iterations = 10\nmax_cutbacks = {cutbacks}\n"
         );
         Scene::from_toml_str(&text, "lock").unwrap()
@@ -857,6 +859,7 @@ fn singlecell_agrees(failures: &mut Vec<String>) {
     }
     sc.run.steps = 3;
     sc.run.dt = 1e-3;
+    sc.solver.mode = SolverMode::Published;
     sc.solver.atol = 1e-12;
     sc.solver.rtol = 1e-12;
     sc.solver.max_iterations = 20;

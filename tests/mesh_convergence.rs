@@ -19,6 +19,7 @@ fn stress_at_0p3(n: usize) -> f64 {
     s.run.dt = 0.1;
     s.run.steps = 4; // strains 0, 0.1, 0.2, 0.3
     s.run.substeps = 1;
+    s.solver.mode = abm_fenicsx::config::SolverMode::Published;
     s.solver.atol = 1e-11;
     s.solver.rtol = 1e-12;
     s.solver.max_iterations = 25;

@@ -56,7 +56,7 @@ fn scene_file(dir: &Path, name: &str, material: &str, solvent: &str) -> PathBuf 
          [material]\n{material}\n\
          {solvent}\
          [cells]\ncount = 20\ntraction = 1e-3\n\
-         [solver]\natol = 1e-10\nrtol = 1e-10\nmax_iterations = 25\n\
+         [solver]\nmode = \"published\"\natol = 1e-10\nrtol = 1e-10\nmax_iterations = 25\n\
          [output]\nfields_every = 2\ntrajectory_every = 1\n"
     );
     let p = dir.join(format!("{name}.toml"));

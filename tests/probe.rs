@@ -61,6 +61,7 @@ fn scene(n: usize, solvent: bool) -> Scene {
     };
     s.mesh.n = n;
     s.run.dt = 0.01;
+    s.solver.mode = abm_fenicsx::config::SolverMode::Published;
     s.solver.atol = 1e-12;
     s.solver.rtol = 1e-12;
     if solvent {
@@ -648,7 +649,7 @@ fn the_command_writes_its_outputs() {
     let out = dir.join("out");
     std::fs::write(
         &scene_path,
-        "[mesh]\nn = 6\n[cells]\ncount = 0\n[run]\ndt = 0.01\n[solver]\natol = 1e-12\nrtol = 1e-12\n\
+        "[mesh]\nn = 6\n[cells]\ncount = 0\n[run]\ndt = 0.01\n[solver]\nmode = \"published\"\natol = 1e-12\nrtol = 1e-12\n\
          [probe]\nkind = \"pair\"\nx = [0.0, 0.5]\nstride = 2\n",
     )
     .unwrap();

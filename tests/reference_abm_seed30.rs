@@ -86,7 +86,7 @@ fn u_diff(ours: &[[f64; 2]], reference: &[[f64; 2]]) -> UDiff {
 }
 
 fn scene() -> abm_fenicsx::config::Scene {
-    let sc = common::scene_file::load_scene(&common::reference_dir().join("scene.toml"));
+    let sc = common::scene_file::load_published_scene(&common::reference_dir().join("scene.toml"));
     assert_eq!(sc.mesh.n, N);
     assert_eq!(sc.cells.count, 500);
     assert_eq!(sc.run.substeps, 2);

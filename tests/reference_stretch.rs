@@ -54,7 +54,7 @@ fn read_stress_strain(path: &Path) -> Vec<RefRow> {
 
 fn check_folder(dir: &Path) {
     let name = dir.file_name().unwrap().to_string_lossy().into_owned();
-    let mut scene = common::scene_file::load_scene(&dir.join("scene.toml"));
+    let mut scene = common::scene_file::load_published_scene(&dir.join("scene.toml"));
     assert_eq!(
         scene.cells.count, 0,
         "{name}: a stretching scene has no cells"

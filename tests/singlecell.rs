@@ -299,7 +299,7 @@ fn run_writes_the_outputs() {
         &scene_path,
         "[run]\nsteps = 3\n[solvent]\ndynamics = \"cahn-hilliard\"\nc0 = 0.01\nmobility = 10.0\n\
          [material]\nlaw = \"gent\"\n[singlecell]\ncells = [8, 8]\nlevels = 2\ndelta0 = 0.005\n\
-         traction = -0.01\nprofile_points = 21\n[solver]\natol = 1e-12\nrtol = 1e-12\n\
+         traction = -0.01\nprofile_points = 21\n[solver]\nmode = \"published\"\natol = 1e-12\nrtol = 1e-12\n\
          max_iterations = 20\n[output]\nfields_every = 2\n",
     )
     .unwrap();

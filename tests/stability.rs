@@ -34,7 +34,7 @@ fn gent_stretch(max_cutbacks: usize) -> Scene {
         "[run]\nsteps = 100\ndt = 0.01\nsubsteps = 1\n[mesh]\nn = 16\n\
          [material]\nlaw = \"gent\"\nkinematics = \"plane-stress\"\njm = 2.0\n\
          [stretch]\nstrain_max = 1.0\nramp_time = 1.0\n[cells]\ncount = 0\n\
-         [solver]\natol = 1e-6\nrtol = 1e-9\nmax_iterations = 10\nmax_cutbacks = {max_cutbacks}\n"
+         [solver]\nmode = \"published\"\natol = 1e-6\nrtol = 1e-9\nmax_iterations = 10\nmax_cutbacks = {max_cutbacks}\n"
     ))
 }
 
@@ -127,7 +127,7 @@ fn cells_that_lock_the_network_stop_with_the_limit_and_clean_outputs() {
     let s = scene(&format!(
         "[run]\nsteps = 3\ndt = 0.01\n[mesh]\nn = 16\n\
          [material]\nlaw = \"gent\"\njm = 0.1\n[cells]\ncount = 20\ntraction = 1.0\n\
-         [solver]\natol = 1e-10\nrtol = 1e-10\n[output]\nfields_every = 1\ndir = \"{}\"\n",
+         [solver]\nmode = \"published\"\natol = 1e-10\nrtol = 1e-10\n[output]\nfields_every = 1\ndir = \"{}\"\n",
         out.display()
     ));
     let end = run_in_dir(&s, None, &mut |_| {}, &AtomicBool::new(false)).unwrap();
@@ -160,7 +160,7 @@ fn ch_plane_strain(tol: f64) -> Scene {
          [material]\nlaw = \"gent\"\nkinematics = \"plane-strain\"\njm = 2.0\n\
          [solvent]\ndynamics = \"cahn-hilliard\"\nc0 = 0.01\nmobility = 1e5\n\
          [stretch]\nstrain_max = 1.0\nramp_time = 1.0\n[cells]\ncount = 0\n\
-         [solver]\natol = {tol:e}\nrtol = {tol:e}\nmax_iterations = 30\n"
+         [solver]\nmode = \"published\"\natol = {tol:e}\nrtol = {tol:e}\nmax_iterations = 30\n"
     ))
 }
 
@@ -202,7 +202,7 @@ fn a_change_of_linear_solver_is_reported_when_it_happens() {
     let s = scene(&format!(
         "[run]\nsteps = 90\ndt = 0.01\nsubsteps = 1\n[mesh]\nn = 16\n\
          [material]\nlaw = \"neo-hooke\"\n[stretch]\nstrain_max = -0.9\nramp_time = 0.9\n\
-         [cells]\ncount = 0\n[solver]\natol = 1e-10\nrtol = 1e-10\n\
+         [cells]\ncount = 0\n[solver]\nmode = \"published\"\natol = 1e-10\nrtol = 1e-10\n\
          [output]\nfields_every = 100\ndir = \"{}\"\n",
         out.display()
     ));

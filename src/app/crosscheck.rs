@@ -428,6 +428,7 @@ mod tests {
     #[test]
     fn tolerances_follow_the_solver() {
         let mut s = Scene::default();
+        s.solver.mode = SolverMode::Published;
         assert_eq!(
             Tolerances::of(&s),
             Tolerances {

@@ -13,6 +13,15 @@ pub fn load_scene(path: &Path) -> Scene {
     scene
 }
 
+/// [`load_scene`] of a scene of the published code's runs (`tests/data` copies of the
+/// handed-over scenes, which leave `solver.mode` to the default): pinned to the published
+/// Newton, the mode whose iterates the published data are.
+pub fn load_published_scene(path: &Path) -> Scene {
+    let mut scene = load_scene(path);
+    scene.solver.mode = abm_fenicsx::config::SolverMode::Published;
+    scene
+}
+
 /// Parses a scene from text (the name defaults to `stem`), as `Scene::from_toml_str`.
 pub fn scene_from_toml_str(text: &str, stem: &str) -> Result<Scene, String> {
     Scene::from_toml_str(text, stem).map_err(|e| e.to_string())
