@@ -78,7 +78,8 @@ fn every_truncation_and_every_flipped_bit_is_refused() {
     let ck = Checkpoint::read(&path).unwrap();
     assert_eq!((ck.step, ck.n, ck.cells.len()), (3, 4, 6));
     let state_end = f.good.len() - 4;
-    assert_eq!(ck.state.len() * 8, state_end - f.nl - 1);
+    let base_len = ck.base.as_ref().map_or(0, |b| b.x.len() + b.x_old.len());
+    assert_eq!((ck.state.len() + base_len) * 8, state_end - f.nl - 1);
     // every length: inside the header, at the newline, inside the state, one byte short
     for len in 0..f.good.len() {
         let msg = refused(&path, &f.good[..len])
