@@ -308,7 +308,7 @@ class Hydrogel:
     # ---- one implicit Euler step (MODEL.md §4) -------------------------------------------------
     def set_stopping(self, atol: float, rtol: float) -> None:
         """Replace the stopping rule's atol and rtol for the following steps (the ``converged``
-        mode sets them per solve from the loads: src/backend/fenicsx ``converged_rule``)."""
+        mode sets them per solve from the loads: ``newton_rule`` in src/fem/chord.rs)."""
         self._newton.atol, self._newton.rtol = float(atol), float(rtol)
 
     def step(self, top: float, dt: float) -> Tuple[int, float, float]:
