@@ -172,7 +172,8 @@ pub struct Chord {
     res: Vec<f64>,
 }
 
-fn norm(v: &[f64]) -> f64 {
+/// ‖v‖₂.
+pub(crate) fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 

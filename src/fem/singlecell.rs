@@ -9,7 +9,7 @@
 //! of the P1-projected |f|² of the full-traction dipole above |f₀|/5) and Plaza refinement.
 
 use super::assembly::Assembler;
-use super::chord::newton_rule;
+use super::chord::{newton_rule, norm};
 use super::error::FemError;
 use super::load::{body_load, GaussianDipole};
 use super::material::Material;
@@ -103,8 +103,7 @@ impl SingleCell {
             };
             let params = match self.converged {
                 Some(tol) => {
-                    let f = loads.iter().map(|v| v * v).sum::<f64>().sqrt();
-                    let (atol, rtol) = newton_rule(tol, newton.asm.mat.mu, f);
+                    let (atol, rtol) = newton_rule(tol, newton.asm.mat.mu, norm(&loads));
                     NewtonParams {
                         atol,
                         rtol,

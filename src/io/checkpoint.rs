@@ -17,8 +17,9 @@
 //! `base_len` = 0), and last the CRC-32 (IEEE, little-endian u32) of every byte before it,
 //! header included. Version 2 files are version 3 without a base (they are read, and resume
 //! with the factorization rebuilt at the resumed state). Version 1 files had no checksum; they,
-//! and any other version's, are refused with a line that names the versions. A file that is truncated anywhere or has any byte altered is an error
-//! naming the file: a damaged checkpoint is never resumed. The header's version is read first,
+//! and any other version's, are refused with a line that names the versions. A file that is
+//! truncated anywhere or has any byte altered is an error naming the file: a damaged
+//! checkpoint is never resumed. The header's version is read first,
 //! then the length and the checksum, then the header as a whole.
 use super::{write_atomically, IoError, LatticeCell};
 use crate::model::KeptBase;
@@ -116,7 +117,7 @@ impl Checkpoint {
         let mut bytes = serde_json::to_vec(&header)
             .map_err(|e| IoError::Data(format!("checkpoint header: {e}")))?;
         bytes.push(b'\n');
-        bytes.reserve(8 * self.state.len());
+        bytes.reserve(8 * (self.state.len() + 2 * header.base_len) + CRC_LEN);
         let base = self.base.iter().flat_map(|b| b.x.iter().chain(&b.x_old));
         for x in self.state.iter().chain(base) {
             bytes.extend_from_slice(&x.to_le_bytes());

@@ -170,17 +170,19 @@ impl PrecisionParts {
                 n,
                 scene_toml: String::new(),
                 state: state.clone(),
-                cells: part.cells.get(k).cloned().unwrap_or_default(),
+                // the cells are the trajectory's
+                cells: Vec::new(),
                 rng: None,
                 base: None,
             }
             .write(&self.state_path(k))?;
         }
-        let mut text = String::new();
-        for (k, cells) in part.cells.iter().enumerate() {
-            text.push_str(&super::trajectory::trajectory_line(k, cells));
-            text.push('\n');
-        }
+        let text = super::trajectory::trajectory_text(
+            part.cells
+                .iter()
+                .enumerate()
+                .map(|(k, c)| (k, c.as_slice())),
+        );
         write_atomically(&self.trajectory_path(), text.as_bytes())
     }
 }

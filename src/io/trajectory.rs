@@ -30,6 +30,18 @@ pub(crate) fn trajectory_line(step: usize, cells: &[LatticeCell]) -> String {
     s
 }
 
+/// The whole file for these (step, cells) records, a line each.
+pub(crate) fn trajectory_text<'a>(
+    records: impl IntoIterator<Item = (usize, &'a [LatticeCell])>,
+) -> String {
+    let mut text = String::new();
+    for (step, cells) in records {
+        text.push_str(&trajectory_line(step, cells));
+        text.push('\n');
+    }
+    text
+}
+
 #[derive(serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Line {
@@ -73,11 +85,7 @@ impl TrajectoryWriter {
         records: &[TrajectoryRecord],
     ) -> Result<TrajectoryWriter, IoError> {
         let path = path.as_ref().to_path_buf();
-        let mut text = String::new();
-        for (step, cells) in records {
-            text.push_str(&trajectory_line(*step, cells));
-            text.push('\n');
-        }
+        let text = trajectory_text(records.iter().map(|(s, c)| (*s, c.as_slice())));
         let out = super::rewrite_for_append(&path, text.as_bytes())?;
         Ok(TrajectoryWriter { path, out })
     }

@@ -19,7 +19,7 @@
 //! errors and replay, one seed's run of one variant) is kept in `DIR/parts/` once finished
 //! ([`crate::io::precision`]), and a later call with the same plan reads it instead.
 
-use crate::abm::{point_loads, Cell, Lattice, Orientation};
+use crate::abm::{point_loads, AbmError, Cell, Lattice, Population};
 use crate::backend::native::Native;
 use crate::backend::{Backend, Start};
 use crate::config::{Scene, SolverMode};
@@ -193,8 +193,8 @@ pub enum PrecisionError {
     Dipoles,
     #[error(transparent)]
     Io(#[from] IoError),
-    #[error("internal error: {0}")]
-    Internal(String),
+    #[error("a recorded cell list: {0}")]
+    Cells(#[from] AbmError),
 }
 
 /// Keeps the rows, and the solved states of the first `keep_states` rows.
@@ -288,29 +288,58 @@ pub struct Hooks<'a> {
 }
 
 /// The reference run (published mode, the scene's seed): its cell lists and first `samples`
-/// solved states, from `parts` when an earlier run of the benchmark finished it.
-fn reference_part(
+/// solved states, from `parts` when an earlier run of the benchmark finished it; and from each
+/// of those states the tight solve of the next step (vertex u, `converged` at
+/// [`REFERENCE_TOLERANCE`]) that the field errors are measured against.
+fn reference_solves(
     reference: &Scene,
     samples: usize,
     parts: &PrecisionParts,
-) -> Result<ReferencePart, PrecisionError> {
-    if let Some(r) = parts.reference(samples)? {
-        return Ok(r);
-    }
-    let run = run_native(reference, samples).map_err(|source| PrecisionError::Run {
-        variant: "reference".into(),
-        source,
-    })?;
-    let part = ReferencePart {
-        cells: run
-            .rows
-            .iter()
-            .map(|r| r.cells.iter().map(|c| c.to_triple()).collect())
-            .collect(),
-        states: run.states,
+) -> Result<Reference, PrecisionError> {
+    let part = match parts.reference(samples)? {
+        Some(r) => r,
+        None => {
+            let run = run_native(reference, samples).map_err(|source| PrecisionError::Run {
+                variant: "reference".into(),
+                source,
+            })?;
+            let part = ReferencePart {
+                cells: run
+                    .rows
+                    .iter()
+                    .map(|r| r.cells.iter().map(|c| c.to_triple()).collect())
+                    .collect(),
+                states: run.states,
+            };
+            parts.write_reference(reference.mesh.n, &part)?;
+            part
+        }
     };
-    parts.write_reference(reference.mesh.n, &part)?;
-    Ok(part)
+    let tight = Variant {
+        mode: SolverMode::Converged,
+        tolerance: REFERENCE_TOLERANCE,
+    }
+    .scene(reference);
+    let mut b = Native::new(&tight);
+    let mut ref_u = Vec::new();
+    for k in 0..part.states.len().min(part.cells.len().saturating_sub(1)) {
+        let cells = cells_of(reference, &part.cells[k + 1])?;
+        let u = field_solve(&tight, &mut b, &part.states[k], &cells, k).map_err(|source| {
+            PrecisionError::Field {
+                variant: "reference".into(),
+                step: k + 1,
+                source,
+            }
+        })?;
+        ref_u.push(u);
+    }
+    Ok(Reference { part, ref_u })
+}
+
+/// The reference run and the tight solves from its first states ([`reference_solves`]).
+struct Reference {
+    part: ReferencePart,
+    ref_u: Vec<Vec<[f64; 2]>>,
 }
 
 /// The whole benchmark (module doc). Finished pieces are kept in `dir/parts/`
@@ -325,7 +354,7 @@ pub fn precision(
         return Err(PrecisionError::NoCells);
     }
     let nv = plan.variants.len();
-    let total = nv * (2 + plan.seeds.len()) + 1;
+    let total = nv * (1 + plan.seeds.len()) + 1;
     let mut done = 0;
     let mut tick = |hooks: &mut Hooks| {
         done += 1;
@@ -347,65 +376,39 @@ pub fn precision(
             trajectory: plan.trajectory.clone(),
         },
     )?;
-    let pending_fields = plan
+    // Each variant's field part, where an earlier run of the benchmark finished it.
+    let stored = plan
         .variants
         .iter()
-        .map(|v| parts.field(&v.key()).map(|p| p.is_none()))
-        .collect::<Result<Vec<bool>, IoError>>()?;
-    // The reference run is needed by a field part still to compute.
-    let refrun = if pending_fields.iter().any(|&p| p) {
-        Some(reference_part(&reference, samples, &parts)?)
-    } else {
-        None
-    };
+        .map(|v| parts.field(&v.key()))
+        .collect::<Result<Vec<Option<FieldPart>>, IoError>>()?;
     tick(hooks);
+    // The reference run and its tight solves, made at the first field part still to compute.
+    let mut reference_run: Option<Reference> = None;
     let lat = Lattice::new(scene.mesh.n);
-    let mut ref_u = Vec::new();
-    if let Some(r) = &refrun {
-        let tight = Variant {
-            mode: SolverMode::Converged,
-            tolerance: REFERENCE_TOLERANCE,
-        }
-        .scene(&reference);
-        let mut tight_b = Native::new(&tight);
-        for k in 0..r.states.len().min(r.cells.len().saturating_sub(1)) {
-            let u = field_solve(
-                &tight,
-                &mut tight_b,
-                &r.states[k],
-                &cells_of(&r.cells[k + 1])?,
-                k,
-            )
-            .map_err(|source| PrecisionError::Field {
-                variant: "reference".into(),
-                step: k + 1,
-                source,
-            })?;
-            ref_u.push(u);
-        }
-    }
-
-    let mut results: Vec<VariantResult> = plan
-        .variants
-        .iter()
-        .map(|v| VariantResult {
+    let mut results = Vec::with_capacity(nv);
+    for (v, stored) in plan.variants.iter().zip(stored) {
+        let part = match stored {
+            Some(p) => p,
+            None => {
+                let r = match &mut reference_run {
+                    Some(x) => &*x,
+                    slot @ None => &*slot.insert(reference_solves(&reference, samples, &parts)?),
+                };
+                let p = field_part(v, &reference, &r.part, &r.ref_u, &lat, plan)?;
+                parts.write_field(&v.key(), &p)?;
+                p
+            }
+        };
+        results.push(VariantResult {
             label: v.label(),
             mode: v.mode,
+            field_error_u: part.field_error_u,
+            field_error_def: part.field_error_def,
+            agree: part.agree,
+            non_tie: part.non_tie,
             ..VariantResult::default()
-        })
-        .collect();
-    for (v, res) in plan.variants.iter().zip(results.iter_mut()) {
-        let part = match (parts.field(&v.key())?, &refrun) {
-            (Some(p), _) => p,
-            (None, None) => unreachable_reference()?,
-            (None, Some(r)) => field_part(v, &reference, r, &ref_u, &lat, plan)?,
-        };
-        parts.write_field(&v.key(), &part)?;
-        res.field_error_u = part.field_error_u;
-        res.field_error_def = part.field_error_def;
-        res.agree = part.agree;
-        res.non_tie = part.non_tie;
-        tick(hooks);
+        });
         tick(hooks);
     }
 
@@ -456,24 +459,11 @@ pub fn precision(
     Ok(results)
 }
 
-/// The cells of a recorded cell list (orientation codes checked when the list was read).
-fn cells_of(triples: &[(usize, usize, u8)]) -> Result<Vec<Cell>, PrecisionError> {
-    triples
-        .iter()
-        .map(|&(i, j, o)| {
-            Orientation::from_code(o)
-                .map(|o| Cell::new(i, j, o))
-                .ok_or_else(|| PrecisionError::Internal(format!("cell [{i}, {j}, {o}]")))
-        })
-        .collect()
-}
-
-/// A field part is computed only with the reference at hand ([`precision`] loads it whenever
-/// one is pending); reaching this is a defect, reported as an error rather than a panic.
-fn unreachable_reference() -> Result<FieldPart, PrecisionError> {
-    Err(PrecisionError::Internal(
-        "a field part is pending without the reference run".into(),
-    ))
+/// The cells of a recorded cell list on the scene's lattice.
+fn cells_of(scene: &Scene, triples: &[(usize, usize, u8)]) -> Result<Vec<Cell>, AbmError> {
+    Ok(Population::from_triples(scene.mesh.n, triples)?
+        .cells()
+        .to_vec())
 }
 
 /// One variant's field errors on the reference states and its replay of the recording.
@@ -489,7 +479,7 @@ fn field_part(
     let mut b = Native::new(&vs);
     let (mut eu, mut ed) = (0.0f64, 0.0f64);
     for (k, u_ref) in ref_u.iter().enumerate() {
-        let cells = cells_of(&r.cells[k + 1])?;
+        let cells = cells_of(reference, &r.cells[k + 1])?;
         let u = field_solve(&vs, &mut b, &r.states[k], &cells, k).map_err(|source| {
             PrecisionError::Field {
                 variant: v.label(),
