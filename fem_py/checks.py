@@ -1,5 +1,6 @@
 """Validity checks of a state at the quadrature points (docs/spec/MODEL.md §1, §3): is the
-energy density W defined there, and is the converged state free of inverted elements?
+energy density W defined there (and, for converged states, at the top-edge points of σ_eng),
+and is the converged state free of inverted elements?
 
 At every point of the 7-point rule (degree :data:`fem_py.forms.QUADRATURE_DEGREE`) of every
 cell, the UFL vector ``checks`` of :func:`fem_py.forms.build_forms` gives
@@ -34,13 +35,30 @@ from .errors import GentLimit, NonFinite, NonPositiveJacobian, PhiOutOfRange
 #: Components of the ``checks`` vector of forms.build_forms, in order.
 CHECK_COMPONENTS = ("trc", "det", "phi", "jbar")
 
+#: The 3-point Gauss–Legendre abscissae on [0, 1]: the points of the degree-5 facet rule of
+#: σ_eng (MODEL.md §8), where W must be defined too.
+LINE3 = 0.5 + np.sqrt(0.15) * np.array([-1.0, 0.0, 1.0])
+
+
+def edge_points() -> np.ndarray:
+    """The :data:`LINE3` points of each edge of the reference triangle, shape (9, 2)."""
+    s = LINE3
+    return np.concatenate([np.stack([s, 0 * s], 1), np.stack([0 * s, s], 1),
+                           np.stack([1 - s, s], 1)])
+
 
 class StateChecks:
-    """The ``checks`` expression and the point coordinates, compiled at the quadrature points.
+    """The ``checks`` expression and the point coordinates, compiled at the quadrature points
+    and at the points of the σ_eng rule on Γ_top (y = 1).
+
+    The checked points are the 7 quadrature points of every cell and, for converged states and
+    the extremes, the 3 Gauss points of every top edge: a converged state that passes the 7-point
+    rule can be beyond the Gent lock between its points, next to the clamped top edge, and σ_eng
+    is evaluated there (the native backend's ``Assembler::check_state`` checks the same points).
 
     Args:
         checks: the UFL vector ``build_forms(...)["checks"]``.
-        mesh: the dolfinx mesh; num_cells: its number of (owned) cells.
+        mesh: the dolfinx mesh of the unit square; num_cells: its number of (owned) cells.
         variant: the :class:`fem_py.forms.Variant`; jm: the Gent limit J_m.
     """
 
@@ -53,6 +71,16 @@ class StateChecks:
         self._xq = fem.Expression(ufl.SpatialCoordinate(mesh), qp)
         self._cells = np.arange(num_cells, dtype=np.int32)
         self._variant, self._jm = variant, jm
+        # the top-edge points: of the 9 edge points of each cell, those at y = 1
+        ep = edge_points()
+        self._top_checks = fem.Expression(checks, ep)
+        xe = fem.Expression(ufl.SpatialCoordinate(mesh), ep).eval(self._cells)
+        xe = xe.reshape(num_cells, len(ep), 2)
+        on_top = np.abs(xe[..., 1] - 1.0) < 1e-12
+        self._top_cells = np.flatnonzero(on_top.any(axis=1)).astype(np.int32)
+        #: the top-edge points' places in the (top cells × 9) evaluation, and their coordinates
+        self._top_pick = np.flatnonzero(on_top[self._top_cells].ravel())
+        self.top_xy = xe[on_top]
 
     def values(self) -> np.ndarray:
         """The ``checks`` vector at every point: shape (cells, points, 4), last axis in the
@@ -60,30 +88,54 @@ class StateChecks:
         n = self._cells.size
         return self._checks.eval(self._cells).reshape(n, -1, len(CHECK_COMPONENTS))
 
+    def top_values(self) -> np.ndarray:
+        """The ``checks`` vector at the top-edge points, shape (points, 4), in the order of
+        :attr:`top_xy`."""
+        k = len(CHECK_COMPONENTS)
+        if self._top_cells.size == 0:
+            return np.zeros((0, k))
+        return self._top_checks.eval(self._top_cells).reshape(-1, k)[self._top_pick]
+
     def cell_mean_trc(self) -> np.ndarray:
         """The quadrature mean of tr(C̄ − I₃) over each cell, shape (cells,)."""
         return self.values()[..., 0] @ self.weights / self.weights.sum()
 
-    def _location(self, cell: int, point: int) -> Tuple[float, float]:
-        xq = self._xq.eval(np.array([cell], dtype=np.int32)).reshape(-1, 2)
-        return float(xq[point, 0]), float(xq[point, 1])
+    def _points(self, top: bool):
+        """The checked points' values, shape (points, 4) (the quadrature points of every cell,
+        then with ``top`` the top-edge points), and a function from a row to its (x, y)."""
+        vals = self.values()
+        per_cell = vals.shape[1]
+        n_inner = vals.shape[0] * per_cell
+        flat = vals.reshape(n_inner, -1)
+        if top:
+            flat = np.concatenate([flat, self.top_values()])
+
+        def location(i: int) -> Tuple[float, float]:
+            if i >= n_inner:
+                x, y = self.top_xy[i - n_inner]
+                return float(x), float(y)
+            c, p = divmod(int(i), per_cell)
+            xq = self._xq.eval(np.array([c], dtype=np.int32)).reshape(-1, 2)
+            return float(xq[p, 0]), float(xq[p, 1])
+
+        return flat, location
 
     def extremes(self) -> dict:
         """How close the state is to the limits of W (src/model.rs ``Extremes``): the smallest
         det F, the largest tr(C̄ − I₃)/J_m (Gent), the smallest and largest φ (with a solvent),
-        each as (value, x, y) under the keys "det_f", "gent", "phi_min", "phi_max" (None where
-        the scene has no such limit)."""
-        vals = self.values()
+        over the quadrature and the top-edge points, each as (value, x, y) under the keys
+        "det_f", "gent", "phi_min", "phi_max" (None where the scene has no such limit)."""
+        vals, location = self._points(top=True)
         lowest = self._global(lambda a, b: a[0] < b[0])
         highest = self._global(lambda a, b: a[0] > b[0])
 
         def at(a, choose):
             if a.size == 0:
                 return None
-            c, p = np.unravel_index(choose(a), a.shape)
-            return (float(a[c, p]), *self._location(c, p))
+            i = choose(a)
+            return (float(a[i]), *location(i))
 
-        trc, det, phi = vals[..., 0], vals[..., 1], vals[..., 2]
+        trc, det, phi = vals[:, 0], vals[:, 1], vals[:, 2]
         gent = self._variant.law == "gent"
         sol = self._variant.hydrogel
         return {
@@ -104,22 +156,23 @@ class StateChecks:
         compiled expressions) leaves the domain of W.
 
         Intermediate iterates: only what makes the energy undefined (Gent limit, φ ∉ (0,1),
-        J̄ ≤ 0, non-finite).  The converged state: also det F > 0."""
+        J̄ ≤ 0, non-finite) at the quadrature points.  The converged state: also det F > 0, and
+        every test at the top-edge points too."""
         # each test: this rank's worst offending point as (score, error arguments), or None;
         # the worst of all ranks raises (scores compared as numbers, ties to the lower rank)
         worst = self._global(lambda a, b: a[0] > b[0])
         if worst(None if np.all(np.isfinite(state)) else (0.0,)) is not None:
             raise NonFinite("state")
-        vals = self.values()
-        trc, det, phi, jbar = vals[..., 0], vals[..., 1], vals[..., 2], vals[..., 3]
+        vals, location = self._points(top=converged)
+        trc, det, phi, jbar = vals[:, 0], vals[:, 1], vals[:, 2], vals[:, 3]
         if self._variant.hydrogel:
             bad = (phi <= 0) | (phi >= 1) | (jbar <= 0) | ~np.isfinite(phi)
             found = None
             if np.any(bad):
                 score = np.where(bad, np.nan_to_num(np.abs(phi - 0.5), nan=np.inf), -1.0)
                 score[jbar <= 0] = np.inf
-                c, p = np.unravel_index(np.argmax(score), score.shape)
-                found = (float(score[c, p]), float(phi[c, p]), *self._location(c, p))
+                i = int(np.argmax(score))
+                found = (float(score[i]), float(phi[i]), *location(i))
             found = worst(found)
             if found is not None:
                 raise PhiOutOfRange(*found[1:])
@@ -128,8 +181,8 @@ class StateChecks:
             found = None
             if np.any(bad):
                 score = np.nan_to_num(trc, nan=np.inf)
-                c, p = np.unravel_index(np.argmax(score), trc.shape)
-                found = (float(score[c, p]), float(trc[c, p]), self._jm, *self._location(c, p))
+                i = int(np.argmax(score))
+                found = (float(score[i]), float(trc[i]), self._jm, *location(i))
             found = worst(found)
             if found is not None:
                 raise GentLimit(*found[1:])
@@ -137,8 +190,8 @@ class StateChecks:
             found = None
             if np.any(~(det > 0)):
                 score = -np.nan_to_num(det, nan=-np.inf)
-                c, p = np.unravel_index(np.argmax(score), det.shape)
-                found = (float(score[c, p]), float(det[c, p]), *self._location(c, p))
+                i = int(np.argmax(score))
+                found = (float(score[i]), float(det[i]), *location(i))
             found = worst(found)
             if found is not None:
                 raise NonPositiveJacobian(*found[1:])

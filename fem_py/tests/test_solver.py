@@ -294,3 +294,36 @@ def test_repeated_start_reuses_the_factorization(v):
     h.restore(x0)
     h.step(0.0, 2e-3)
     assert h.reused_factorizations == 1
+
+
+@pytest.mark.parametrize("kin", ["plane-stress", "plane-strain"])
+def test_converged_states_are_checked_at_the_top_edge_points(kin):
+    """u = (0, a y²) stretches the sheet more towards the top (F₂₂ = 1 + 2ay): tr(C̄ − I₃) is
+    largest on the top edge, at y = 1, beyond every 7-point quadrature point.  With J_m between
+    the two maxima the quadrature points pass, and only the top-edge points of σ_eng (MODEL.md
+    §8) can catch the state: GentLimit for a converged state, at y = 1, with
+    tr(C̄ − I₃) = 1 + F₂₂² + F₂₂⁻² − 3 (F₃₃ = 1/det F, MODEL.md §3)."""
+    from fem_py.checks import LINE3, StateChecks
+    n, a = 4, 0.3
+    h = hydrogel(n, "gent", kin)
+    u = h.q.sub(0) if h._mixed else h.q
+    u.interpolate(lambda X: np.stack([0 * X[0], a * X[1] ** 2]))
+    h.q.x.scatter_forward()
+    chk = h._checks
+    # the top-edge points: 3 Gauss points on each of the n top edges, all at y = 1
+    assert chk.top_xy.shape == (3 * n, 2)
+    assert np.allclose(chk.top_xy[:, 1], 1.0, rtol=0, atol=1e-14)
+    expect_x = np.sort((np.arange(n)[:, None] + LINE3[None, :]).ravel() / n)
+    assert np.allclose(np.sort(chk.top_xy[:, 0]), expect_x, rtol=0, atol=1e-14)
+    f22 = 1 + 2 * a
+    top_trc = 1 + f22 ** 2 + f22 ** -2 - 3
+    assert np.allclose(chk.top_values()[:, 0], top_trc, rtol=1e-12, atol=0)
+    inner = chk.values()[..., 0].max()
+    assert inner < top_trc - 1e-3
+    jm = (inner + top_trc) / 2
+    mid = StateChecks(h.ufl_forms["checks"], h.mesh, h.num_cells, h.variant, jm)
+    mid.check(h.q.x.array, converged=False)        # the quadrature points are inside
+    with pytest.raises(GentLimit) as e:
+        mid.check(h.q.x.array, converged=True)
+    assert np.isclose(e.value.trc, top_trc, rtol=1e-12) and e.value.y == 1.0
+    assert np.isclose(mid.extremes()["gent"][0], top_trc / jm, rtol=1e-12)
