@@ -100,7 +100,12 @@ impl Assembler {
         let zmap = &self.zmap;
         for (l, w) in triangle7() {
             let z = self.point_values(e, &xl, &l);
-            let dens: Derivs = self.mat.derivs(&z).map_err(|err| Located {
+            let dens = if want_k {
+                self.mat.derivs::<true>(&z)
+            } else {
+                self.mat.derivs::<false>(&z)
+            };
+            let dens: Derivs = dens.map_err(|err| Located {
                 err,
                 x: self.mesh.point(e, &l),
             })?;

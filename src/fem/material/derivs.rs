@@ -31,7 +31,10 @@ impl Material {
     ///
     /// The same errors, in the same order, as `density`. This is the assembly's fast path; the
     /// tests check it against `density` over dual numbers and against finite differences.
-    pub(crate) fn derivs(&self, z: &[f64; 8]) -> Result<Derivs, PointError> {
+    ///
+    /// `H = false` leaves the Hessian zero (a residual without a tangent: the chord sweeps, the
+    /// Newton convergence checks); W and its gradient are then the same operations, bit for bit.
+    pub(crate) fn derivs<const H: bool>(&self, z: &[f64; 8]) -> Result<Derivs, PointError> {
         let mu = self.mu;
         let det = z[0] * z[3] - z[1] * z[2];
         let gdet = [z[3], -z[2], -z[1], z[0]];
@@ -49,22 +52,24 @@ impl Material {
         }
         gi[4] = 2.0 * f33 * al / det;
         let mut hi = [[0.0; 5]; 5];
-        let k2 = 6.0 * f33 * f33 / (det * det);
-        let kc = -4.0 * f33 * al / (det * det);
-        for a in 0..4 {
-            for b in 0..4 {
-                hi[a][b] = k2 * gdet[a] * gdet[b];
+        if H {
+            let k2 = 6.0 * f33 * f33 / (det * det);
+            let kc = -4.0 * f33 * al / (det * det);
+            for a in 0..4 {
+                for b in 0..4 {
+                    hi[a][b] = k2 * gdet[a] * gdet[b];
+                }
+                hi[a][a] += 2.0;
+                hi[a][4] = kc * gdet[a];
+                hi[4][a] = hi[a][4];
             }
-            hi[a][a] += 2.0;
-            hi[a][4] = kc * gdet[a];
-            hi[4][a] = hi[a][4];
+            // −2 J̄²/det³ ∂²det: ∂²det/∂F₁₁∂F₂₂ = 1, ∂²det/∂F₁₂∂F₂₁ = −1.
+            hi[0][3] -= 2.0 * k;
+            hi[3][0] -= 2.0 * k;
+            hi[1][2] += 2.0 * k;
+            hi[2][1] += 2.0 * k;
+            hi[4][4] = 2.0 * al * al / (det * det);
         }
-        // −2 J̄²/det³ ∂²det: ∂²det/∂F₁₁∂F₂₂ = 1, ∂²det/∂F₁₂∂F₂₁ = −1.
-        hi[0][3] -= 2.0 * k;
-        hi[3][0] -= 2.0 * k;
-        hi[1][2] += 2.0 * k;
-        hi[2][1] += 2.0 * k;
-        hi[4][4] = 2.0 * al * al / (det * det);
         let (mut v, g1, g2) = match self.law {
             Law::NeoHooke => (0.5 * mu * i1, 0.5 * mu, 0.0),
             Law::Gent => {
@@ -86,8 +91,10 @@ impl Material {
         };
         for a in 0..5 {
             d.g[a] = g1 * gi[a];
-            for b in 0..5 {
-                d.h[a][b] = g1 * hi[a][b] + g2 * gi[a] * gi[b];
+            if H {
+                for b in 0..5 {
+                    d.h[a][b] = g1 * hi[a][b] + g2 * gi[a] * gi[b];
+                }
             }
         }
         if let Some(s) = &self.solvent {
@@ -97,7 +104,9 @@ impl Material {
             // −μ ln J̄
             v -= mu * jb.ln();
             d.g[4] -= mu * al / jb;
-            d.h[4][4] += mu * al * al / (jb * jb);
+            if H {
+                d.h[4][4] += mu * al * al / (jb * jb);
+            }
             let phi = z[4] * al / jb;
             if !(phi > 0.0 && phi < 1.0) {
                 return Err(PointError::Phi(phi));
@@ -105,21 +114,25 @@ impl Material {
             let nm = s.n_mono;
             let m = phi / nm * phi.ln() + (1.0 - phi) * (1.0 - phi).ln() - (al * s.c_bar).ln();
             let m1 = (phi.ln() + 1.0) / nm - (1.0 - phi).ln() - 1.0;
-            let m2 = 1.0 / (nm * phi) + 1.0 / (1.0 - phi);
             let dphi = al * (1.0 - al * s.c_bar) / (jb * jb);
-            let ddphi = -2.0 * al * dphi / jb;
             let hc = 0.5 * s.c0;
             v += hc * m * jb;
             d.g[4] += hc * (m1 * dphi * jb + m * al);
-            d.h[4][4] += hc * (m2 * dphi * dphi * jb + m1 * ddphi * jb + 2.0 * m1 * dphi * al);
+            if H {
+                let m2 = 1.0 / (nm * phi) + 1.0 / (1.0 - phi);
+                let ddphi = -2.0 * al * dphi / jb;
+                d.h[4][4] += hc * (m2 * dphi * dphi * jb + m1 * ddphi * jb + 2.0 * m1 * dphi * al);
+            }
             let grad2 = z[5] * z[5] + z[6] * z[6];
             v += 0.5 * s.gamma * grad2 * jb;
             d.g[4] += 0.5 * s.gamma * grad2 * al;
             for i in 5..7 {
                 d.g[i] = s.gamma * z[i] * jb;
-                d.h[i][i] = s.gamma * jb;
-                d.h[4][i] = s.gamma * z[i] * al;
-                d.h[i][4] = d.h[4][i];
+                if H {
+                    d.h[i][i] = s.gamma * jb;
+                    d.h[4][i] = s.gamma * z[i] * al;
+                    d.h[i][4] = d.h[4][i];
+                }
             }
         }
         if self.plane_strain {
@@ -127,17 +140,21 @@ impl Material {
             v += p * (det - jb);
             for a in 0..4 {
                 d.g[a] += p * gdet[a];
-                d.h[a][Z_P] = gdet[a];
-                d.h[Z_P][a] = gdet[a];
             }
             d.g[4] -= p * al;
             d.g[Z_P] = det - jb;
-            d.h[4][Z_P] = -al;
-            d.h[Z_P][4] = -al;
-            d.h[0][3] += p;
-            d.h[3][0] += p;
-            d.h[1][2] -= p;
-            d.h[2][1] -= p;
+            if H {
+                for a in 0..4 {
+                    d.h[a][Z_P] = gdet[a];
+                    d.h[Z_P][a] = gdet[a];
+                }
+                d.h[4][Z_P] = -al;
+                d.h[Z_P][4] = -al;
+                d.h[0][3] += p;
+                d.h[3][0] += p;
+                d.h[1][2] -= p;
+                d.h[2][1] -= p;
+            }
         }
         d.v = v;
         Ok(d)

@@ -280,7 +280,18 @@ mod tests {
         for m in materials() {
             for x in &states {
                 let dual = m.density(&state(x, 0)).unwrap();
-                let hand = m.derivs(x).unwrap();
+                let hand = m.derivs::<true>(x).unwrap();
+                // without the Hessian: W and ∇W bit for bit, the Hessian left zero
+                let grad = m.derivs::<false>(x).unwrap();
+                assert_eq!(grad.v.to_bits(), hand.v.to_bits(), "{m:?} {x:?} v");
+                for i in 0..8 {
+                    assert_eq!(
+                        grad.g[i].to_bits(),
+                        hand.g[i].to_bits(),
+                        "{m:?} {x:?} g[{i}]"
+                    );
+                    assert!(grad.h[i].iter().all(|&h| h == 0.0), "{m:?} {x:?} h[{i}]");
+                }
                 let scale = 1.0 + dual.v.abs();
                 assert!((hand.v - dual.v).abs() < 1e-13 * scale, "{m:?} v");
                 // variables the scene lacks: the dual version sees them as variables too, but
@@ -312,7 +323,14 @@ mod tests {
                 (jb_negative, m.solvent.is_some()),
             ] {
                 let dual = m.density(&state(&x, 0)).err();
-                let hand = m.derivs(&x).err();
+                let hand = m.derivs::<true>(&x).err();
+                // (Debug text: Phi(NaN) equals itself there)
+                let without_h = m.derivs::<false>(&x).err();
+                assert_eq!(
+                    format!("{without_h:?}"),
+                    format!("{hand:?}"),
+                    "{m:?} at {x:?}"
+                );
                 assert_eq!(hand.is_some(), fails, "{m:?} at {x:?}: {hand:?}");
                 let close = |a: f64, b: f64| {
                     (a.is_nan() && b.is_nan()) || (a - b).abs() <= 1e-12 * (1.0 + a.abs())
