@@ -1,6 +1,6 @@
 //! def₁ of the single-cell probe (MODEL.md §9) against the published code.
 //!
-//! Where the expected values come from: `tests/data/probe_nh_stress_*/def1.csv`, written by the
+//! Where the expected values come from: `tests/data/probe_nh_{stress,strain}_*/def1.csv`, written by the
 //! paper authors' own `abm_interaction/main_interaction.py` (andreerhardt/hydrogel_abm) on legacy
 //! FEniCS 2019.2.0 (Debian 12's `python3-dolfin`), restricted to x, y ∈ {0.02, 0.26, 0.5}
 //! (9 positions × orientations 1–4 in its loop order) and printing def₁ with `repr`; the patch,
@@ -28,6 +28,9 @@
 //! predictors (the scene's comment), so the first probe starts from states that differ within
 //! the pre-stretch's Newton tolerance; its two iterations shrink that to 4.5e-11, the probes
 //! after it agree to 7e-13.
+//!
+//! Plane strain (`probe_nh_strain_single`, `run_nh_strain.json`): the u–p saddle point by LDLᵀ
+//! here, by UMFPACK's LU in the published code; the same iterates, reached 9.8e-15.
 //!
 //! `the_stretched_sheet_matches_the_published_code` (`run_nh_stress_stretched.json`, ε = 0.9,
 //! Fig. 19 left) is ignored by default: its 105-step pre-stretch takes most of a minute of CPU
@@ -144,4 +147,11 @@ fn the_prestretched_sheet_matches_the_published_code() {
 #[ignore = "105 pre-stretch load steps, about a minute of CPU; run with --ignored"]
 fn the_stretched_sheet_matches_the_published_code() {
     compare("probe_nh_stress_stretched");
+}
+
+/// Plane strain (`run_nh_strain.json`, Fig. 17 right): the u–p saddle point, solved by LDLᵀ
+/// here and by UMFPACK's LU in the published code.
+#[test]
+fn the_unstretched_plane_strain_sheet_matches_the_published_code() {
+    compare("probe_nh_strain_single");
 }

@@ -1,5 +1,5 @@
 #!/bin/bash
-# One dataset of tests/data/probe_nh_stress_*/ from the published code (tests/data/README.md):
+# One dataset of tests/data/probe_nh_{stress,strain}_*/ from the published code (tests/data/README.md):
 #   MIRROR=<hydrogel_abm clone>/.git tests/data/probe_published_code/run.sh <published JSON> <folder>
 # e.g. run.sh run_nh_stress.json probe_nh_stress_single. Writes <folder>/published.log (the
 # script's stdout and stderr, ending with its wall and CPU time) and <folder>/def1.csv.
