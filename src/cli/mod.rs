@@ -92,7 +92,7 @@ pub(crate) enum Command {
         /// Modes to compare, comma-separated [default: published,converged,linear].
         #[arg(long, value_enum, value_delimiter = ',')]
         modes: Option<Vec<ModeArg>>,
-        /// Tolerances of the converged mode, comma-separated [default: 1e-4,1e-6,1e-8,1e-10,1e-12].
+        /// Tolerances of the converged mode, comma-separated [default: 1e-2,1e-4,1e-6,1e-8,1e-10,1e-12].
         #[arg(long, value_delimiter = ',')]
         tolerances: Option<Vec<f64>>,
         /// ABM steps per run.

@@ -43,7 +43,7 @@ pub(crate) fn precision(mut scene: Scene, a: PrecisionArgs) -> Result<Outcome> {
         .unwrap_or_else(|| vec![ModeArg::Published, ModeArg::Converged, ModeArg::Linear]);
     let tolerances = a
         .tolerances
-        .unwrap_or_else(|| vec![1e-4, 1e-6, 1e-8, 1e-10, 1e-12]);
+        .unwrap_or_else(|| vec![1e-2, 1e-4, 1e-6, 1e-8, 1e-10, 1e-12]);
     if let Some(t) = tolerances.iter().find(|t| !(**t > 0.0 && **t < 1.0)) {
         bail!("--tolerances: {t} is not in (0, 1)");
     }
