@@ -348,6 +348,9 @@ fn published_rows(label: &str, dir: &str, failures: &mut Vec<String>) {
         Err(e) => return failures.push(format!("{label} scene: {e}")),
     };
     s.run.steps = 10;
+    // the published data are the published Newton's iterates (the scene leaves the mode to
+    // the default)
+    s.solver.mode = abm_fenicsx::config::SolverMode::Published;
     let text = match std::fs::read_to_string(format!("{dir}/stress_strain.csv")) {
         Ok(t) => t,
         Err(e) => return failures.push(format!("{label} csv: {e}")),

@@ -6,8 +6,8 @@
 //!   rtol = 1 stops after exactly one iteration) to roundoff, and its error against the
 //!   converged solution shrinks linearly with the traction (the observed order is checked, not a
 //!   value);
-//! - the published seed-30 recording (tests/data) replayed in `converged` mode: no non-tie
-//!   decision differs;
+//! - the published seed-30 recording (tests/data) replayed in `converged` mode at 1e-6: no
+//!   non-tie decision differs (at 1e-2, 4 of 7930 did);
 //! - every mode keeps the ABM invariants, and a run resumed from a checkpoint row makes the same
 //!   moves as the uninterrupted one;
 //! - the stated reuse: a final solve with the tentative loads computes no new factorization in
@@ -124,6 +124,9 @@ fn converged_replays_the_published_recording() {
         .collect();
     let mut s = common::scene_file::load_scene(&dir.join("scene.toml"));
     s.solver.mode = SolverMode::Converged;
+    // the tolerance of the decision ensembles' tight end (docs/performance.md), whatever the
+    // default
+    s.solver.tolerance = 1e-6;
     let mut b = Native::new(&s);
     let rep = coupling::replay(&s, &mut b, &lists, None, &AtomicBool::new(false)).unwrap();
     eprintln!("converged: {}", rep.summary_line());

@@ -282,7 +282,7 @@ mod tests {
         let text = format!(
             "[run]\nsteps = 4\ndt = 0.01\n[mesh]\nn = 6\n[material]\nlaw = \"gent\"\njm = 2.0\n\
              {}[stretch]\nstrain_max = 0.3\nramp_time = 0.04\n[cells]\ncount = 0\n\
-             [solver]\natol = 1e-13\nrtol = 1e-13\n",
+             [solver]\nmode = \"published\"\natol = 1e-13\nrtol = 1e-13\n",
             if solvent {
                 "[solvent]\ndynamics = \"allen-cahn\"\nmobility = 1.0\n"
             } else {
