@@ -95,6 +95,18 @@ pub(crate) fn precision(mut scene: Scene, a: PrecisionArgs) -> Result<Outcome> {
     let results = results?;
     write_outputs(&dir, &results)?;
     print!("{}", precision_csv(&results));
+    use abm_fenicsx::app::precision::{fastest_meeting_rule, RULE_AGREEMENT, RULE_Z};
+    let rule = format!(
+        "decision agreement >= {RULE_AGREEMENT}, every ensemble statistic within {RULE_Z} standard errors of published"
+    );
+    match fastest_meeting_rule(&results) {
+        Some(i) => println!(
+            "fastest variant meeting the rule ({rule}): {} at {:.3} s per step",
+            results[i].label,
+            results[i].seconds_quantiles()[0]
+        ),
+        None => println!("no variant could be judged by the rule or none meets it ({rule})"),
+    }
     println!(
         "precision.csv and precision.png in {} (finished pieces in {}: the same command again reads them)",
         dir.display(),

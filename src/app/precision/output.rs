@@ -1,22 +1,25 @@
 //! The outputs of the work-precision benchmark: `precision.csv` (one row per variant) and
 //! `precision.png` (the work-precision diagram).
 
-use super::VariantResult;
+use super::{meets_rule, VariantResult};
 use crate::config::SolverMode;
 use crate::io::plots::{plot_work_precision, WorkPrecision};
 use crate::io::{write_atomically, IoError};
 use std::path::Path;
 
 /// `precision.csv`: one row per variant; the ensemble columns `*_z` are the difference to the
-/// first `published` variant in units of the combined standard error.
+/// first `published` variant in units of the combined standard error, and `meets_rule` says
+/// whether the variant meets the default-mode rule ([`super::meets_rule`]: yes, no, or empty
+/// where it cannot be judged).
 pub fn precision_csv(results: &[VariantResult]) -> String {
     let published = results
         .iter()
         .find(|r| r.label == SolverMode::Published.name());
     let mut out = String::from(
-        "variant,s_per_step_median,s_per_step_q25,s_per_step_q75,peak_rss_mb,field_error_u,field_error_def,decision_agreement,non_tie_decisions,seeds,vertical_mean,vertical_se,vertical_z,horizontal_mean,horizontal_se,horizontal_z,diagonal_mean,diagonal_se,diagonal_z,n_dipole_mean,n_dipole_se,n_dipole_z\n",
+        "variant,s_per_step_median,s_per_step_q25,s_per_step_q75,peak_rss_mb,field_error_u,field_error_def,decision_agreement,non_tie_decisions,seeds,vertical_mean,vertical_se,vertical_z,horizontal_mean,horizontal_se,horizontal_z,diagonal_mean,diagonal_se,diagonal_z,n_dipole_mean,n_dipole_se,n_dipole_z,meets_rule\n",
     );
-    for r in results {
+    let rule = meets_rule(results);
+    for (r, meets) in results.iter().zip(rule) {
         let [med, q25, q75] = r.seconds_quantiles();
         let peak = r
             .peak_bytes
@@ -35,7 +38,11 @@ pub fn precision_csv(results: &[VariantResult]) -> String {
             let z = published.map_or(f64::NAN, |p| e.z(&p.estimate(k)));
             out.push_str(&format!(",{},{},{z:.3}", e.mean, e.se));
         }
-        out.push('\n');
+        out.push_str(match meets {
+            Some(true) => ",yes\n",
+            Some(false) => ",no\n",
+            None => ",\n",
+        });
     }
     out
 }
