@@ -95,7 +95,7 @@ pub(crate) fn precision(mut scene: Scene, a: PrecisionArgs) -> Result<Outcome> {
     let results = results?;
     write_outputs(&dir, &results)?;
     print!("{}", precision_csv(&results));
-    use abm_fenicsx::app::precision::{fastest_meeting_rule, RULE_AGREEMENT, RULE_Z};
+    use abm_fenicsx::app::precision::{fastest_meeting_rule, meets_rule, RULE_AGREEMENT, RULE_Z};
     let rule = format!(
         "decision agreement >= {RULE_AGREEMENT}, every ensemble statistic within {RULE_Z} standard errors of published"
     );
@@ -105,7 +105,10 @@ pub(crate) fn precision(mut scene: Scene, a: PrecisionArgs) -> Result<Outcome> {
             results[i].label,
             results[i].seconds_quantiles()[0]
         ),
-        None => println!("no variant could be judged by the rule or none meets it ({rule})"),
+        None if meets_rule(&results).iter().all(Option::is_none) => println!(
+            "the rule ({rule}) cannot be judged: it needs a published variant and at least 2 seeds"
+        ),
+        None => println!("no variant meets the rule ({rule})"),
     }
     println!(
         "precision.csv and precision.png in {} (finished pieces in {}: the same command again reads them)",

@@ -1,20 +1,17 @@
 //! The outputs of the work-precision benchmark: `precision.csv` (one row per variant) and
 //! `precision.png` (the work-precision diagram).
 
-use super::{meets_rule, VariantResult};
-use crate::config::SolverMode;
+use super::{meets_rule, published, VariantResult};
 use crate::io::plots::{plot_work_precision, WorkPrecision};
 use crate::io::{write_atomically, IoError};
 use std::path::Path;
 
 /// `precision.csv`: one row per variant; the ensemble columns `*_z` are the difference to the
-/// first `published` variant in units of the combined standard error, and `meets_rule` says
-/// whether the variant meets the default-mode rule ([`super::meets_rule`]: yes, no, or empty
+/// first `published` variant ([`published`]) in units of the combined standard error, and `meets_rule` says
+/// whether the variant meets the default-mode rule ([`meets_rule`]: yes, no, or empty
 /// where it cannot be judged).
 pub fn precision_csv(results: &[VariantResult]) -> String {
-    let published = results
-        .iter()
-        .find(|r| r.label == SolverMode::Published.name());
+    let published = published(results);
     let mut out = String::from(
         "variant,s_per_step_median,s_per_step_q25,s_per_step_q75,peak_rss_mb,field_error_u,field_error_def,decision_agreement,non_tie_decisions,seeds,vertical_mean,vertical_se,vertical_z,horizontal_mean,horizontal_se,horizontal_z,diagonal_mean,diagonal_se,diagonal_z,n_dipole_mean,n_dipole_se,n_dipole_z,meets_rule\n",
     );
