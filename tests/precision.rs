@@ -10,7 +10,8 @@
 //!   for byte, timings included (nothing was run again); with some parts deleted (a seed run, a
 //!   field part, the reference), everything but the re-run parts' timings is the same as the
 //!   uninterrupted benchmark's; parts of another benchmark (other `--steps`) are refused, naming
-//!   the option; a damaged part is an error naming its file.
+//!   the option; a damaged part is an error naming its file; a benchmark split over runs given
+//!   parts of the seed range (`--first-seed`) assembles to the uninterrupted CSV but for timings.
 
 use abm_fenicsx::app::precision::{precision, precision_csv, Hooks, Plan, Variant, VariantResult};
 use abm_fenicsx::backend::native::Native;
@@ -34,7 +35,7 @@ fn scene() -> Scene {
     Scene::from_toml_str(text, "small").unwrap()
 }
 
-fn plan(steps: usize) -> Plan {
+fn plan(steps: usize, seeds: &[u64]) -> Plan {
     Plan {
         variants: vec![
             Variant {
@@ -51,20 +52,24 @@ fn plan(steps: usize) -> Plan {
             },
         ],
         steps,
-        seeds: vec![3, 4],
+        seeds: seeds.to_vec(),
         trajectory: None,
         field_samples: 2,
     }
 }
 
 fn bench(dir: &Path, steps: usize) -> Result<Vec<VariantResult>, String> {
+    bench_seeds(dir, steps, &[3, 4])
+}
+
+fn bench_seeds(dir: &Path, steps: usize, seeds: &[u64]) -> Result<Vec<VariantResult>, String> {
     let mut progress = |_: usize, _: usize| {};
     let mut hooks = Hooks {
         progress: &mut progress,
         reset_peak: &|| {},
         peak: &|| None,
     };
-    precision(&scene(), &plan(steps), dir, &mut hooks).map_err(|e| e.to_string())
+    precision(&scene(), &plan(steps, seeds), dir, &mut hooks).map_err(|e| e.to_string())
 }
 
 /// The CSV without the timing columns (s_per_step_*).
@@ -135,6 +140,16 @@ fn precision_benchmark_values_and_resume() {
     let csv = precision_csv(&results);
     let again = precision_csv(&bench(&dir, 4).unwrap());
     assert_eq!(again, csv);
+
+    // Split over runs given parts of the seed range (`--first-seed`), in another directory:
+    // the whole range then reads every part and gives the same CSV but for the timings.
+    let split = tmp("split");
+    bench_seeds(&split, 4, &[4]).unwrap();
+    assert!(!split.join("parts/seed-3-published.json").exists());
+    bench_seeds(&split, 4, &[3]).unwrap();
+    let joined = precision_csv(&bench(&split, 4).unwrap());
+    assert_eq!(without_timings(&joined), without_timings(&csv));
+    let _ = std::fs::remove_dir_all(&split);
 
     // Parts deleted: computed again, the rest read.
     let parts = dir.join("parts");

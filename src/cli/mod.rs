@@ -98,9 +98,13 @@ pub(crate) enum Command {
         /// ABM steps per run.
         #[arg(long, default_value_t = 20)]
         steps: usize,
-        /// Ensemble size: the scene's seed and the seeds after it.
+        /// Ensemble size: the seeds from `--first-seed` on.
         #[arg(long, default_value_t = 4)]
         seeds: u64,
+        /// The ensemble's first seed [default: the scene's seed]. Processes given parts of one
+        /// seed range and the same `--output` share its parts; the whole range assembles them.
+        #[arg(long)]
+        first_seed: Option<u64>,
         /// Steps of the reference run whose states the field errors start from.
         #[arg(long, default_value_t = 5)]
         field_steps: usize,

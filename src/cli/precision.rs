@@ -13,6 +13,7 @@ pub(crate) struct PrecisionArgs {
     pub(crate) tolerances: Option<Vec<f64>>,
     pub(crate) steps: usize,
     pub(crate) seeds: u64,
+    pub(crate) first_seed: Option<u64>,
     pub(crate) field_steps: usize,
     pub(crate) trajectory: Option<PathBuf>,
     pub(crate) default_output: bool,
@@ -72,10 +73,20 @@ pub(crate) fn precision(mut scene: Scene, a: PrecisionArgs) -> Result<Outcome> {
         ),
         None => None,
     };
+    let first = a.first_seed.unwrap_or(scene.run.seed);
+    let seeds = (0..a.seeds.max(1))
+        .map(|k| first.checked_add(k))
+        .collect::<Option<Vec<u64>>>()
+        .ok_or_else(|| {
+            anyhow::anyhow!(
+                "--first-seed {first} with --seeds {}: past the largest seed",
+                a.seeds
+            )
+        })?;
     let plan = Plan {
         variants,
         steps: a.steps,
-        seeds: (0..a.seeds.max(1)).map(|k| scene.run.seed + k).collect(),
+        seeds,
         trajectory,
         field_samples: a.field_steps,
     };
