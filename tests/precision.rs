@@ -5,7 +5,8 @@
 //! - field errors against the tight reference (converged 1e-12): `converged 1e-10` within 1e-8,
 //!   `linear` no better than `converged` and within 10 % (the loads are small);
 //! - the ensemble finals of each seed are the last row of a plain `coupling::run` of that seed in
-//!   that mode, made here (counts exactly);
+//!   that mode, made here (counts exactly); the published run of the scene's seed is the
+//!   reference run's, kept when it is made (the parts' write order shows it);
 //! - resumability (`DIR/parts/`): run again with every part present, the CSV is the same byte
 //!   for byte, timings included (nothing was run again); with some parts deleted (a seed run, a
 //!   field part, the reference), everything but the re-run parts' timings is the same as the
@@ -90,6 +91,16 @@ fn precision_benchmark_values_and_resume() {
     let dir = tmp("a");
     let results = bench(&dir, 4).unwrap();
     let [published, converged, linear] = [&results[0], &results[1], &results[2]];
+
+    // The reference run is the published run of the scene's seed: kept as that seed's part when
+    // it is made (before the first field part), not made again in the seed loop (after them).
+    let modified = |f: &str| {
+        std::fs::metadata(dir.join("parts").join(f))
+            .and_then(|m| m.modified())
+            .unwrap()
+    };
+    assert!(modified("seed-3-published.json") <= modified("field-published.json"));
+    assert!(modified("seed-4-published.json") >= modified("field-linear.json"));
 
     assert!(published.non_tie > 0);
     assert_eq!(

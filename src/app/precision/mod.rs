@@ -17,7 +17,8 @@
 //! The ensemble runs are interleaved (seed outer, variant inner) so that a slow moment of a
 //! shared machine hits every variant alike. Each piece (the reference run, a variant's field
 //! errors and replay, one seed's run of one variant) is kept in `DIR/parts/` once finished
-//! ([`crate::io::precision`]), and a later call with the same plan reads it instead.
+//! ([`crate::io::precision`]), and a later call with the same plan reads it instead. The
+//! reference run doubles as the `published` run of the scene's seed when it is made.
 
 use crate::abm::{point_loads, AbmError, Cell, Lattice, Population};
 use crate::backend::native::Native;
@@ -231,6 +232,34 @@ fn run_native(scene: &Scene, keep_states: usize) -> Result<Keep, CouplingError> 
     Ok(sink)
 }
 
+/// One seed's part from its run: the seconds of rows ≥ 1, the peak memory, and the final
+/// counts and N_dipole.
+fn seed_part(
+    run: &Keep,
+    peak_bytes: Option<u64>,
+    dipoles: &DipoleCounter,
+    scene: &Scene,
+) -> SeedPart {
+    let finals = run.rows.last().map(|last| {
+        let n_dipole = dipoles.count(&point_loads(
+            &last.cells,
+            scene.mesh.n,
+            scene.cells.traction,
+        ));
+        [
+            last.counts.vertical as f64,
+            last.counts.horizontal as f64,
+            last.counts.diagonal as f64,
+            n_dipole,
+        ]
+    });
+    SeedPart {
+        seconds: run.rows.iter().skip(1).map(|r| r.wall_seconds).collect(),
+        peak_bytes,
+        finals,
+    }
+}
+
 /// The solve of step k+1 from q_k with the cells of row k+1: vertex u.
 fn field_solve(
     scene: &Scene,
@@ -293,18 +322,30 @@ pub struct Hooks<'a> {
 /// solved states, from `parts` when an earlier run of the benchmark finished it; and from each
 /// of those states the tight solve of the next step (vertex u, `converged` at
 /// [`REFERENCE_TOLERANCE`]) that the field errors are measured against.
+///
+/// The reference run is the `published` run of the scene's seed: where the plan has that seed
+/// run still to make (`also_seed`: its variant key), the reference run is measured as one and
+/// kept as its seed part too, instead of the same run being made twice.
 fn reference_solves(
     reference: &Scene,
     samples: usize,
     parts: &PrecisionParts,
+    also_seed: Option<(&str, &DipoleCounter, &mut Hooks)>,
 ) -> Result<Reference, PrecisionError> {
     let part = match parts.reference(samples)? {
         Some(r) => r,
         None => {
+            if let Some((_, _, hooks)) = &also_seed {
+                (hooks.reset_peak)();
+            }
             let run = run_native(reference, samples).map_err(|source| PrecisionError::Run {
                 variant: "reference".into(),
                 source,
             })?;
+            if let Some((key, dipoles, hooks)) = also_seed {
+                let seed = seed_part(&run, (hooks.peak)(), dipoles, reference);
+                parts.write_seed(reference.run.seed, key, &seed)?;
+            }
             let part = ReferencePart {
                 cells: run
                     .rows
@@ -385,6 +426,19 @@ pub fn precision(
         .map(|v| parts.field(&v.key()))
         .collect::<Result<Vec<Option<FieldPart>>, IoError>>()?;
     tick(hooks);
+    let dipoles =
+        DipoleCounter::new(scene.mesh.n, scene.cells.traction).ok_or(PrecisionError::Dipoles)?;
+    // The published variant, whose run of the scene's seed is the reference run itself (the
+    // variants differ from the reference only in mode and `solver.tolerance`, which `published`
+    // does not read).
+    let reference_seed = match plan
+        .variants
+        .iter()
+        .find(|v| v.mode == SolverMode::Published && plan.seeds.contains(&scene.run.seed))
+    {
+        Some(v) if parts.seed(scene.run.seed, &v.key())?.is_none() => Some(v.key()),
+        _ => None,
+    };
     // The reference run and its tight solves, made at the first field part still to compute.
     let mut reference_run: Option<Reference> = None;
     let lat = Lattice::new(scene.mesh.n);
@@ -395,7 +449,12 @@ pub fn precision(
             None => {
                 let r = match &mut reference_run {
                     Some(x) => &*x,
-                    slot @ None => &*slot.insert(reference_solves(&reference, samples, &parts)?),
+                    slot @ None => {
+                        let also = reference_seed
+                            .as_deref()
+                            .map(|k| (k, &dipoles, &mut *hooks));
+                        &*slot.insert(reference_solves(&reference, samples, &parts, also)?)
+                    }
                 };
                 let p = field_part(v, &reference, &r.part, &r.ref_u, &lat, plan)?;
                 parts.write_field(&v.key(), &p)?;
@@ -414,8 +473,6 @@ pub fn precision(
         tick(hooks);
     }
 
-    let dipoles =
-        DipoleCounter::new(scene.mesh.n, scene.cells.traction).ok_or(PrecisionError::Dipoles)?;
     for &seed in &plan.seeds {
         for (v, res) in plan.variants.iter().zip(results.iter_mut()) {
             let part = match parts.seed(seed, &v.key())? {
@@ -428,24 +485,7 @@ pub fn precision(
                         variant: v.label(),
                         source,
                     })?;
-                    let finals = run.rows.last().map(|last| {
-                        let n_dipole = dipoles.count(&point_loads(
-                            &last.cells,
-                            scene.mesh.n,
-                            scene.cells.traction,
-                        ));
-                        [
-                            last.counts.vertical as f64,
-                            last.counts.horizontal as f64,
-                            last.counts.diagonal as f64,
-                            n_dipole,
-                        ]
-                    });
-                    let part = SeedPart {
-                        seconds: run.rows.iter().skip(1).map(|r| r.wall_seconds).collect(),
-                        peak_bytes: (hooks.peak)(),
-                        finals,
-                    };
+                    let part = seed_part(&run, (hooks.peak)(), &dipoles, scene);
                     parts.write_seed(seed, &v.key(), &part)?;
                     part
                 }
