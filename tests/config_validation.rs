@@ -315,7 +315,13 @@ fn unknown_enum_values_name_the_key_and_the_choices() {
 
 #[test]
 fn solver_modes_and_the_converged_tolerance() {
-    assert_eq!(Scene::default().solver.mode, SolverMode::Published);
+    assert_eq!(
+        (
+            Scene::default().solver.mode,
+            Scene::default().solver.tolerance
+        ),
+        (SolverMode::Converged, 1e-6)
+    );
     for (name, mode) in [
         ("published", SolverMode::Published),
         ("converged", SolverMode::Converged),

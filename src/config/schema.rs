@@ -16,11 +16,12 @@ pub use crate::model::{Dynamics, Kinematics, Law};
 pub enum SolverMode {
     /// Newton with fresh factorizations and the published stopping rule (atol, rtol): the
     /// published code's iterates, step by step.
-    #[default]
     #[serde(rename = "published")]
     Published,
     /// Each step solved to `solver.tolerance`, a kept factorization as the preconditioner of
-    /// the iteration, refactorized only when the iteration slows.
+    /// the iteration, refactorized only when the iteration slows. The default (README, "Solver
+    /// modes": the fastest mode whose decisions and ensembles agree with `published`).
+    #[default]
     #[serde(rename = "converged")]
     Converged,
     /// One step with the tangent of a base state per solve: the linear response about it.
@@ -126,7 +127,8 @@ pub struct SolverCfg {
     pub rtol: f64,
     /// Iteration cap of every mode.
     pub max_iterations: usize,
-    /// `converged`: stop at ‖R‖ ≤ tolerance · max(‖f‖, ‖R₀‖).
+    /// `converged`: stop at ‖R‖ ≤ tolerance · max(‖f‖, ‖R₀‖). Default 1e-6: a field error of
+    /// 4e-6 on the elastic paper scenes, below the published rule's 1e-4 (docs/performance.md).
     pub tolerance: f64,
     /// Recovery of a failed solve (README, "Recovery"): a line-search Newton, then the load
     /// increment and time step halved, at most this many times in a row; 0 turns recovery off
@@ -334,11 +336,11 @@ impl Default for CellsCfg {
 impl Default for SolverCfg {
     fn default() -> Self {
         SolverCfg {
-            mode: SolverMode::Published,
+            mode: SolverMode::Converged,
             atol: 1e-10,
             rtol: 1e-10,
             max_iterations: 25,
-            tolerance: 1e-10,
+            tolerance: 1e-6,
             max_cutbacks: 8,
         }
     }
