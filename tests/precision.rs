@@ -6,7 +6,7 @@
 //!   `linear` no better than `converged` and within 10 % (the loads are small);
 //! - the ensemble finals of each seed are the last row of a plain `coupling::run` of that seed in
 //!   that mode, made here (counts exactly); the published run of the scene's seed is the
-//!   reference run's, kept when it is made (the parts' write order shows it);
+//!   reference run's, kept when it is made (the progress tick its peak was read at shows it);
 //! - resumability (`DIR/parts/`): run again with every part present, the CSV is the same byte
 //!   for byte, timings included (nothing was run again); with some parts deleted (a seed run, a
 //!   field part, the reference), everything but the re-run parts' timings is the same as the
@@ -93,14 +93,25 @@ fn precision_benchmark_values_and_resume() {
     let [published, converged, linear] = [&results[0], &results[1], &results[2]];
 
     // The reference run is the published run of the scene's seed: kept as that seed's part when
-    // it is made (before the first field part), not made again in the seed loop (after them).
-    let modified = |f: &str| {
-        std::fs::metadata(dir.join("parts").join(f))
-            .and_then(|m| m.modified())
-            .unwrap()
+    // it is made, at the first field part (progress tick 1), not made again in the seed loop
+    // (after the 3 field ticks). The peak hook here returns the progress tick it is read at.
+    let order = tmp("order");
+    let tick = std::cell::Cell::new(0usize);
+    let mut progress = |done: usize, _: usize| tick.set(done);
+    let mut hooks = Hooks {
+        progress: &mut progress,
+        reset_peak: &|| {},
+        peak: &|| Some(tick.get() as u64),
     };
-    assert!(modified("seed-3-published.json") <= modified("field-published.json"));
-    assert!(modified("seed-4-published.json") >= modified("field-linear.json"));
+    precision(&scene(), &plan(4, &[3, 4]), &order, &mut hooks).unwrap();
+    let peak_at = |f: &str| {
+        let text = std::fs::read_to_string(order.join("parts").join(f)).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        v["peak_bytes"].as_u64().unwrap()
+    };
+    assert_eq!(peak_at("seed-3-published.json"), 1);
+    assert!(peak_at("seed-4-published.json") >= 4);
+    let _ = std::fs::remove_dir_all(&order);
 
     assert!(published.non_tie > 0);
     assert_eq!(
