@@ -1,0 +1,273 @@
+"""Checks the judging and bookkeeping of `scripts/reproduce` (scripts/repro_claims.py).
+
+Expected values are computed here by hand, independently of the code under test: closed-form
+integrals and curves, `statistics` for means and standard errors, and synthetic curve sets
+built to show (or to contradict) each claim of the paper, so that every verdict is known in
+advance. The last test writes a report from a small synthetic work directory and checks its
+progress figures against sums done here.
+"""
+
+import importlib.machinery
+import importlib.util
+import math
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SCRIPTS = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(SCRIPTS))
+import repro_claims as rc  # noqa: E402
+
+GRID = [i / 100 for i in range(0, 100)]
+
+
+def curve(f, end=0.99):
+    """[(ε, f(ε))] on a 0.01 grid up to end, with the repeated first row of a real run."""
+    pts = [(e, f(e)) for e in GRID if e <= end + 1e-12]
+    return [pts[0]] + pts
+
+
+def paper_like():
+    """Curves shaped as the paper describes them (Figs 6 and 8)."""
+    gent = lambda e, k=1.0: k * (e + 0.5 * e ** 3)        # stiffening
+    nh = lambda e, k=1.0: k * (e - 0.2 * e ** 2)          # softening
+    c = {
+        "stretch_gent_plane_stress_elastic": curve(gent, 0.97),
+        "stretch_gent_plane_strain_elastic": curve(lambda e: gent(e, 1.6), 0.71),
+        "stretch_nh_plane_stress_elastic": curve(nh),
+        "stretch_nh_plane_strain_elastic": curve(lambda e: nh(e, 1.6)),
+        "stretch_nh_plane_stress_ch_c1": curve(lambda e: nh(e) * 1.001),
+    }
+    for k in ("c0p01", "c1", "c100"):
+        c[f"stretch_gent_plane_stress_ch_{k}"] = curve(lambda e: gent(e) * 0.999, 0.96)
+    # plane strain CH: lower k lower; AC: smaller k softer, larger k closer to elastic
+    for k, f in (("c0p01", 0.7), ("c1", 0.8), ("c100", 0.95)):
+        c[f"stretch_gent_plane_strain_ch_{k}"] = curve(lambda e, f=f: gent(e, 1.6) * f, 0.77)
+        # Gent: the same at small strains, apart only at large ones; neo-Hooke apart at all
+        c[f"stretch_gent_plane_stress_ac_{k}"] = curve(
+            lambda e, f=f: gent(e) * (1 - (1 - f) * e ** 4), 0.96)
+        c[f"stretch_nh_plane_stress_ac_{k}"] = curve(lambda e, f=f: nh(e) * f)
+    return c
+
+
+def square_field(c_of_xy, c_bar=0.2, n=4):
+    """A field snapshot on the unit square, n × n squares cut into two triangles each."""
+    pts = [(i / n, j / n) for j in range(n + 1) for i in range(n + 1)]
+    v = lambda i, j: j * (n + 1) + i
+    tris = []
+    for j in range(n):
+        for i in range(n):
+            tris += [(v(i, j), v(i + 1, j), v(i + 1, j + 1)), (v(i, j), v(i + 1, j + 1), v(i, j + 1))]
+    return {"points": pts, "triangles": tris, "c": [c_of_xy(x, y) for x, y in pts],
+            "c_bar": c_bar, "strain": 0.94}
+
+
+def verdicts(claims):
+    return {what: v for _, what, _, v in claims}
+
+
+def test_stress_at_interpolates_and_stops_at_the_end():
+    cv = [(0.0, 0.0), (0.0, 0.0), (0.1, 1.0), (0.2, 3.0)]
+    assert rc.stress_at(cv, 0.15) == pytest.approx(2.0)
+    assert rc.stress_at(cv, 0.0) == 0.0
+    assert rc.stress_at(cv, 0.2) == 3.0
+    assert rc.stress_at(cv, 0.21) is None
+
+
+def test_mean_se_matches_statistics():
+    x = [3.0, 5.0, 4.0, 10.0]
+    m, se = rc.mean_se(x)
+    assert m == pytest.approx(statistics.mean(x))
+    assert se == pytest.approx(statistics.stdev(x) / 2)
+
+
+def test_solvent_uptake_is_the_p1_integral():
+    # c − c̄ = x − 0.1 y: the P1 interpolant is exact, ∫ over the unit square = 0.5 − 0.05
+    f = square_field(lambda x, y: 0.2 + x - 0.1 * y)
+    assert rc.solvent_uptake(f) == pytest.approx(0.45, rel=1e-12)
+
+
+def test_every_stretch_claim_agrees_on_paper_like_curves():
+    c = paper_like()
+    fields = {
+        "stretch_nh_plane_stress_ac_c1": square_field(lambda x, y: 0.25),
+        "stretch_gent_plane_stress_ac_c1": square_field(lambda x, y: 0.15),
+        # CH: solvent moves from the middle towards the clamped edges, total conserved
+        "stretch_nh_plane_stress_ch_c1": square_field(lambda x, y: 0.2 + 0.05 * math.cos(2 * math.pi * y)),
+        "stretch_gent_plane_stress_ch_c1": square_field(lambda x, y: 0.2 + 0.05 * math.cos(2 * math.pi * y)),
+    }
+    claims = rc.stretch_claims(c, fields)
+    assert len(claims) == 23
+    bad = [(what, number, v) for _, what, number, v in claims if v != "agrees"]
+    assert bad == []
+
+
+def test_stretch_claims_disagree_where_the_curves_say_otherwise():
+    c = paper_like()
+    # Gent and neo-Hooke swapped: the stiffening claims must fail
+    c["stretch_gent_plane_stress_elastic"], c["stretch_nh_plane_stress_elastic"] = (
+        c["stretch_nh_plane_stress_elastic"], c["stretch_gent_plane_stress_elastic"])
+    # neo-Hooke Allen–Cahn with the order of k reversed
+    ks = ["c0p01", "c1", "c100"]
+    ac = [c[f"stretch_nh_plane_stress_ac_{k}"] for k in ks]
+    for k, cv in zip(ks, reversed(ac)):
+        c[f"stretch_nh_plane_stress_ac_{k}"] = cv
+    fields = {"stretch_nh_plane_stress_ac_c1": square_field(lambda x, y: 0.15),
+              "stretch_gent_plane_stress_ch_c1": square_field(lambda x, y: 0.2 - 0.05 * math.cos(2 * math.pi * y))}
+    v = verdicts(rc.stretch_claims(c, fields))
+    assert v["elastic Gent, plane stress: the stress grows super-linearly (strain-stiffening)"] == "disagrees"
+    assert v["elastic neo-Hooke, plane stress: the stress grows sub-linearly (strain-softening)"] == "disagrees"
+    assert v["neo-Hooke Allen–Cahn: smaller k, softer (C₀ = 0.01 < 1 < 100)"] == "disagrees"
+    assert v["Allen–Cahn, k = 0.5 (C₀ = 1), stretched: neo-Hooke absorbs solvent (volume grows)"] == "disagrees"
+    assert v["Allen–Cahn, k = 0.5 (C₀ = 1), stretched: Gent releases solvent (volume shrinks)"] == "not run"
+    assert v["Gent Cahn–Hilliard, k = 0.5, stretched: less solvent in the middle, more near the "
+             "clamped top and bottom"] == "disagrees"
+
+
+def test_a_curve_that_ends_early_is_not_judged_beyond_its_end():
+    c = paper_like()
+    c["stretch_nh_plane_strain_elastic"] = c["stretch_nh_plane_strain_elastic"][:30]  # ε ≤ 0.28
+    v = verdicts(rc.stretch_claims(c, {}))
+    assert v["elastic neo-Hooke, plane strain: the stress grows sub-linearly (strain-softening)"] == "not run far enough"
+
+
+def ensemble_rows(final, n=8, t_end=5.0):
+    """Two ensemble.csv rows (t = 0 and t_end) from {column: (mean, se)} at the end."""
+    start = {"t_mean": 0.0, "diagonal_mean": 250.0, "diagonal_se": 5.0}
+    end = {"t_mean": t_end, "n": n}
+    for col, (m, se) in final.items():
+        end[f"{col}_mean"], end[f"{col}_se"] = m, se
+    return [start, end]
+
+
+def test_cell_claims_judge_z_as_computed_by_hand():
+    ens = {
+        "elastic_nh_plane_stress": ensemble_rows({"vertical": (200, 5), "horizontal": (150, 5),
+                                                  "diagonal": (100, 4), "n_dipole": (300, 3)}),
+        "elastic_nh_plane_strain": ensemble_rows({"vertical": (196, 6), "horizontal": (190, 6),
+                                                  "diagonal": (140, 4), "n_dipole": (320, 3)}),
+    }
+    shares = {"elastic_nh_plane_stress": (0.12, 0.01), "elastic_nh_plane_strain": (0.10, 0.01)}
+    claims = {what: (number, v) for _, what, number, v in rc.cell_claims(ens, shares)}
+    number, v = claims["plane stress: cells favour a vertical orientation"]
+    assert f"z = {50 / math.sqrt(50):.1f}" in number and v == "agrees"
+    number, v = claims["more vertical cells in plane stress than in plane strain"]
+    assert f"z = {4 / math.sqrt(61):.1f}" in number and v == "not shown"
+    assert claims["plane strain: no clear preference for one orientation"][1] == "agrees"
+    assert claims["elastic_nh_plane_strain: the number of diagonal cells decreases rapidly"][1] == "disagrees"
+    assert claims["elastic_nh_plane_stress: the number of diagonal cells decreases rapidly"][1] == "agrees"
+    assert claims["the effective dipole count is comparable in both"][1] == "agrees"
+    # strain 0.10 against stress 0.12: z = −0.02/√(2·0.01²) = −1.4, not significant
+    number, v = claims["plane strain covers the clamped edges with more cells than plane stress"]
+    assert "z = -1.4" in number and v == "not shown"
+    # horizontal 190 ± 6 against 150 ± 5: z = 40/√61 = 5.1
+    number, v = claims["plane strain cells acquire a more horizontal orientation than plane stress ones"]
+    assert "z = 5.1" in number and v == "agrees"
+
+
+def test_report_of_a_run_under_way_counts_progress(tmp_path):
+    """Two runs of one ensemble, one finished (3 of 3 steps), one at step 1: the report says
+    1 of 2 finished and estimates the rest from the seconds per step run so far."""
+    work = tmp_path / "work"
+    d = work / "elastic_nh_plane_stress"
+    runs = {1: [0.5, 1.0, 1.5], 2: [2.0]}  # wall seconds of steps 1..k
+    plan = ["scene = \"x\"", "steps = 3", "keys = []"]
+    header = ("step,t,strain,vertical,horizontal,diagonal,n_dipole,moved,reverted,energy,"
+              "stress,newton_iterations,line_searches,cutbacks,wall_seconds")
+    for seed, walls in runs.items():
+        r = d / f"seed-{seed}"
+        r.mkdir(parents=True)
+        rows = [header, "0,0,0,1,1,1,1,0,0,0,0,0,0,0,0"]
+        rows += [f"{k},{k / 1000},0,1,1,1,1,0,0,0,0,1,0,0,{w}" for k, w in enumerate(walls, 1)]
+        (r / "timeseries.csv").write_text("\n".join(rows) + "\n")
+        plan += ["[[run]]", "combination = []", f"seed = {seed}", f"dir = \"{r}\""]
+    (d / "ensemble.toml").write_text("\n".join(plan) + "\n")
+    out = tmp_path / "docs" / "reproduction.md"
+    subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), "--report-only", "--work",
+                    str(work), "--out", str(out)], check=True, capture_output=True)
+    text = out.read_text()
+    assert "Cell runs finished: 1 of 2 planned" in text
+    # summed run time 5 s; remaining at the ensemble's pooled rate: (5 s / 4 steps) × 2 steps
+    assert "Run time summed over the runs so far: 5.0 s" in text
+    assert "need about 2.5 s more" in text
+    assert "| `elastic_nh_plane_stress` | 1 of 2 | 1–3 of 3 |" in text
+    # the median s/step over runs: run 1 1.0, run 2 2.0 → 1.5
+    assert f"| {statistics.median([3.0 / 3, 2.0 / 1]):.3f} |" in text
+
+
+def test_emitted_curve_array_runs_what_the_local_runner_runs(tmp_path):
+    """`--emit slurm --only stretch`: one array task per paper curve; task i, run by bash with
+    a stand-in binary that records its arguments, runs exactly the local runner's command for
+    curve i, and the bookkeeping marks that curve (and only it) as ended."""
+    root = SCRIPTS.parent
+    names = sorted(p.stem for p in (root / "configs" / "paper").glob("stretch_*.toml"))
+    fake = tmp_path / "abm-fenicsx"
+    calls = tmp_path / "calls.txt"
+    fake.write_text(f"#!/bin/sh\necho \"$@\" >> {calls}\n")
+    fake.chmod(0o755)
+    work = tmp_path / "work"
+    subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), "--emit", "slurm", "--only",
+                    "stretch", "--work", str(work), "--bin", str(fake)], check=True,
+                   capture_output=True)
+    script = work / "stretch" / "slurm" / "curves.sbatch"
+    subprocess.run(["bash", "-n", str(script)], check=True)
+    text = script.read_text()
+    assert f"#SBATCH --array=0-{len(names) - 1}" in text
+    assert not calls.exists()  # emitting runs nothing
+    k = 3
+    env = {"SLURM_ARRAY_TASK_ID": str(k), "PATH": "/usr/bin:/bin"}
+    subprocess.run(["bash", str(script)], check=True, env=env, capture_output=True)
+    s = names[k]
+    expected = (f"run {root / 'configs' / 'paper' / (s + '.toml')} --output "
+                f"{work / 'stretch' / s} --mode published --quiet")
+    assert calls.read_text().splitlines() == [expected]
+    ended = [p.parent.name for p in (work / "stretch").glob("*/exit.txt")]
+    assert ended == [s]
+    assert (work / "stretch" / s / "exit.txt").read_text().splitlines()[0] == "0"
+    # the task again: an ended curve is not run a second time
+    subprocess.run(["bash", str(script)], check=True, env=env, capture_output=True)
+    assert calls.read_text().splitlines() == [expected]
+
+
+def timed_rows(table):
+    """ensemble.csv rows from {t: {column: (mean, se)}}."""
+    rows = []
+    for t, cols in sorted(table.items()):
+        r = {"t_mean": t}
+        for col, (m, se) in cols.items():
+            r[f"{col}_mean"], r[f"{col}_se"] = m, se
+        rows.append(r)
+    return rows
+
+
+def stretched(v05, n_dip_05=300.0, h3=300.0):
+    c = lambda v, h, d, nd: {"vertical": (v, 4), "horizontal": (h, 4), "diagonal": (d, 2),
+                             "n_dipole": (nd, 3)}
+    return timed_rows({0.0: c(150, 150, 200, 450), 0.05: c(v05, 500 - v05 - 20, 20, 400),
+                       0.1: c(60, 420, 20, 380), 0.5: c(60, 420, 20, n_dip_05),
+                       1.0: c(60, 420, 20, 320), 3.0: c(60, h3, 20, 300)})
+
+
+def test_stretched_claims_as_computed_by_hand():
+    ens = {"stretched_nh_ac": stretched(400), "stretched_gent_ac": stretched(400, h3=380)}
+    shares = {"stretched_nh_ac": (0.10, 0.01), "stretched_gent_ac": (0.20, 0.01)}
+    v = verdicts(rc.cell_claims(ens, shares))
+    assert v["stretched_nh_ac: mainly vertical at t = 0.05, mainly horizontal at t = 0.1"] == "agrees"
+    # diagonal 20 of 500 cells after t = 0.1: share 0.04
+    assert v["stretched_gent_ac: diagonal orientations negligible for most of the time"] == "agrees"
+    assert v["NH: horizontal count basically constant for 1 < t < 3"] == "disagrees"  # 420 → 300
+    assert v["NH: chains keep growing (N_dipole falls) for 1 < t < 3"] == "agrees"   # z = -20/√18
+    assert v["Gent: horizontal cells decrease for 1 < t < 3"] == "agrees"           # z = -40/√32
+    assert v["Gent: chains shorten (N_dipole rises) during 0.5 < t < 1"] == "agrees"  # z = 20/√18
+    assert v["neo-Hooke and Gent hydrogels evolve the same for t < 0.1"] == "agrees"
+    # z = 0.1/√(2·0.01²) = 7.1
+    assert v["cells gather at the clamped top and bottom edges faster on the Gent hydrogel "
+             "than on the neo-Hookean one"] == "agrees"
+    # Gent 40 vertical cells more at t = 0.05: z = 40/√32 = 7.1, no longer the same
+    ens["stretched_gent_ac"] = stretched(440, n_dip_05=330)
+    v = verdicts(rc.cell_claims(ens, shares))
+    assert v["neo-Hooke and Gent hydrogels evolve the same for t < 0.1"] == "disagrees"
+    assert v["Gent: chains shorten (N_dipole rises) during 0.5 < t < 1"] == "disagrees"
