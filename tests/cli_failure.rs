@@ -2,7 +2,8 @@
 //! - a Gent sheet stretched past its network limit stops with one line naming the step, the
 //!   strain and the cause, exits non-zero, and leaves timeseries.csv (every finished step) and
 //!   the last good fields on disk;
-//! - a scene with a bad value stops before any work with one line naming the key;
+//! - a scene with a bad value stops before any work with one line naming the key, and so does
+//!   an option out of its range (`precision --seeds 0`) instead of being clamped;
 //! - the fenicsx backend without a usable dolfinx (an import that fails, or another version,
 //!   simulated by a stand-in `dolfinx` package first on PYTHONPATH) stops with one line that
 //!   says what to install, before any output is written;
@@ -131,6 +132,33 @@ fn bad_scene_values_name_the_key_before_any_work() {
         assert!(stderr.contains(key), "{key} not named in: {stderr}");
         assert!(!out.exists(), "no work may start on a bad scene");
     }
+}
+
+/// Options out of range are refused in one line naming the option, not clamped.
+#[test]
+fn out_of_range_options_are_refused_not_clamped() {
+    let d = tmp("range");
+    let scene = d.join("s.toml");
+    std::fs::write(&scene, "[mesh]\nn = 4\n[cells]\ncount = 2\n").unwrap();
+    let out = d.join("never");
+    let o = bin()
+        .args([
+            "precision",
+            scene.to_str().unwrap(),
+            "--seeds",
+            "0",
+            "--output",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("--seeds") && stderr.contains('0'),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "no work may start on a bad option");
 }
 
 #[cfg(feature = "fenicsx")]

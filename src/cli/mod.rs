@@ -98,8 +98,8 @@ pub(crate) enum Command {
         /// ABM steps per run.
         #[arg(long, default_value_t = 20)]
         steps: usize,
-        /// Ensemble size: the seeds from `--first-seed` on.
-        #[arg(long, default_value_t = 4)]
+        /// Ensemble size (at least 1): the seeds from `--first-seed` on.
+        #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u64).range(1..))]
         seeds: u64,
         /// The ensemble's first seed [default: the scene's seed]. Processes given parts of one
         /// seed range and the same `--output` share its parts; the whole range assembles them.

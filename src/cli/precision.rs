@@ -74,7 +74,7 @@ pub(crate) fn precision(mut scene: Scene, a: PrecisionArgs) -> Result<Outcome> {
         None => None,
     };
     let first = a.first_seed.unwrap_or(scene.run.seed);
-    let seeds = (0..a.seeds.max(1))
+    let seeds = (0..a.seeds)
         .map(|k| first.checked_add(k))
         .collect::<Option<Vec<u64>>>()
         .ok_or_else(|| {

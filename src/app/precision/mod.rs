@@ -324,27 +324,27 @@ pub struct Hooks<'a> {
 /// [`REFERENCE_TOLERANCE`]) that the field errors are measured against.
 ///
 /// The reference run is the `published` run of the scene's seed: where the plan has that seed
-/// run still to make (`also_seed`: its variant key), the reference run is measured as one and
-/// kept as its seed part too, instead of the same run being made twice.
+/// run still to make (`also_seed`), the reference run is measured as one and kept as its seed
+/// part too, instead of the same run being made twice.
 fn reference_solves(
     reference: &Scene,
     samples: usize,
     parts: &PrecisionParts,
-    also_seed: Option<(&str, &DipoleCounter, &mut Hooks)>,
+    also_seed: Option<AlsoSeed>,
 ) -> Result<Reference, PrecisionError> {
     let part = match parts.reference(samples)? {
         Some(r) => r,
         None => {
-            if let Some((_, _, hooks)) = &also_seed {
-                (hooks.reset_peak)();
+            if let Some(a) = &also_seed {
+                (a.hooks.reset_peak)();
             }
             let run = run_native(reference, samples).map_err(|source| PrecisionError::Run {
                 variant: "reference".into(),
                 source,
             })?;
-            if let Some((key, dipoles, hooks)) = also_seed {
-                let seed = seed_part(&run, (hooks.peak)(), dipoles, reference);
-                parts.write_seed(reference.run.seed, key, &seed)?;
+            if let Some(a) = also_seed {
+                let seed = seed_part(&run, (a.hooks.peak)(), a.dipoles, reference);
+                parts.write_seed(reference.run.seed, a.key, &seed)?;
             }
             let part = ReferencePart {
                 cells: run
@@ -377,6 +377,15 @@ fn reference_solves(
         ref_u.push(u);
     }
     Ok(Reference { part, ref_u })
+}
+
+/// What [`reference_solves`] needs to keep the reference run as the published variant's part
+/// for the scene's seed: that variant's key, the dipole counter of the seed parts, and the
+/// memory probe the part's peak is read from.
+struct AlsoSeed<'a, 'h> {
+    key: &'a str,
+    dipoles: &'a DipoleCounter,
+    hooks: &'a mut Hooks<'h>,
 }
 
 /// The reference run and the tight solves from its first states ([`reference_solves`]).
@@ -450,9 +459,11 @@ pub fn precision(
                 let r = match &mut reference_run {
                     Some(x) => &*x,
                     slot @ None => {
-                        let also = reference_seed
-                            .as_deref()
-                            .map(|k| (k, &dipoles, &mut *hooks));
+                        let also = reference_seed.as_deref().map(|key| AlsoSeed {
+                            key,
+                            dipoles: &dipoles,
+                            hooks: &mut *hooks,
+                        });
                         &*slot.insert(reference_solves(&reference, samples, &parts, also)?)
                     }
                 };
