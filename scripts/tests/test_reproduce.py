@@ -271,3 +271,22 @@ def test_stretched_claims_as_computed_by_hand():
     v = verdicts(rc.cell_claims(ens, shares))
     assert v["neo-Hooke and Gent hydrogels evolve the same for t < 0.1"] == "disagrees"
     assert v["Gent: chains shorten (N_dipole rises) during 0.5 < t < 1"] == "disagrees"
+
+
+def test_svg_plot_places_points_by_the_axes(tmp_path):
+    """A point is drawn where the axes put it: x over [0, x_max] across the frame, y over
+    [0, ymax] up it (frame from svgplot's margins); ticks land on round values."""
+    import svgplot
+    import xml.etree.ElementTree as ET
+    path = tmp_path / "p.svg"
+    svgplot.lines(path, [("a", [(0.0, 0.0), (0.5, 4.0), (1.0, 12.0)], "black", False)],
+                  "x", "y", "t", ymax=8.0)
+    ns = {"s": "http://www.w3.org/2000/svg"}
+    poly = ET.parse(path).getroot().find("s:polyline", ns)
+    pts = [tuple(map(float, p.split(","))) for p in poly.get("points").split()]
+    pw = svgplot.W - svgplot.LEFT - svgplot.RIGHT
+    ph = svgplot.H - svgplot.TOP - svgplot.BOTTOM
+    assert pts[0] == pytest.approx((svgplot.LEFT, svgplot.TOP + ph), abs=0.06)
+    assert pts[1] == pytest.approx((svgplot.LEFT + pw / 2, svgplot.TOP + ph / 2), abs=0.06)
+    assert svgplot._ticks(0, 0.97) == [0.0, 0.2, 0.4, 0.6, 0.8]
+    assert svgplot._ticks(0, 8) == [0, 2, 4, 6, 8]
