@@ -40,6 +40,11 @@ EPS_SMALL = 0.1
 EPS_MID = 0.5
 EPS_LARGE = 0.9
 EPS_GRID = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
+#: Fig. 9 is read from the field snapshot nearest EPS_FIELD (the paper shows ε = 0.94), if one
+#: lies within FIELD_TOL; "at the corners" (Fig. 7) means within CORNER of one.
+EPS_FIELD = 0.9
+FIELD_TOL = 0.1
+CORNER = 0.1
 
 
 # ---- ensembles (cell scenes) --------------------------------------------------------------
@@ -365,11 +370,21 @@ def band_mean(field, inside):
     return sum(vals) / len(vals)
 
 
-def stretch_claims(curves, fields):
-    """Claims of Figs 6, 8, 9 from the load-free stretching runs.
+def waist(field):
+    """The deformed sheet's width at mid-height: 1 + u_x(1, 0.5) − u_x(0, 0.5), at the vertices
+    nearest those points."""
+    def ux(p):
+        k = min(range(len(field["points"])), key=lambda i: math.dist(field["points"][i], p))
+        return field["u"][k][0]
+    return 1 + ux((1.0, 0.5)) - ux((0.0, 0.5))
 
-    curves: scene -> [(strain, stress)]; fields: scene -> the last field snapshot of a solvent
-    scene (see solvent_uptake) with its "strain"."""
+
+def stretch_claims(curves, field_at):
+    """Claims of Figs 6-9 from the load-free stretching runs.
+
+    curves: scene -> [(strain, stress)]; field_at(scene, eps, tol): the field snapshot of the
+    scene nearest strain eps if within tol, else None; a
+    dict with points, triangles, c, trC, u (see solvent_uptake and waist), "strain", "c_bar"."""
     c = []
     g_ps, g_pe = "stretch_gent_plane_stress_elastic", "stretch_gent_plane_strain_elastic"
     n_ps, n_pe = "stretch_nh_plane_stress_elastic", "stretch_nh_plane_strain_elastic"
@@ -423,27 +438,50 @@ def stretch_claims(curves, fields):
         c.append(("8 bottom", what, f"relative difference at ε = 0.2: neo-Hooke {100 * dn:.1f} %, "
                   f"Gent {100 * dg:.1f} %; Gent at ε = {EPS_LARGE}: {100 * dg9:.1f} % "
                   f"(deviates beyond {CURVES_SAME:.0%})", "agrees" if ok else "disagrees"))
-    # Fig. 9: where the solvent goes
+    # Fig. 7: where the elastic sheets deform
+    for s, who in ((g_ps, "Gent"), (n_ps, "neo-Hooke")):
+        what = (f"elastic {who}, plane stress, ε = 0.2: the largest deformation gradients are "
+                "at the corners")
+        f = field_at(s, 0.2, 0.05)
+        if f is None or f.get("trC") is None:
+            c.append(("7", what, f"no field of {s} near ε = 0.2", "not run"))
+            continue
+        k = max(range(len(f["trC"])), key=lambda i: f["trC"][i])
+        x, y = f["points"][k]
+        dist = min(math.hypot(x - a, y - b) for a in (0, 1) for b in (0, 1))
+        c.append(("7", what, f"max tr(C − I) = {f['trC'][k]:.3f} at ({x:.3f}, {y:.3f}), "
+                  f"{dist:.3f} from the nearest corner at ε = {f['strain']:.3g}; agrees within "
+                  f"{CORNER}", "agrees" if dist <= CORNER else "disagrees"))
+    # Fig. 9: where the solvent goes, at ε ≈ EPS_FIELD
     for s, absorbs, who in ((nh, True, "neo-Hooke absorbs solvent (volume grows)"),
                             (gent, False, "Gent releases solvent (volume shrinks)")):
         what = f"Allen–Cahn, k = 0.5 (C₀ = 1), stretched: {who}"
-        if s not in fields:
-            c.append(("9 c, f", what, f"{s} not run", "not run"))
+        f = field_at(s, EPS_FIELD, FIELD_TOL)
+        if f is None or f.get("c") is None:
+            c.append(("9 c, f", what, f"no field of {s} near ε = {EPS_FIELD}", "not run"))
             continue
-        f = fields[s]
         up = solvent_uptake(f)
         verdict = "agrees" if (up > 0) == absorbs and up != 0 else "disagrees"
-        c.append(("9 c, f", what, f"mean c − c̄ over the reference sheet at ε = "
-                  f"{f['strain']:.3g}: {up:+.4g} (volume change α·that = {4 * up:+.3g})",
-                  verdict))
+        c.append(("9 c, f", what, f"mean c − c̄ over the reference sheet (the sign of the "
+                  f"volume change) at ε = {f['strain']:.3g}: {up:+.4g}", verdict))
+    fn, fg = field_at(nh, EPS_FIELD, FIELD_TOL), field_at(gent, EPS_FIELD, FIELD_TOL)
+    what = ("Allen–Cahn, k = 0.5, stretched: the Gent hydrogel contracts much more than the "
+            "neo-Hookean one, whose sides stay almost straight")
+    if fn and fg and fn.get("u") and fg.get("u"):
+        wn, wg = waist(fn), waist(fg)
+        c.append(("9 c, f; 12", what, f"width at mid-height y = 0.5 (sheet width 1): neo-Hooke "
+                  f"{wn:.3f} at ε = {fn['strain']:.3g}, Gent {wg:.3f} at ε = {fg['strain']:.3g}",
+                  "agrees" if wg < wn * (1 - CURVES_SAME) else "disagrees"))
+    else:
+        c.append(("9 c, f; 12", what, f"no fields of both near ε = {EPS_FIELD}", "not run"))
     for s, who in (("stretch_nh_plane_stress_ch_c1", "neo-Hooke"),
                    ("stretch_gent_plane_stress_ch_c1", "Gent")):
         what = (f"{who} Cahn–Hilliard, k = 0.5, stretched: less solvent in the middle, more "
                 "near the clamped top and bottom")
-        if s not in fields:
-            c.append(("9 a, d", what, f"{s} not run", "not run"))
+        f = field_at(s, EPS_FIELD, FIELD_TOL)
+        if f is None or f.get("c") is None:
+            c.append(("9 a, d", what, f"no field of {s} near ε = {EPS_FIELD}", "not run"))
             continue
-        f = fields[s]
         mid = band_mean(f, lambda x, y: abs(y - 0.5) <= 0.1)
         edge = band_mean(f, lambda x, y: y <= 0.1 or y >= 0.9)
         c.append(("9 a, d", what, f"mean c for 0.4 ≤ y ≤ 0.6: {mid:.4f}, for y ≤ 0.1 or "

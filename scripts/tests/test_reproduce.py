@@ -53,8 +53,10 @@ def paper_like():
     return c
 
 
-def square_field(c_of_xy, c_bar=0.2, n=4):
-    """A field snapshot on the unit square, n × n squares cut into two triangles each."""
+def square_field(c_of_xy, c_bar=0.2, n=4, ux=lambda x, y: 0.0,
+                 trc=lambda x, y: (x - 0.5) ** 2 + (y - 0.5) ** 2):
+    """A field snapshot on the unit square, n × n squares cut into two triangles each: c, the
+    x-displacement ux and tr(C − I) given as functions (the default trC peaks at the corners)."""
     pts = [(i / n, j / n) for j in range(n + 1) for i in range(n + 1)]
     v = lambda i, j: j * (n + 1) + i
     tris = []
@@ -62,7 +64,13 @@ def square_field(c_of_xy, c_bar=0.2, n=4):
         for i in range(n):
             tris += [(v(i, j), v(i + 1, j), v(i + 1, j + 1)), (v(i, j), v(i + 1, j + 1), v(i, j + 1))]
     return {"points": pts, "triangles": tris, "c": [c_of_xy(x, y) for x, y in pts],
+            "u": [(ux(x, y), 0.0) for x, y in pts], "trC": [trc(x, y) for x, y in pts],
             "c_bar": c_bar, "strain": 0.94}
+
+
+def field_at(fields):
+    """The field_at of stretch_claims over a dict scene -> snapshot (any strain asked for)."""
+    return lambda scene, eps, tol: fields.get(scene)
 
 
 def verdicts(claims):
@@ -93,14 +101,17 @@ def test_solvent_uptake_is_the_p1_integral():
 def test_every_stretch_claim_agrees_on_paper_like_curves():
     c = paper_like()
     fields = {
-        "stretch_nh_plane_stress_ac_c1": square_field(lambda x, y: 0.25),
-        "stretch_gent_plane_stress_ac_c1": square_field(lambda x, y: 0.15),
+        # the neo-Hookean sheet 0.9 wide at mid-height, the Gent one 0.6
+        "stretch_nh_plane_stress_ac_c1": square_field(lambda x, y: 0.25, ux=lambda x, y: -0.1 * (x - 0.5)),
+        "stretch_gent_plane_stress_ac_c1": square_field(lambda x, y: 0.15, ux=lambda x, y: -0.4 * (x - 0.5)),
+        "stretch_gent_plane_stress_elastic": square_field(lambda x, y: 0.2),
+        "stretch_nh_plane_stress_elastic": square_field(lambda x, y: 0.2),
         # CH: solvent moves from the middle towards the clamped edges, total conserved
         "stretch_nh_plane_stress_ch_c1": square_field(lambda x, y: 0.2 + 0.05 * math.cos(2 * math.pi * y)),
         "stretch_gent_plane_stress_ch_c1": square_field(lambda x, y: 0.2 + 0.05 * math.cos(2 * math.pi * y)),
     }
-    claims = rc.stretch_claims(c, fields)
-    assert len(claims) == 23
+    claims = rc.stretch_claims(c, field_at(fields))
+    assert len(claims) == 26
     bad = [(what, number, v) for _, what, number, v in claims if v != "agrees"]
     assert bad == []
 
@@ -115,14 +126,24 @@ def test_stretch_claims_disagree_where_the_curves_say_otherwise():
     ac = [c[f"stretch_nh_plane_stress_ac_{k}"] for k in ks]
     for k, cv in zip(ks, reversed(ac)):
         c[f"stretch_nh_plane_stress_ac_{k}"] = cv
-    fields = {"stretch_nh_plane_stress_ac_c1": square_field(lambda x, y: 0.15),
-              "stretch_gent_plane_stress_ch_c1": square_field(lambda x, y: 0.2 - 0.05 * math.cos(2 * math.pi * y))}
-    v = verdicts(rc.stretch_claims(c, fields))
+    fields = {"stretch_nh_plane_stress_ac_c1": square_field(lambda x, y: 0.15, ux=lambda x, y: -0.2 * (x - 0.5)),
+              "stretch_gent_plane_stress_ac_c1": square_field(lambda x, y: 0.25),
+              "stretch_gent_plane_stress_ch_c1": square_field(lambda x, y: 0.2 - 0.05 * math.cos(2 * math.pi * y)),
+              # the largest tr(C − I) in the middle of the sheet
+              "stretch_gent_plane_stress_elastic": square_field(
+                  lambda x, y: 0.2, trc=lambda x, y: 1 - (x - 0.5) ** 2 - (y - 0.5) ** 2)}
+    v = verdicts(rc.stretch_claims(c, field_at(fields)))
+    assert v["elastic Gent, plane stress, ε = 0.2: the largest deformation gradients are at "
+             "the corners"] == "disagrees"
     assert v["elastic Gent, plane stress: the stress grows super-linearly (strain-stiffening)"] == "disagrees"
     assert v["elastic neo-Hooke, plane stress: the stress grows sub-linearly (strain-softening)"] == "disagrees"
     assert v["neo-Hooke Allen–Cahn: smaller k, softer (C₀ = 0.01 < 1 < 100)"] == "disagrees"
     assert v["Allen–Cahn, k = 0.5 (C₀ = 1), stretched: neo-Hooke absorbs solvent (volume grows)"] == "disagrees"
-    assert v["Allen–Cahn, k = 0.5 (C₀ = 1), stretched: Gent releases solvent (volume shrinks)"] == "not run"
+    assert v["Allen–Cahn, k = 0.5 (C₀ = 1), stretched: Gent releases solvent (volume shrinks)"] == "disagrees"
+    # widths 0.8 (neo-Hooke) and 1.0 (Gent): the Gent sheet is the wider one
+    assert v["Allen–Cahn, k = 0.5, stretched: the Gent hydrogel contracts much more than the "
+             "neo-Hookean one, whose sides stay almost straight"] == "disagrees"
+    assert rc.waist(fields["stretch_nh_plane_stress_ac_c1"]) == pytest.approx(0.8)
     assert v["Gent Cahn–Hilliard, k = 0.5, stretched: less solvent in the middle, more near the "
              "clamped top and bottom"] == "disagrees"
 
@@ -130,7 +151,7 @@ def test_stretch_claims_disagree_where_the_curves_say_otherwise():
 def test_a_curve_that_ends_early_is_not_judged_beyond_its_end():
     c = paper_like()
     c["stretch_nh_plane_strain_elastic"] = c["stretch_nh_plane_strain_elastic"][:30]  # ε ≤ 0.28
-    v = verdicts(rc.stretch_claims(c, {}))
+    v = verdicts(rc.stretch_claims(c, field_at({})))
     assert v["elastic neo-Hooke, plane strain: the stress grows sub-linearly (strain-softening)"] == "not run far enough"
 
 
