@@ -207,13 +207,23 @@ def test_report_of_a_run_under_way_counts_progress(tmp_path):
         plan += ["[[run]]", "combination = []", f"seed = {seed}", f"dir = \"{r}\""]
     (d / "ensemble.toml").write_text("\n".join(plan) + "\n")
     out = tmp_path / "docs" / "reproduction.md"
-    subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), "--report-only", "--work",
-                    str(work), "--out", str(out)], check=True, capture_output=True)
+    subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), "--report-only", "--seeds", "2",
+                    "--work", str(work), "--out", str(out)], check=True, capture_output=True)
     text = out.read_text()
-    assert "Cell runs finished: 1 of 2 planned" in text
-    # summed run time 5 s; remaining at the ensemble's pooled rate: (5 s / 4 steps) × 2 steps
+    assert "Cell runs finished: 1 of 14 planned" in text  # 2 seeds × 7 scenes
     assert "Run time summed over the runs so far: 5.0 s" in text
-    assert "need about 2.5 s more" in text
+    # what remains: this ensemble at its pooled rate, (5 s / 4 steps) × 2 steps, and the six
+    # scenes not started at 2 seeds × their steps × the script's table of rates
+    loader = importlib.machinery.SourceFileLoader("reproduce", str(SCRIPTS / "reproduce"))
+    spec = importlib.util.spec_from_loader("reproduce", loader)
+    script = importlib.util.module_from_spec(spec)
+    loader.exec_module(script)
+    left = 2.5
+    for scene in script.CELL_SCENES[1:]:
+        text_toml = (SCRIPTS.parent / "configs" / "paper" / f"{scene}.toml").read_text()
+        steps = int(next(l.split("=")[1] for l in text_toml.splitlines() if l.startswith("steps")))
+        left += 2 * steps * script.EST_S_PER_STEP[scene]
+    assert f"need about {script.hours(left)} more" in text
     assert "| `elastic_nh_plane_stress` | 1 of 2 | 1–3 of 3 |" in text
     # the median s/step over runs: run 1 1.0, run 2 2.0 → 1.5
     assert f"| {statistics.median([3.0 / 3, 2.0 / 1]):.3f} |" in text
