@@ -321,3 +321,35 @@ def test_svg_plot_places_points_by_the_axes(tmp_path):
     assert pts[1] == pytest.approx((svgplot.LEFT + pw / 2, svgplot.TOP + ph / 2), abs=0.06)
     assert svgplot._ticks(0, 0.97) == [0.0, 0.2, 0.4, 0.6, 0.8]
     assert svgplot._ticks(0, 8) == [0, 2, 4, 6, 8]
+
+
+def test_a_curve_past_its_time_limit_ends_with_the_limit_as_cause(tmp_path):
+    """A stand-in binary that writes two rows and then hangs (exiting 130 on SIGINT, as the
+    real one does after a step): with --curve-limit 1 the curve is stopped, ends with the
+    limit and the last row in exit.txt, keeps its run time in elapsed.txt, and is not run
+    again; a curve whose saved run time is already past the limit is not started at all."""
+    fake = tmp_path / "abm-fenicsx"
+    fake.write_text("""#!/bin/sh
+out=$(echo "$@" | sed 's/.*--output \\([^ ]*\\).*/\\1/')
+mkdir -p "$out"
+printf 'step,strain,stress,wall_seconds\\n0,0,0,0\\n1,0.001,0.002,0.1\\n' > "$out/timeseries.csv"
+echo started >> "$out/starts.txt"
+trap 'exit 130' INT
+while :; do sleep 0.1; done
+""")
+    fake.chmod(0o755)
+    work = tmp_path / "work"
+    a, b = "stretch_nh_plane_stress_elastic", "stretch_nh_plane_strain_elastic"
+    (work / "stretch" / b).mkdir(parents=True)
+    (work / "stretch" / b / "elapsed.txt").write_text("5\n")
+    cmd = [sys.executable, str(SCRIPTS / "reproduce"), "--only", f"{a},{b}", "--work", str(work),
+           "--bin", str(fake), "--curve-limit", "1", "--no-report", "--jobs", "1"]
+    subprocess.run(cmd, check=True, capture_output=True, timeout=60)
+    d = work / "stretch" / a
+    first, reason = (d / "exit.txt").read_text().splitlines()
+    assert first == "limit" and "after step 1 (ε = 0.001)" in reason
+    assert float((d / "elapsed.txt").read_text()) >= 1
+    assert (work / "stretch" / b / "exit.txt").read_text().startswith("limit")
+    assert not (work / "stretch" / b / "starts.txt").exists()
+    subprocess.run(cmd, check=True, capture_output=True, timeout=60)
+    assert (d / "starts.txt").read_text().splitlines() == ["started"]
