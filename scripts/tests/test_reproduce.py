@@ -323,7 +323,7 @@ def test_svg_plot_places_points_by_the_axes(tmp_path):
     assert svgplot._ticks(0, 8) == [0, 2, 4, 6, 8]
 
 
-def test_a_curve_past_its_time_limit_ends_with_the_limit_as_cause(tmp_path):
+def test_a_curve_past_its_time_limits_ends_with_the_limit_as_cause(tmp_path):
     """A stand-in binary that writes two rows and then hangs (exiting 130 on SIGINT, as the
     real one does after a step): with --curve-limit 1 the curve is stopped, ends with the
     limit and the last row in exit.txt, keeps its run time in elapsed.txt, and is not run
@@ -353,3 +353,11 @@ while :; do sleep 0.1; done
     assert not (work / "stretch" / b / "starts.txt").exists()
     subprocess.run(cmd, check=True, capture_output=True, timeout=60)
     assert (d / "starts.txt").read_text().splitlines() == ["started"]
+    # the same hang under a generous total limit: stopped because no row came for 1 s
+    c = "stretch_gent_plane_stress_elastic"
+    cmd = [sys.executable, str(SCRIPTS / "reproduce"), "--only", c, "--work", str(work),
+           "--bin", str(fake), "--curve-limit", "1000", "--stall-limit", "1", "--no-report"]
+    subprocess.run(cmd, check=True, capture_output=True, timeout=60)
+    first, reason = (work / "stretch" / c / "exit.txt").read_text().splitlines()
+    assert first == "limit" and "limit of 1 s for one step" in reason
+    assert float((work / "stretch" / c / "elapsed.txt").read_text()) < 30
