@@ -274,7 +274,7 @@ def _need(curves, names, eps):
     """The stresses of the named curves at eps, or the reason they cannot be read there."""
     missing = [n for n in names if n not in curves]
     if missing:
-        return None, ("not run", f"{', '.join(missing)} not run")
+        return None, ("not run", f"no ended run of {', '.join(missing)}")
     vals = {n: stress_at(curves[n], eps) for n in names}
     short = [n for n, v in vals.items() if v is None]
     if short:
@@ -327,7 +327,7 @@ def _ordered(curves, names, eps, fig, what):
 def _close(curves, a, b, grid, fig, what):
     """max |σ_a − σ_b|/σ_b over the strains of grid both curves reach, against CURVES_SAME."""
     if a not in curves or b not in curves:
-        return (fig, what, f"{a if a not in curves else b} not run", "not run")
+        return (fig, what, f"no ended run of {a if a not in curves else b}", "not run")
     pts = [e for e in grid if stress_at(curves[a], e) is not None
            and stress_at(curves[b], e) is not None]
     if not pts:
