@@ -1,18 +1,19 @@
 """The paper's claims, each checked with a number: the judging half of `scripts/reproduce`.
 
-Pure functions of the results, so that `scripts/tests/test_repro_claims.py` can feed them
+Pure functions of the results, so that `scripts/tests/test_reproduce.py` can feed them
 curves and ensembles whose verdicts are known. Every claim is a tuple
 (figure, the paper's claim, what we measure, verdict); verdicts are "agrees", "disagrees",
 "not shown" (the number does not settle it) or "not run far enough".
 
 Cell scenes (Figs 10-16) are ensembles: numbers are means ± standard errors over
 seeds, comparisons are judged by z, the difference in combined standard errors, against
-Z_SIGNIFICANT. Stretching curves (Figs 6, 8, 9) are deterministic single runs: comparisons are
+Z_SIGNIFICANT. Stretching curves (Figs 6-9) are deterministic single runs: comparisons are
 judged by relative differences against CURVES_SAME. The thresholds are fixed here, before any
 result is read, and printed with each number.
 """
 
 import math
+import statistics
 
 #: A comparison of ensemble means is significant at |z| >= Z_SIGNIFICANT.
 Z_SIGNIFICANT = 2.0
@@ -50,12 +51,10 @@ CORNER = 0.1
 # ---- ensembles (cell scenes) --------------------------------------------------------------
 
 def mean_se(x):
-    n = len(x)
-    m = sum(x) / n
-    if n < 2:
-        return m, float("nan")
-    sd = math.sqrt(sum((v - m) ** 2 for v in x) / (n - 1))
-    return m, sd / math.sqrt(n)
+    """(mean, standard error) of a sample; the error is NaN for one value."""
+    if len(x) < 2:
+        return statistics.mean(x), float("nan")
+    return statistics.mean(x), statistics.stdev(x) / math.sqrt(len(x))
 
 
 def z_of(a, b):
@@ -125,15 +124,14 @@ def cell_claims(ens, edge_shares):
         claims.append(("13", "more vertical cells in plane stress than in plane strain",
                        f"vertical count, stress − strain = {d:.1f} (z = {z:.1f})", verdict_cmp(z)))
         a_, b_ = stat(final(s), "n_dipole"), stat(final(s2), "n_dipole")
-        rel = abs(a_[0] - b_[0]) / max(a_[0], b_[0])
+        apart = abs(a_[0] - b_[0]) / max(a_[0], b_[0])
         claims.append(("13", "the effective dipole count is comparable in both",
-                       f"N_dipole {fmt(a_)} (stress) and {fmt(b_)} (strain), {100 * rel:.0f} % "
+                       f"N_dipole {fmt(a_)} (stress) and {fmt(b_)} (strain), {100 * apart:.0f} % "
                        f"apart; agrees within {COMPARABLE:.0%}",
-                       "agrees" if rel < COMPARABLE else "disagrees"))
+                       "agrees" if apart < COMPARABLE else "disagrees"))
         claims += _more_on_edges(edge_shares, (s2, "strain"), (s, "stress"), "14",
                                  "plane strain covers the clamped edges with more cells than "
                                  "plane stress")
-    if s in ens and s2 in ens:
         d, z = z_of(stat(final(s2), "horizontal"), stat(final(s), "horizontal"))
         claims.append(("14", "plane strain cells acquire a more horizontal orientation than "
                        "plane stress ones", f"horizontal count, strain − stress = {d:.1f} "
@@ -328,12 +326,12 @@ def _close(curves, a, b, grid, fig, what):
     """max |σ_a − σ_b|/σ_b over the strains of grid both curves reach, against CURVES_SAME."""
     if a not in curves or b not in curves:
         return (fig, what, f"no ended run of {a if a not in curves else b}", "not run")
-    pts = [e for e in grid if stress_at(curves[a], e) is not None
-           and stress_at(curves[b], e) is not None]
-    if not pts:
+    both = [(e, stress_at(curves[a], e), stress_at(curves[b], e)) for e in grid]
+    both = [(e, sa, sb) for e, sa, sb in both if sa is not None and sb is not None]
+    if not both:
         return (fig, what, "no common strain", "not run far enough")
-    devs = [(abs(rel(stress_at(curves[a], e), stress_at(curves[b], e))), e) for e in pts]
-    d, e = max(devs)
+    pts = [e for e, _, _ in both]
+    d, e = max((abs(rel(sa, sb)), e) for e, sa, sb in both)
     return (fig, what, f"largest relative difference {100 * d:.2f} % (at ε = {e:g}; "
             f"ε = {pts[0]:g}–{pts[-1]:g} compared; agrees within {CURVES_SAME:.0%})",
             "agrees" if d < CURVES_SAME else "disagrees")

@@ -24,6 +24,15 @@ import repro_claims as rc  # noqa: E402
 GRID = [i / 100 for i in range(0, 100)]
 
 
+def load_script():
+    """scripts/reproduce as a module (it has no .py suffix)."""
+    loader = importlib.machinery.SourceFileLoader("reproduce", str(SCRIPTS / "reproduce"))
+    spec = importlib.util.spec_from_loader("reproduce", loader)
+    script = importlib.util.module_from_spec(spec)
+    loader.exec_module(script)
+    return script
+
+
 def curve(f, end=0.99):
     """[(ε, f(ε))] on a 0.01 grid up to end, with the repeated first row of a real run."""
     pts = [(e, f(e)) for e in GRID if e <= end + 1e-12]
@@ -85,11 +94,12 @@ def test_stress_at_interpolates_and_stops_at_the_end():
     assert rc.stress_at(cv, 0.21) is None
 
 
-def test_mean_se_matches_statistics():
-    x = [3.0, 5.0, 4.0, 10.0]
-    m, se = rc.mean_se(x)
-    assert m == pytest.approx(statistics.mean(x))
-    assert se == pytest.approx(statistics.stdev(x) / 2)
+def test_mean_se_by_hand():
+    # mean 5.5; squared deviations 6.25 + 0.25 + 2.25 + 20.25 = 29; sd = √(29/3); se = sd/√4
+    m, se = rc.mean_se([3.0, 5.0, 4.0, 10.0])
+    assert m == pytest.approx(5.5)
+    assert se == pytest.approx(math.sqrt(29 / 3) / 2)
+    assert math.isnan(rc.mean_se([2.0])[1])
 
 
 def test_solvent_uptake_is_the_p1_integral():
@@ -214,16 +224,13 @@ def test_report_of_a_run_under_way_counts_progress(tmp_path):
     assert "Run time summed over the runs so far: 5.0 s" in text
     # what remains: this ensemble at its pooled rate, (5 s / 4 steps) × 2 steps, and the six
     # scenes not started at 2 seeds × their steps × the script's table of rates
-    loader = importlib.machinery.SourceFileLoader("reproduce", str(SCRIPTS / "reproduce"))
-    spec = importlib.util.spec_from_loader("reproduce", loader)
-    script = importlib.util.module_from_spec(spec)
-    loader.exec_module(script)
+    script = load_script()
     left = 2.5
     for scene in script.CELL_SCENES[1:]:
         text_toml = (SCRIPTS.parent / "configs" / "paper" / f"{scene}.toml").read_text()
         steps = int(next(l.split("=")[1] for l in text_toml.splitlines() if l.startswith("steps")))
         left += 2 * steps * script.EST_S_PER_STEP[scene]
-    assert f"need about {script.hours(left)} more" in text
+    assert f"need about {script.duration(left)} more" in text
     assert "| `elastic_nh_plane_stress` | 1 of 2 | 1–3 of 3 |" in text
     # the median s/step over runs: run 1 1.0, run 2 2.0 → 1.5
     assert f"| {statistics.median([3.0 / 3, 2.0 / 1]):.3f} |" in text
@@ -361,3 +368,23 @@ while :; do sleep 0.1; done
     first, reason = (work / "stretch" / c / "exit.txt").read_text().splitlines()
     assert first == "limit" and "limit of 1 s for one step" in reason
     assert float((work / "stretch" / c / "elapsed.txt").read_text()) < 30
+
+
+def test_last_cells_reads_the_last_line_from_the_end(tmp_path):
+    """The last line of trajectory.jsonl, also when it is longer than one read block (64 KiB)
+    and the file ends in a newline; edge_share counts its cells on j = 0 or j = n."""
+    script = load_script()
+    import json
+    long_last = [[i % 101, (0 if i % 4 == 0 else 50), 1] for i in range(20000)]
+    lines = [{"step": 0, "cells": [[1, 1, 1]]}, {"step": 1, "cells": [[2, 2, 2]]},
+             {"step": 2, "cells": long_last}]
+    d = tmp_path / "run"
+    d.mkdir()
+    (d / "trajectory.jsonl").write_text("\n".join(json.dumps(x) for x in lines) + "\n")
+    assert len((d / "trajectory.jsonl").read_bytes()) > 2 * 65536
+    assert script.last_cells(d) == long_last
+    (d / "trajectory.jsonl").write_text("\n".join(json.dumps(x) for x in lines[:2]))
+    assert script.last_cells(d) == [[2, 2, 2]]
+    (d / "trajectory.jsonl").write_text("\n".join(json.dumps(x) for x in lines) + "\n")
+    m, se = script.edge_share([(d, 2, 0.0)])
+    assert m == pytest.approx(0.25) and math.isnan(se)
