@@ -134,7 +134,8 @@ fn bad_scene_values_name_the_key_before_any_work() {
     }
 }
 
-/// Options out of range are refused in one line naming the option, not clamped.
+/// Options out of range are refused before any work, naming the option and the value, not
+/// clamped (clap's message).
 #[test]
 fn out_of_range_options_are_refused_not_clamped() {
     let d = tmp("range");
@@ -155,7 +156,7 @@ fn out_of_range_options_are_refused_not_clamped() {
     assert!(!o.status.success());
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(
-        stderr.contains("--seeds") && stderr.contains('0'),
+        stderr.contains("--seeds") && stderr.contains("'0'"),
         "{stderr}"
     );
     assert!(!out.exists(), "no work may start on a bad option");
