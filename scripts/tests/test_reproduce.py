@@ -20,6 +20,7 @@ import pytest
 SCRIPTS = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(SCRIPTS))
 import repro_claims as rc  # noqa: E402
+import repro_results as rr  # noqa: E402
 
 GRID = [i / 100 for i in range(0, 100)]
 
@@ -199,6 +200,17 @@ def test_cell_claims_judge_z_as_computed_by_hand():
     assert "z = 5.1" in number and v == "agrees"
 
 
+def not_started_estimate(script, seeds):
+    """Seconds the report should estimate for the six cell scenes after the first, not started:
+    seeds × the steps of each scene file (read here) × the script's table of rates."""
+    left = 0.0
+    for scene in script.CELL_SCENES[1:]:
+        text_toml = (SCRIPTS.parent / "configs" / "paper" / f"{scene}.toml").read_text()
+        steps = int(next(l.split("=")[1] for l in text_toml.splitlines() if l.startswith("steps")))
+        left += seeds * steps * script.EST_S_PER_STEP[scene]
+    return left
+
+
 def test_report_of_a_run_under_way_counts_progress(tmp_path):
     """Two runs of one ensemble, one finished (3 of 3 steps), one at step 1: the report says
     1 of 2 finished and estimates the rest from the seconds per step run so far."""
@@ -225,13 +237,9 @@ def test_report_of_a_run_under_way_counts_progress(tmp_path):
     # what remains: this ensemble at its pooled rate, (5 s / 4 steps) × 2 steps, and the six
     # scenes not started at 2 seeds × their steps × the script's table of rates
     script = load_script()
-    left = 2.5
-    for scene in script.CELL_SCENES[1:]:
-        text_toml = (SCRIPTS.parent / "configs" / "paper" / f"{scene}.toml").read_text()
-        steps = int(next(l.split("=")[1] for l in text_toml.splitlines() if l.startswith("steps")))
-        left += 2 * steps * script.EST_S_PER_STEP[scene]
+    left = 2.5 + not_started_estimate(script, seeds=2)
     assert f"need about {script.duration(left)} more" in text
-    assert "| `elastic_nh_plane_stress` | 1 of 2 | 1–3 of 3 |" in text
+    assert "| `elastic_nh_plane_stress` | 1 of 2 | 0 | 1–3 of 3 |" in text
     # the median s/step over runs: run 1 1.0, run 2 2.0 → 1.5
     assert f"| {statistics.median([3.0 / 3, 2.0 / 1]):.3f} |" in text
 
@@ -382,9 +390,78 @@ def test_last_cells_reads_the_last_line_from_the_end(tmp_path):
     d.mkdir()
     (d / "trajectory.jsonl").write_text("\n".join(json.dumps(x) for x in lines) + "\n")
     assert len((d / "trajectory.jsonl").read_bytes()) > 2 * 65536
-    assert script.last_cells(d) == long_last
+    assert rr.last_cells(d) == long_last
     (d / "trajectory.jsonl").write_text("\n".join(json.dumps(x) for x in lines[:2]))
-    assert script.last_cells(d) == [[2, 2, 2]]
+    assert rr.last_cells(d) == [[2, 2, 2]]
     (d / "trajectory.jsonl").write_text("\n".join(json.dumps(x) for x in lines) + "\n")
-    m, se = script.edge_share([(d, 2, 0.0)])
+    m, se = rr.edge_share([rr.Run(d, 2, 0.0, None)], 2)
     assert m == pytest.approx(0.25) and math.isnan(se)
+    # a seed that did not reach the last step is left out
+    assert rr.edge_share([rr.Run(d, 2, 0.0, None)], 3) is None
+
+
+def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
+    """Seed 1 of a 3-step ensemble finished, seed 2 failed after step 1 (its last attempt in
+    ensemble.log ends in an error): the ensemble counts as ended, is not run again, its claims
+    are judged on ensemble.csv (written here by hand; the aggregation itself is tested in
+    src/app/ensemble/aggregate.rs), the failure is listed with its cause, and nothing is left
+    for the estimate of this scene."""
+    import json
+    script = load_script()
+    work = tmp_path / "work"
+    d = work / "elastic_nh_plane_stress"
+    header = ("step,t,strain,vertical,horizontal,diagonal,n_dipole,moved,reverted,energy,"
+              "stress,newton_iterations,line_searches,cutbacks,wall_seconds")
+    plan = ["scene = \"x\"", "steps = 3", "keys = []"]
+    cause = "solve failed at step 2 (strain 0) after 8 cutbacks: the model reached a limit"
+    logs = {1: "$ abm-fenicsx resume seed-1 --start --quiet\nx: 3 steps in 1 s\n",
+            2: ("$ abm-fenicsx resume seed-2 --start --quiet\nerror: an older cause\n"
+                "$ abm-fenicsx resume seed-2 --start --quiet\nstopped after step 1: continue\n"
+                f"$ abm-fenicsx resume seed-2 --start --quiet\nerror: {cause}\n")}
+    for seed, steps in ((1, 3), (2, 1)):
+        r = d / f"seed-{seed}"
+        r.mkdir(parents=True)
+        # seed 2's one step took 10 h: were its 2 steps never to be made counted, at the pooled
+        # rate of (3 + 36000 s) / 4 steps, the estimate would grow by 5 h
+        wt = 1.0 if seed == 1 else 36000.0
+        rows = [header] + [f"{k},{k / 1000},0,1,1,1,1,0,0,0,0,1,0,0,{wt if k else 0}"
+                           for k in range(steps + 1)]
+        (r / "timeseries.csv").write_text("\n".join(rows) + "\n")
+        (r / "trajectory.jsonl").write_text(json.dumps({"step": steps, "cells": [[0, 0, 1], [5, 5, 1]]}) + "\n")
+        (r / "ensemble.log").write_text(logs[seed])
+        plan += ["[[run]]", "combination = []", f"seed = {seed}", f"dir = \"{r}\""]
+    (d / "ensemble.toml").write_text("\n".join(plan) + "\n")
+    (d / "ensemble.csv").write_text(
+        "combination,step,n,t_mean,vertical_mean,vertical_se,horizontal_mean,horizontal_se,"
+        "diagonal_mean,diagonal_se\n,0,2,0,120,5,130,5,250,5\n,3,1,0.003,200,5,150,5,100,4\n")
+    (d / "plots").mkdir()
+    (d / "plots" / "ensemble.png").write_bytes(b"png")
+    # the last attempt decides: an error before a later Ctrl-C is not a failure
+    assert rr.run_failure(d / "seed-2") == cause
+    prog = rr.ensemble_progress(d)
+    assert [(r.step, r.failure) for r in prog["runs"]] == [(3, None), (1, cause)]
+    assert rr.ensemble_ended(prog)
+    fake = tmp_path / "abm-fenicsx"
+    calls = tmp_path / "calls.txt"
+    fake.write_text(f"#!/bin/sh\necho \"$@\" >> {calls}\n")
+    fake.chmod(0o755)
+    subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), "--only",
+                    "elastic_nh_plane_stress", "--no-report", "--seeds", "2", "--work", str(work),
+                    "--bin", str(fake)], check=True, capture_output=True)
+    assert not calls.exists()  # ended: not run again
+    assert "elastic_nh_plane_stress: ended, not run again" in (work / "reproduce.log").read_text()
+    out = tmp_path / "docs" / "reproduction.md"
+    subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), "--report-only", "--seeds", "2",
+                    "--work", str(work), "--out", str(out), "--bin", str(fake)], check=True,
+                   capture_output=True)
+    assert calls.read_text().splitlines() == [f"ensemble --aggregate {d}"]
+    text = out.read_text()
+    assert "Cell runs finished: 1 of 14 planned; ensembles finished: 1 of 7" in text
+    assert "| `elastic_nh_plane_stress` | 1 of 2 | 1 | 1–3 of 3 |" in text
+    assert f"- `elastic_nh_plane_stress`, seed-2: failed after step 1: {cause}" in text
+    # judged on the row of the last step: vertical 200 ± 5 against horizontal 150 ± 5, z = 7.1
+    row = next(l for l in text.splitlines() if "cells favour a vertical orientation" in l)
+    assert "z = 7.1" in row and "**agrees**" in row
+    # nothing left of this scene: only the six scenes not started, 2 seeds each
+    left = not_started_estimate(script, seeds=2)
+    assert f"need about {script.duration(left)} more" in text

@@ -1,0 +1,233 @@
+"""Reading what `scripts/reproduce` ran: the runs' timeseries, ensemble plans and logs,
+trajectories and field snapshots, and the stretching curves with their figures.
+
+Everything here reads files; nothing runs or judges (the claims are in repro_claims.py).
+"""
+
+import csv
+import json
+import os
+import tomllib
+import xml.etree.ElementTree as ET
+from collections import namedtuple
+from pathlib import Path
+
+import repro_claims as rc
+import svgplot
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def read_csv(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def read_ensemble(d):
+    """ensemble.csv as rows (dicts of floats, by step) of its one combination."""
+    rows = {}
+    for r in read_csv(d / "ensemble.csv"):
+        out = {k: (v if k == "combination" else float(v) if v != "" else None)
+               for k, v in r.items()}
+        rows.setdefault(r["combination"], []).append(out)
+    return rows[""] if "" in rows else next(iter(rows.values()))
+
+
+def wall(rows):
+    """The summed wall_seconds of timeseries rows."""
+    return sum(float(r["wall_seconds"] or 0) for r in rows)
+
+
+def run_progress(run_dir):
+    """(last step in timeseries.csv, summed wall seconds over its rows), (0, 0) if none."""
+    p = run_dir / "timeseries.csv"
+    rows = read_csv(p) if p.exists() else []
+    return (int(rows[-1]["step"]), wall(rows)) if rows else (0, 0.0)
+
+
+def run_failure(run_dir):
+    """The cause of a run whose last attempt ended in an error: the `error:` line of that
+    attempt in the run's ensemble.log (each attempt opens with `$ ` and its command), else
+    None (finished, stopped by Ctrl-C, killed, or never started)."""
+    p = run_dir / "ensemble.log"
+    if not p.exists():
+        return None
+    last = p.read_text(errors="replace").rsplit("\n$ ", 1)[-1]
+    errors = [l[len("error: "):] for l in last.splitlines() if l.startswith("error: ")]
+    return errors[-1] if errors else None
+
+
+#: One run of an ensemble: its directory, the last step in its timeseries, its summed wall
+#: seconds, and the cause of its failure (None unless its last attempt ended in an error).
+Run = namedtuple("Run", "dir step wall failure")
+
+
+def ensemble_progress(d):
+    """{steps, runs: [Run]} of an ensemble directory, or None before it has a plan."""
+    plan = d / "ensemble.toml"
+    if not plan.exists():
+        return None
+    with open(plan, "rb") as f:
+        p = tomllib.load(f)
+    steps = int(p["steps"])
+    runs = []
+    for r in p.get("run", []):
+        run_dir = Path(r["dir"])
+        step, wt = run_progress(run_dir)
+        runs.append(Run(run_dir, step, wt, None if step >= steps else run_failure(run_dir)))
+    return {"steps": steps, "runs": runs}
+
+
+def ensemble_ended(p):
+    """Has every run of an ensemble (its ensemble_progress) reached its last step or failed?"""
+    return bool(p and p["runs"]) and all(r.step >= p["steps"] or r.failure for r in p["runs"])
+
+
+def last_cells(run_dir):
+    """The cell list of the last line of trajectory.jsonl: [(i, j, o)], read from the file's
+    end (a full-length run's file holds thousands of lines)."""
+    with open(run_dir / "trajectory.jsonl", "rb") as f:
+        f.seek(0, os.SEEK_END)
+        end = f.tell()
+        block = b""
+        while end > 0 and block.rstrip().count(b"\n") < 1:
+            start = max(0, end - 65536)
+            f.seek(start)
+            block = f.read(end - start) + block
+            end = start
+    return json.loads(block.rstrip().rsplit(b"\n", 1)[-1])["cells"]
+
+
+def edge_share(runs, steps, n=100):
+    """Share of cells on the clamped edges (j = 0 or j = n) at the last step, over the seeds
+    that reached it (`steps`)."""
+    shares = []
+    for r in runs:
+        if r.step < steps:
+            continue
+        cells = last_cells(r.dir)
+        shares.append(sum(1 for (_, j, _) in cells if j == 0 or j == n) / len(cells))
+    return rc.mean_se(shares) if shares else None
+
+
+def read_field(vtu):
+    """Reference points, triangles, and the point fields (c, trC, u as (u_x, u_y); None where
+    absent) of a field snapshot (our ascii VTU)."""
+    root = ET.parse(vtu).getroot()
+    arrays = {e.get("Name"): e for e in root.iter("DataArray")}
+
+    def nums(name, conv=float):
+        return [conv(x) for x in arrays[name].text.split()] if name in arrays else None
+    xyz = nums("Points")
+    conn = nums("connectivity", int)
+    u = nums("u")
+    return {"points": [(xyz[i], xyz[i + 1]) for i in range(0, len(xyz), 3)],
+            "triangles": [tuple(conn[i:i + 3]) for i in range(0, len(conn), 3)],
+            "c": nums("c"), "trC": nums("trC"),
+            "u": [(u[i], u[i + 1]) for i in range(0, len(u), 3)] if u else None}
+
+
+class Fields:
+    """The field snapshots of one stretching run, read when first asked for."""
+
+    def __init__(self, d, rows, scene):
+        strain = {int(r["step"]): float(r["strain"]) for r in rows}
+        self.files = [(strain[int(p.stem.split("_")[1])], p)
+                      for p in sorted((d / "fields").glob("step_*.vtu"))
+                      if int(p.stem.split("_")[1]) in strain]
+        self.c_bar = float(scene["solvent"]["c_bar"]) if "solvent" in scene else None
+        self.cache = {}
+
+    def at(self, eps, tol):
+        """The snapshot whose strain is nearest eps, if within tol (else None), with its
+        "strain" and "c_bar"."""
+        if not self.files:
+            return None
+        e, p = min(self.files, key=lambda f: abs(f[0] - eps))
+        if abs(e - eps) > tol:
+            return None
+        if p not in self.cache:
+            self.cache[p] = dict(read_field(p), strain=e, c_bar=self.c_bar)
+        return self.cache[p]
+
+
+#: One stretching run as the report reads it: [(strain, stress)], its Fields, its scene (a
+#: dict), exit.txt's lines (None while under way), and its run time (elapsed.txt, which counts
+#: a step stopped by a limit, or the rows' wall seconds where larger or alone).
+Curve = namedtuple("Curve", "points fields scene ended took")
+
+
+def read_curve(d):
+    rows = read_csv(d / "timeseries.csv")
+    with open(d / "scene.toml", "rb") as f:
+        scene = tomllib.load(f)
+    ended = (d / "exit.txt").read_text().splitlines() if (d / "exit.txt").exists() else None
+    took = wall(rows)
+    if (d / "elapsed.txt").exists():
+        took = max(took, float((d / "elapsed.txt").read_text()))
+    return Curve([(float(r["strain"]), float(r["stress"])) for r in rows],
+                 Fields(d, rows, scene), scene, ended, took)
+
+
+#: The stress-strain figures: (file, title, the paper's figure, [(scene, label, colour,
+#: dashed)]), drawn up to σ_eng = FIG_YMAX (the Gent curves shoot up at the lock beyond it).
+FIG_YMAX = 8.0
+K_COLOURS = (("c0p01", "C₀ = 0.01", "#d62728"), ("c1", "C₀ = 1", "#1f77b4"),
+             ("c100", "C₀ = 100", "#2ca02c"))
+FIGURES = [
+    ("fig6", "Elastic sheets", "Fig. 6", [
+        ("stretch_gent_plane_stress_elastic", "Gent, stress", "black", False),
+        ("stretch_gent_plane_strain_elastic", "Gent, strain", "black", True),
+        ("stretch_nh_plane_stress_elastic", "NH, stress", "#888", False),
+        ("stretch_nh_plane_strain_elastic", "NH, strain", "#888", True)]),
+    ("fig8_top", "Gent, Cahn–Hilliard", "Fig. 8 top (solid: plane stress, dashed: plane strain)",
+     [(f"stretch_gent_plane_stress_ch_{k}", f"stress {lab}", c, False) for k, lab, c in K_COLOURS]
+     + [("stretch_gent_plane_stress_elastic", "stress, elastic", "black", False)]
+     + [(f"stretch_gent_plane_strain_ch_{k}", f"strain {lab}", c, True) for k, lab, c in K_COLOURS]
+     + [("stretch_gent_plane_strain_elastic", "strain, elastic", "black", True)]),
+    ("fig8_bottom", "Allen–Cahn, plane stress", "Fig. 8 bottom (solid: Gent, dashed: neo-Hooke)",
+     [(f"stretch_gent_plane_stress_ac_{k}", f"Gent {lab}", c, False) for k, lab, c in K_COLOURS]
+     + [("stretch_gent_plane_stress_elastic", "Gent elastic", "black", False)]
+     + [(f"stretch_nh_plane_stress_ac_{k}", f"NH {lab}", c, True) for k, lab, c in K_COLOURS]
+     + [("stretch_nh_plane_stress_elastic", "NH elastic", "black", True)]),
+]
+
+
+def against_published(curves):
+    """Our curves against the published code's (tests/data/<scene>/stress_strain.csv, the
+    same scene at τ = 0.01): the largest relative difference of σ_eng at its rows."""
+    md = []
+    for d in sorted((ROOT / "tests" / "data").glob("stretch_*")):
+        s, ref = d.name, d / "stress_strain.csv"
+        if s not in curves or not ref.exists():
+            continue
+        rows = [(float(r["strain"]), float(r["stress"])) for r in read_csv(ref)]
+        pts = [(e, sig, rc.stress_at(curves[s], e)) for e, sig in rows if e >= 0.05]
+        pts = [(e, sig, ours) for e, sig, ours in pts if ours is not None]
+        if not pts:
+            continue
+        dev, e = max((abs(rc.rel(ours, sig)), e) for e, sig, ours in pts)
+        md.append(f"| `{s}` | {rows[-1][0]:.2f} | {pts[0][0]:.2f}–{pts[-1][0]:.2f} | "
+                  f"{dev:.2e} (at ε = {e:.2f}) |")
+    if not md:
+        return []
+    return ["Against the published code's curves (`tests/data`, the same scenes at τ = 0.01, "
+            "as the published script ran them; ours at the scene's τ, interpolated to its "
+            "strains):", "",
+            "| scene | published code's last row ε | strains compared | largest relative "
+            "difference of σ_eng |", "|---|---:|---|---:|"] + md + [""]
+
+
+def stretch_figures(curves, figs):
+    """The stress-strain figures as SVG in figs/, and the markdown that shows them."""
+    md = []
+    for name, title, paper, entries in FIGURES:
+        series = [(label, curves[s], colour, dashed) for s, label, colour, dashed in entries
+                  if s in curves]
+        if not series:
+            continue
+        svgplot.lines(figs / f"{name}.svg", series, "engineering strain ε", "σ_eng", title,
+                      ymax=FIG_YMAX)
+        md += [f"![{paper}](reproduction/{name}.svg)", "",
+               f"*{paper}, ours: σ_eng against ε, cut at σ_eng = {FIG_YMAX:g}.*", ""]
+    return md
