@@ -262,6 +262,10 @@ def test_emitted_curve_array_runs_what_the_local_runner_runs(tmp_path):
     subprocess.run(["bash", "-n", str(script)], check=True)
     text = script.read_text()
     assert f"#SBATCH --array=0-{len(names) - 1}" in text
+    # the task runs under the local runner's limits; its time is the curve limit, 2700 s by
+    # default, plus 600 s of slack: 55 min
+    assert "--curve-limit 2700 --stall-limit 300" in text
+    assert "#SBATCH --time=00:55:00" in text and "#SBATCH --mem=6G" in text
     assert not calls.exists()  # emitting runs nothing
     k = 3
     env = {"SLURM_ARRAY_TASK_ID": str(k), "PATH": "/usr/bin:/bin"}
