@@ -10,6 +10,7 @@ progress figures against sums done here.
 import importlib.machinery
 import importlib.util
 import math
+import os
 import statistics
 import subprocess
 import sys
@@ -200,11 +201,12 @@ def test_cell_claims_judge_z_as_computed_by_hand():
     assert "z = 5.1" in number and v == "agrees"
 
 
-def not_started_estimate(script, seeds):
-    """Seconds the report should estimate for the six cell scenes after the first, not started:
-    seeds × the steps of each scene file (read here) × the script's table of rates."""
+def not_started_estimate(script, seeds, only=None):
+    """Seconds the report should estimate for the six cell scenes after the first (or `only`),
+    not started: seeds × the steps of each scene file (read here) × the script's table of
+    rates."""
     left = 0.0
-    for scene in script.CELL_SCENES[1:]:
+    for scene in [only] if only else script.CELL_SCENES[1:]:
         text_toml = (SCRIPTS.parent / "configs" / "paper" / f"{scene}.toml").read_text()
         steps = int(next(l.split("=")[1] for l in text_toml.splitlines() if l.startswith("steps")))
         left += seeds * steps * script.EST_S_PER_STEP[scene]
@@ -228,6 +230,7 @@ def test_report_of_a_run_under_way_counts_progress(tmp_path):
         (r / "timeseries.csv").write_text("\n".join(rows) + "\n")
         plan += ["[[run]]", "combination = []", f"seed = {seed}", f"dir = \"{r}\""]
     (d / "ensemble.toml").write_text("\n".join(plan) + "\n")
+    (work / "reproduce.args").write_text("--jobs 2 --work x\n")
     out = tmp_path / "docs" / "reproduction.md"
     subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), "--report-only", "--seeds", "2",
                     "--work", str(work), "--out", str(out)], check=True, capture_output=True)
@@ -239,6 +242,14 @@ def test_report_of_a_run_under_way_counts_progress(tmp_path):
     script = load_script()
     left = 2.5 + not_started_estimate(script, seeds=2)
     assert f"need about {script.duration(left)} more" in text
+    # elapsed, the runs 2 at a time (reproduce.args), and on a cluster the longest run: of the
+    # scenes not started, the largest steps × rate of the table (every one is above this
+    # ensemble's 3 steps × 1.25 s)
+    assert f"Run 2 at a time, that is about {script.duration(left / 2)} elapsed" in text
+    longest = max(not_started_estimate(script, seeds=1, only=s) for s in script.CELL_SCENES[1:])
+    assert f"bounds it at about {script.duration(longest)}" in text
+    assert script.runs_jobs("--work w --jobs=3") == 3
+    assert script.runs_jobs("--work w") == (os.cpu_count() or 1)
     assert "| `elastic_nh_plane_stress` | 1 of 2 | 0 | 1–3 of 3 |" in text
     # the median s/step over runs: run 1 1.0, run 2 2.0 → 1.5
     assert f"| {statistics.median([3.0 / 3, 2.0 / 1]):.3f} |" in text
