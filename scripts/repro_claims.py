@@ -58,14 +58,19 @@ def mean_se(x):
 
 
 def z_of(a, b):
-    """(difference, z) of two (mean, se)."""
+    """(difference, z) of two (mean, se); z is NaN where an error is not defined (one seed)."""
     d = a[0] - b[0]
     s = math.sqrt(a[1] ** 2 + b[1] ** 2)
+    if math.isnan(s):
+        return d, math.nan
     return d, (d / s if s > 0 else (math.inf if d > 0 else -math.inf if d < 0 else 0.0))
 
 
 def stat(row, col):
-    return row[f"{col}_mean"], row[f"{col}_se"] or 0.0
+    """(mean, se) of a column of an ensemble row; se NaN where ensemble.csv leaves it empty
+    (one seed at that step)."""
+    se = row[f"{col}_se"]
+    return row[f"{col}_mean"], math.nan if se is None else se
 
 
 def at_time(rows, t):
@@ -81,6 +86,8 @@ def fmt(ms, digits=1):
 
 
 def verdict_cmp(z, expect_positive=True):
+    if math.isnan(z):
+        return "not judged: one seed"
     if abs(z) < Z_SIGNIFICANT:
         return "not shown"
     return "agrees" if (z > 0) == expect_positive else "disagrees"
@@ -93,6 +100,13 @@ def cell_claims(ens, edge_shares):
     (mean, se) of the share of cells on the clamped edges at the last step.
     """
     claims = []
+    # a standard error needs two seeds at the last step (more failed): such a scene is not judged
+    few = {s for s, rows in ens.items() if (rows[-1].get("n") or 0) < 2}
+    for s in sorted(few):
+        claims.append(("10–16", f"{s}: the claims on this scene",
+                       f"{int(ens[s][-1].get('n') or 0)} seed(s) reached its last step, "
+                       f"t = {ens[s][-1]['t_mean']:.3g}", "not judged: fewer than 2 seeds"))
+    ens = {s: rows for s, rows in ens.items() if s not in few}
 
     def final(s):
         return ens[s][-1]

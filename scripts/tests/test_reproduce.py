@@ -297,7 +297,7 @@ def timed_rows(table):
     """ensemble.csv rows from {t: {column: (mean, se)}}."""
     rows = []
     for t, cols in sorted(table.items()):
-        r = {"t_mean": t}
+        r = {"t_mean": t, "n": 8}
         for col, (m, se) in cols.items():
             r[f"{col}_mean"], r[f"{col}_se"] = m, se
         rows.append(r)
@@ -416,11 +416,11 @@ def test_last_cells_reads_the_last_line_from_the_end(tmp_path):
 
 
 def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
-    """Seed 1 of a 3-step ensemble finished, seed 2 failed after step 1 (its last attempt in
-    ensemble.log ends in an error): the ensemble counts as ended, is not run again, its claims
-    are judged on ensemble.csv (written here by hand; the aggregation itself is tested in
-    src/app/ensemble/aggregate.rs), the failure is listed with its cause, and nothing is left
-    for the estimate of this scene."""
+    """Seeds 1 and 3 of a 3-step ensemble finished, seed 2 failed after step 1 (its last
+    attempt in ensemble.log ends in an error): the ensemble counts as ended, is not run again,
+    its claims are judged on ensemble.csv (written here by hand, 2 seeds at the last step; the
+    aggregation itself is tested in src/app/ensemble/aggregate.rs), the failure is listed with
+    its cause, and nothing is left for the estimate of this scene."""
     import json
     script = load_script()
     work = tmp_path / "work"
@@ -429,15 +429,16 @@ def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
               "stress,newton_iterations,line_searches,cutbacks,wall_seconds")
     plan = ["scene = \"x\"", "steps = 3", "keys = []"]
     cause = "solve failed at step 2 (strain 0) after 8 cutbacks: the model reached a limit"
-    logs = {1: "$ abm-fenicsx resume seed-1 --start --quiet\nx: 3 steps in 1 s\n",
+    done = "$ abm-fenicsx resume seed-1 --start --quiet\nx: 3 steps in 1 s\n"
+    logs = {1: done, 3: done,
             2: ("$ abm-fenicsx resume seed-2 --start --quiet\nerror: an older cause\n"
                 "$ abm-fenicsx resume seed-2 --start --quiet\nstopped after step 1: continue\n"
                 f"$ abm-fenicsx resume seed-2 --start --quiet\nerror: {cause}\n")}
-    for seed, steps in ((1, 3), (2, 1)):
+    for seed, steps in ((1, 3), (2, 1), (3, 3)):
         r = d / f"seed-{seed}"
         r.mkdir(parents=True)
         # seed 2's one step took 10 h: were its 2 steps never to be made counted, at the pooled
-        # rate of (3 + 36000 s) / 4 steps, the estimate would grow by 5 h
+        # rate of (6 + 36000 s) / 7 steps, the estimate would grow by 2.9 h
         wt = 1.0 if seed == 1 else 36000.0
         rows = [header] + [f"{k},{k / 1000},0,1,1,1,1,0,0,0,0,1,0,0,{wt if k else 0}"
                            for k in range(steps + 1)]
@@ -448,35 +449,48 @@ def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
     (d / "ensemble.toml").write_text("\n".join(plan) + "\n")
     (d / "ensemble.csv").write_text(
         "combination,step,n,t_mean,vertical_mean,vertical_se,horizontal_mean,horizontal_se,"
-        "diagonal_mean,diagonal_se\n,0,2,0,120,5,130,5,250,5\n,3,1,0.003,200,5,150,5,100,4\n")
+        "diagonal_mean,diagonal_se\n,0,3,0,120,5,130,5,250,5\n,3,2,0.003,200,5,150,5,100,4\n")
     (d / "plots").mkdir()
     (d / "plots" / "ensemble.png").write_bytes(b"png")
     # the last attempt decides: an error before a later Ctrl-C is not a failure
     assert rr.run_failure(d / "seed-2") == cause
     prog = rr.ensemble_progress(d)
-    assert [(r.step, r.failure) for r in prog["runs"]] == [(3, None), (1, cause)]
+    assert [(r.step, r.failure) for r in prog["runs"]] == [(3, None), (1, cause), (3, None)]
     assert rr.ensemble_ended(prog)
     fake = tmp_path / "abm-fenicsx"
     calls = tmp_path / "calls.txt"
     fake.write_text(f"#!/bin/sh\necho \"$@\" >> {calls}\n")
     fake.chmod(0o755)
     subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), "--only",
-                    "elastic_nh_plane_stress", "--no-report", "--seeds", "2", "--work", str(work),
+                    "elastic_nh_plane_stress", "--no-report", "--seeds", "3", "--work", str(work),
                     "--bin", str(fake)], check=True, capture_output=True)
     assert not calls.exists()  # ended: not run again
     assert "elastic_nh_plane_stress: ended, not run again" in (work / "reproduce.log").read_text()
     out = tmp_path / "docs" / "reproduction.md"
-    subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), "--report-only", "--seeds", "2",
+    subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), "--report-only", "--seeds", "3",
                     "--work", str(work), "--out", str(out), "--bin", str(fake)], check=True,
                    capture_output=True)
     assert calls.read_text().splitlines() == [f"ensemble --aggregate {d}"]
     text = out.read_text()
-    assert "Cell runs finished: 1 of 14 planned; ensembles finished: 1 of 7" in text
-    assert "| `elastic_nh_plane_stress` | 1 of 2 | 1 | 1–3 of 3 |" in text
+    assert "Cell runs finished: 2 of 21 planned; ensembles finished: 1 of 7" in text
+    assert "| `elastic_nh_plane_stress` | 2 of 3 | 1 | 1–3 of 3 |" in text
     assert f"- `elastic_nh_plane_stress`, seed-2: failed after step 1: {cause}" in text
     # judged on the row of the last step: vertical 200 ± 5 against horizontal 150 ± 5, z = 7.1
     row = next(l for l in text.splitlines() if "cells favour a vertical orientation" in l)
     assert "z = 7.1" in row and "**agrees**" in row
-    # nothing left of this scene: only the six scenes not started, 2 seeds each
-    left = not_started_estimate(script, seeds=2)
+    # nothing left of this scene: only the six scenes not started, 3 seeds each
+    left = not_started_estimate(script, seeds=3)
     assert f"need about {script.duration(left)} more" in text
+
+
+def test_a_scene_with_one_seed_at_its_end_is_not_judged():
+    """With one seed at the last step the standard errors are not defined (empty in
+    ensemble.csv): no comparison is judged on that scene, and it says so; z of an undefined
+    error is NaN, not infinite."""
+    rows = ensemble_rows({"vertical": (200, None), "horizontal": (150, None),
+                          "diagonal": (100, None), "n_dipole": (300, None)}, n=1)
+    claims = rc.cell_claims({"elastic_nh_plane_stress": rows}, {})
+    assert [(c[1], c[3]) for c in claims] == [
+        ("elastic_nh_plane_stress: the claims on this scene", "not judged: fewer than 2 seeds")]
+    d, z = rc.z_of(rc.stat(rows[-1], "vertical"), rc.stat(rows[-1], "horizontal"))
+    assert d == 50 and math.isnan(z) and rc.verdict_cmp(z) == "not judged: one seed"
