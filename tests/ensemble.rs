@@ -13,7 +13,11 @@
 //!   per-task command is the one the local runner logged for that run, and whose task run by
 //!   hand (`SLURM_ARRAY_TASK_ID`) gives that run's trajectory;
 //! - a bad `--set` (unknown key, out of range) fails before any run starts, in one line naming
-//!   the key.
+//!   the key;
+//! - a run that fails numerically (traction 5 on this sheet: the solver's own diagnosis, no
+//!   expected value of ours) does not stop the next one, the summary names it with its cause
+//!   and the command exits non-zero; the same command again does not start it (its log keeps
+//!   one attempt) and says so, and `--retry-failed` does (a second attempt, the same cause).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -392,5 +396,67 @@ fn a_bad_set_fails_before_any_run_naming_the_key() {
         assert!(err.contains(key), "{set}: {err}");
         assert!(!dir.exists(), "{set}: a run directory was made");
     }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_failed_run_does_not_stop_the_others_and_is_not_run_again() {
+    let d = tmp("failed");
+    std::fs::write(d.join("s.toml"), scene_text(12, 3, 1e-3, 1)).unwrap();
+    let dir = d.join("ens");
+    let run = |extra: &[&str]| {
+        let mut a = vec![
+            "ensemble",
+            d.join("s.toml").to_str().unwrap().to_string().leak(),
+            "--seeds",
+            "1",
+            "--set",
+            "cells.traction=5,1e-3",
+            "--jobs",
+            "1",
+            "--output",
+            dir.to_str().unwrap().to_string().leak(),
+            "--quiet",
+        ];
+        a.extend(extra);
+        abm(&a)
+    };
+    let bad = dir.join("cells.traction=5").join("seed-1");
+    let good = dir.join("cells.traction=1e-3").join("seed-1");
+    let attempts = || {
+        std::fs::read_to_string(bad.join("ensemble.log"))
+            .unwrap()
+            .lines()
+            .filter(|l| l.starts_with("$ "))
+            .count()
+    };
+    let first = run(&[]);
+    assert!(!first.status.success());
+    let err = String::from_utf8_lossy(&first.stderr);
+    let line = format!("failed: {}: solve failed at step", bad.display());
+    assert!(err.contains(&line), "{err}");
+    // the failing run came first in plan order (one at a time): the next one still ran
+    assert_eq!(timeseries_but_wall(&good.join("timeseries.csv")).len(), 4);
+    assert_eq!(attempts(), 1);
+    let cause = err
+        .lines()
+        .find(|l| l.starts_with(&line))
+        .unwrap()
+        .to_string();
+
+    let again = run(&[]);
+    assert!(!again.status.success());
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(
+        err.contains(&cause.replacen("failed:", "failed (before; not run again):", 1)),
+        "{err}"
+    );
+    assert!(err.contains("--retry-failed"), "{err}");
+    assert_eq!(attempts(), 1, "a run that failed before was started again");
+
+    let retry = run(&["--retry-failed"]);
+    assert!(!retry.status.success());
+    assert!(String::from_utf8_lossy(&retry.stderr).contains(&cause));
+    assert_eq!(attempts(), 2);
     let _ = std::fs::remove_dir_all(&d);
 }

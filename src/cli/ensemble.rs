@@ -96,7 +96,7 @@ pub(crate) fn ensemble(a: EnsembleArgs) -> Result<Outcome> {
     };
     let stop = stop_flag();
     let mut first = true;
-    let outcomes = run_local(&ens.plan, &exe, jobs, &stop, &mut |p| {
+    let outcomes = run_local(&ens.plan, &exe, jobs, a.retry_failed, &stop, &mut |p| {
         if first {
             bar.set_position(p.steps_done as u64);
             bar.reset_eta(); // steps of earlier invocations are not this one's speed
@@ -120,13 +120,15 @@ pub(crate) fn ensemble(a: EnsembleArgs) -> Result<Outcome> {
         .iter()
         .zip(&outcomes)
         .filter_map(|(r, o)| match o {
-            RunOutcome::Failed(cause) => Some((r, cause)),
+            RunOutcome::Failed(cause) => Some((r, cause, "")),
+            RunOutcome::FailedBefore(cause) => Some((r, cause, " (before; not run again)")),
             _ => None,
         })
         .collect();
+    let before = count(|o| matches!(o, RunOutcome::FailedBefore(_)));
     println!(
-        "{}: {} runs: {} done, {} already done before, {} failed, {} stopped; ensemble.csv \
-         ({rows} rows) and plots/ensemble.png in {}",
+        "{}: {} runs: {} done, {} already done before, {} failed ({before} of them before, not \
+         run again), {} stopped; ensemble.csv ({rows} rows) and plots/ensemble.png in {}",
         base.name,
         outcomes.len(),
         count(|o| *o == RunOutcome::Done),
@@ -135,8 +137,11 @@ pub(crate) fn ensemble(a: EnsembleArgs) -> Result<Outcome> {
         count(|o| *o == RunOutcome::Stopped),
         ens.dir.display()
     );
-    for (run, cause) in &failed {
-        eprintln!("failed: {}: {cause}", run.dir.display());
+    for (run, cause, when) in &failed {
+        eprintln!("failed{when}: {}: {cause}", run.dir.display());
+    }
+    if before > 0 {
+        eprintln!("runs that failed before are run again with --retry-failed");
     }
     if stop.load(std::sync::atomic::Ordering::Relaxed) {
         eprintln!("stopped: run the same command again to continue the unfinished runs");

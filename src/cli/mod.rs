@@ -211,8 +211,12 @@ pub(crate) struct EnsembleArgs {
     /// Write a Slurm job array (DIR/slurm/) instead of running locally.
     #[arg(long, value_enum)]
     pub(crate) emit: Option<EmitArg>,
+    /// Run again the runs whose last attempt failed [default: they are listed, not run: a run
+    /// is deterministic and would fail the same way].
+    #[arg(long, conflicts_with = "emit")]
+    pub(crate) retry_failed: bool,
     /// Only aggregate the runs of the ensemble directory DIR (e.g. after a Slurm array job).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "seeds", "sets", "steps", "mode", "backend", "jobs", "output", "emit"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "seeds", "sets", "steps", "mode", "backend", "jobs", "output", "emit", "retry_failed"])]
     pub(crate) aggregate: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]

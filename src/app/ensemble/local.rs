@@ -1,8 +1,10 @@
 //! The local runner of an ensemble: each unfinished run's [`run_command`] as a separate
-//! process, `jobs` at a time, in plan order; finished runs are skipped. A run that fails does
-//! not stop the others. Stopping (Ctrl-C, or `stop` set): no new run starts, each running one is
-//! sent SIGINT, finishes its current step with its outputs consistent, and the runner returns
-//! once all have exited; the same command continues them.
+//! process, `jobs` at a time, in plan order; finished runs are skipped, and so are runs whose
+//! last attempt failed ([`last_attempt_error`]: a run is deterministic, so it would fail the
+//! same way) unless `retry_failed`. A run that fails does not stop the others. Stopping
+//! (Ctrl-C, or `stop` set): no new run starts, each running one is sent SIGINT, finishes its
+//! current step with its outputs consistent, and the runner returns once all have exited; the
+//! same command continues them.
 //!
 //! Each run's stdout and stderr go to `RUN_DIR/ensemble.log`, whose first line of every attempt
 //! is `$ ` and the command (the same text a Slurm task runs).
@@ -27,8 +29,10 @@ pub enum RunOutcome {
     AlreadyDone,
     /// Ran to its last step.
     Done,
-    /// Ended with an error: the last `error:` line of its log (or its exit status).
+    /// Ended with an error: the `error:` line of its log (or its exit status).
     Failed(String),
+    /// Its last attempt, in an earlier invocation, ended with this error: not started again.
+    FailedBefore(String),
     /// Stopped by Ctrl-C (exit status 130) or never started because the ensemble was stopped.
     Stopped,
 }
@@ -68,13 +72,23 @@ fn start(exe: &Path, dir: &Path) -> Result<Child, EnsembleError> {
         .map_err(|e| IoError::io(Path::new(&args[0]), e).into())
 }
 
-/// The cause of a failed run: the last line of its log that starts with `error:`.
-fn failure_cause(dir: &Path, status: std::process::ExitStatus) -> String {
-    let log = std::fs::read_to_string(dir.join(RUN_LOG)).unwrap_or_default();
-    log.lines()
+/// The error of the run's last attempt, if it ended in one: the last line starting with
+/// `error: ` after the log's last `$ ` line (each attempt opens with one). `None` for a run
+/// not started, finished, stopped by Ctrl-C or killed (none of which writes an `error:` line).
+pub fn last_attempt_error(dir: &Path) -> Option<String> {
+    let log = std::fs::read_to_string(dir.join(RUN_LOG)).ok()?;
+    let last = log
+        .rsplit_once("\n$ ")
+        .map_or(log.as_str(), |(_, attempt)| attempt);
+    last.lines()
         .rev()
         .find_map(|l| l.strip_prefix("error: "))
-        .map_or_else(|| format!("exited with {status}"), str::to_string)
+        .map(str::to_string)
+}
+
+/// The cause of a run that just failed: its attempt's `error:` line, or its exit status.
+fn failure_cause(dir: &Path, status: std::process::ExitStatus) -> String {
+    last_attempt_error(dir).unwrap_or_else(|| format!("exited with {status}"))
 }
 
 /// Ask a running run to stop after its current step (SIGINT, as Ctrl-C would).
@@ -89,11 +103,13 @@ fn interrupt(child: &Child) {
 }
 
 /// Run every unfinished run of `plan` with the program `exe`, `jobs` at a time, calling
-/// `on_progress` every [`POLL`]. Returns each run's outcome, in plan order.
+/// `on_progress` every [`POLL`]; a run whose last attempt failed only if `retry_failed`.
+/// Returns each run's outcome, in plan order.
 pub fn run_local(
     plan: &Plan,
     exe: &Path,
     jobs: usize,
+    retry_failed: bool,
     stop: &AtomicBool,
     on_progress: &mut dyn FnMut(Progress),
 ) -> Result<Vec<RunOutcome>, EnsembleError> {
@@ -101,7 +117,13 @@ pub fn run_local(
     let mut outcome: Vec<Option<RunOutcome>> = dirs
         .iter()
         .map(|d| {
-            (run_state(d, plan.steps) == RunState::Finished).then_some(RunOutcome::AlreadyDone)
+            if run_state(d, plan.steps) == RunState::Finished {
+                Some(RunOutcome::AlreadyDone)
+            } else if retry_failed {
+                None
+            } else {
+                last_attempt_error(d).map(RunOutcome::FailedBefore)
+            }
         })
         .collect();
     let pending: Vec<usize> = (0..dirs.len()).filter(|&i| outcome[i].is_none()).collect();
@@ -158,7 +180,7 @@ pub fn run_local(
             runs_ended: outcome.iter().filter(|o| o.is_some()).count(),
             runs_failed: outcome
                 .iter()
-                .filter(|o| matches!(o, Some(RunOutcome::Failed(_))))
+                .filter(|o| matches!(o, Some(RunOutcome::Failed(_) | RunOutcome::FailedBefore(_))))
                 .count(),
         });
         if running.is_empty() && (stopping || outcome.iter().all(Option::is_some)) {
@@ -170,4 +192,45 @@ pub fn run_local(
         .into_iter()
         .map(|o| o.unwrap_or(RunOutcome::Stopped))
         .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn log_dir(tag: &str, text: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("abm-local-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join(RUN_LOG), text).unwrap();
+        d
+    }
+
+    #[test]
+    fn only_the_last_attempt_decides() {
+        let cases = [
+            ("none", "", None),
+            (
+                "failed",
+                "$ x resume a\nerror: solve failed at step 2\n",
+                Some("solve failed at step 2"),
+            ),
+            (
+                "then-stopped",
+                "$ x\nerror: old\n$ x\nstopped after step 1: continue\n",
+                None,
+            ),
+            ("then-killed", "$ x\nerror: old\n$ x\n", None),
+            (
+                "stopped-then-failed",
+                "$ x\nstopped after step 1\n$ x\nerror: new\n",
+                Some("new"),
+            ),
+        ];
+        for (tag, text, want) in cases {
+            let d = log_dir(tag, text);
+            assert_eq!(last_attempt_error(&d).as_deref(), want, "{tag}");
+            let _ = std::fs::remove_dir_all(&d);
+        }
+        assert_eq!(last_attempt_error(Path::new("/nonexistent/run")), None);
+    }
 }
