@@ -126,14 +126,20 @@ pub(crate) fn ensemble(a: EnsembleArgs) -> Result<Outcome> {
         })
         .collect();
     let before = count(|o| matches!(o, RunOutcome::FailedBefore(_)));
+    let failed_text = match before {
+        0 => format!("{} failed", failed.len()),
+        k => format!(
+            "{} failed ({k} of them before, not run again)",
+            failed.len()
+        ),
+    };
     println!(
-        "{}: {} runs: {} done, {} already done before, {} failed ({before} of them before, not \
-         run again), {} stopped; ensemble.csv ({rows} rows) and plots/ensemble.png in {}",
+        "{}: {} runs: {} done, {} already done before, {failed_text}, {} stopped; \
+         ensemble.csv ({rows} rows) and plots/ensemble.png in {}",
         base.name,
         outcomes.len(),
         count(|o| *o == RunOutcome::Done),
         count(|o| *o == RunOutcome::AlreadyDone),
-        failed.len(),
         count(|o| *o == RunOutcome::Stopped),
         ens.dir.display()
     );
