@@ -445,6 +445,8 @@ def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
         (r / "timeseries.csv").write_text("\n".join(rows) + "\n")
         (r / "trajectory.jsonl").write_text(json.dumps({"step": steps, "cells": [[0, 0, 1], [5, 5, 1]]}) + "\n")
         (r / "ensemble.log").write_text(logs[seed])
+        (r / "plots").mkdir()
+        (r / "plots" / "final.png").write_bytes(f"final of seed {seed}".encode())
         plan += ["[[run]]", "combination = []", f"seed = {seed}", f"dir = \"{r}\""]
     (d / "ensemble.toml").write_text("\n".join(plan) + "\n")
     (d / "ensemble.csv").write_text(
@@ -478,6 +480,11 @@ def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
     # judged on the row of the last step: vertical 200 ± 5 against horizontal 150 ± 5, z = 7.1
     row = next(l for l in text.splitlines() if "cells favour a vertical orientation" in l)
     assert "z = 7.1" in row and "**agrees**" in row
+    # the final configuration shown is that of the first seed, in plan order, at the last step
+    shown = out.parent / "reproduction" / "elastic_nh_plane_stress_final.png"
+    assert shown.read_bytes() == b"final of seed 1"
+    assert "*As Fig. 14 left: the last step of seed-1" in text
+    assert "*As Fig. 13 left: the orientation counts" in text
     # nothing left of this scene: only the six scenes not started, 3 seeds each
     left = not_started_estimate(script, seeds=3)
     assert f"need about {script.duration(left)} more" in text
