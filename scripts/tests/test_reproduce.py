@@ -501,3 +501,20 @@ def test_a_scene_with_one_seed_at_its_end_is_not_judged():
         ("elastic_nh_plane_stress: the claims on this scene", "not judged: fewer than 2 seeds")]
     d, z = rc.z_of(rc.stat(rows[-1], "vertical"), rc.stat(rows[-1], "horizontal"))
     assert d == 50 and math.isnan(z) and rc.verdict_cmp(z) == "not judged: one seed"
+
+
+def test_what_remains_counts_only_the_runs_left():
+    """A scene under way: one run finished (10 of 10 steps, 1000 s), one at step 9 (0 s), one
+    failed at step 2: at the pooled rate of 1000 s / 21 steps only the one step left counts,
+    also for the longest run; in `published` mode the scenes not started have no known rate."""
+    from types import SimpleNamespace
+    script = load_script()
+    runs = [rr.Run(Path("a"), 10, 1000.0, None), rr.Run(Path("b"), 9, 0.0, None),
+            rr.Run(Path("c"), 2, 0.0, "solve failed")]
+    prog = {s: None for s in script.CELL_SCENES}
+    prog["elastic_nh_plane_stress"] = {"steps": 10, "runs": runs}
+    a = SimpleNamespace(seeds=3, steps=10, mode="published", tolerance=1e-6)
+    remaining, unknown, longest = script.remaining_estimate(a, prog)
+    assert remaining == pytest.approx(1000.0 / 21)
+    assert longest == (pytest.approx(1000.0 / 21), "elastic_nh_plane_stress")
+    assert unknown == script.CELL_SCENES[1:]
