@@ -93,12 +93,15 @@ def verdict_cmp(z, expect_positive=True):
     return "agrees" if (z > 0) == expect_positive else "disagrees"
 
 
-def cell_claims(ens, edge_shares):
+def cell_claims(ens, edge_shares, chains=None):
     """Claims of Figs 10, 13, 14, 16 from finished ensembles.
 
     ens: scene -> ensemble.csv rows (dicts of floats, by step); edge_shares: scene ->
-    (mean, se) of the share of cells on the clamped edges at the last step.
+    (mean, se) of the share of cells on the clamped edges at the last step; chains: scene ->
+    {1: (mean, se), 2: (mean, se)} of the cell-weighted chain length of vertical (1) and
+    horizontal (2) cells at the last step.
     """
+    chains = chains or {}
     claims = []
     # a standard error needs two seeds at the last step (more failed): such a scene is not judged
     few = {s for s, rows in ens.items() if (rows[-1].get("n") or 0) < 2}
@@ -126,6 +129,13 @@ def cell_claims(ens, edge_shares):
         claims.append(("13 left", "plane stress: cells favour a vertical orientation",
                        f"vertical − horizontal = {d:.1f} (z = {z:.1f}) at t = {t_end[s]:.3g}",
                        verdict_cmp(z)))
+    if s in ens and chains.get(s):
+        v, h = chains[s][1], chains[s][2]
+        d, z = z_of(v, h)
+        claims.append(("14 left", "plane stress: the cells form long-range alignments in the "
+                       "vertical direction", f"length of the chain a cell sits in, vertical "
+                       f"{fmt(v, 2)} against horizontal {fmt(h, 2)} (z = {z:.1f}) at "
+                       f"t = {t_end[s]:.3g}", verdict_cmp(z)))
     if s2 in ens:
         v, h = stat(final(s2), "vertical"), stat(final(s2), "horizontal")
         d, z = z_of(v, h)
@@ -150,6 +160,13 @@ def cell_claims(ens, edge_shares):
         claims.append(("14", "plane strain cells acquire a more horizontal orientation than "
                        "plane stress ones", f"horizontal count, strain − stress = {d:.1f} "
                        f"(z = {z:.1f}) at t = {t_end[s]:.3g}", verdict_cmp(z)))
+        if chains.get(s) and chains.get(s2):
+            a_, b_ = chains[s][1], chains[s2][1]
+            d, z = z_of(a_, b_)
+            claims.append(("14", "the vertical alignments are shorter in plane strain than in "
+                           "plane stress", f"length of the vertical chain a vertical cell sits "
+                           f"in: {fmt(a_, 2)} (stress), {fmt(b_, 2)} (strain), z = {z:.1f}",
+                           verdict_cmp(z)))
     claims += stretched_claims(ens, edge_shares, t_end)
     for s in ("hydrogel_nh_ac", "hydrogel_gent_ac", "hydrogel_gent_ch"):
         if s in ens:

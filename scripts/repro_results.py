@@ -98,16 +98,49 @@ def last_cells(run_dir):
     return json.loads(block.rstrip().rsplit(b"\n", 1)[-1])["cells"]
 
 
+def final_cells(runs, steps):
+    """The cell lists at the last step of the runs that reached it (`steps`)."""
+    return [last_cells(r.dir) for r in runs if r.step >= steps]
+
+
 def edge_share(runs, steps, n=100):
     """Share of cells on the clamped edges (j = 0 or j = n) at the last step, over the seeds
     that reached it (`steps`)."""
-    shares = []
-    for r in runs:
-        if r.step < steps:
-            continue
-        cells = last_cells(r.dir)
-        shares.append(sum(1 for (_, j, _) in cells if j == 0 or j == n) / len(cells))
+    shares = [sum(1 for (_, j, _) in cells if j == 0 or j == n) / len(cells)
+              for cells in final_cells(runs, steps)]
     return rc.mean_se(shares) if shares else None
+
+
+#: Orientation codes (MODEL.md §5) and the lattice step to the next cell of a chain: a vertical
+#: cell at (i, j) has its ends at (i, j ± 1), so the one at (i, j + 2) shares its upper end.
+CHAIN_STEP = {1: (0, 2), 2: (2, 0)}
+
+
+def chain_length(cells, orient):
+    """The mean length, in cells, of the chain a cell of orientation `orient` (1 vertical,
+    2 horizontal) belongs to: a chain is a maximal run of such cells, each sharing an end with
+    the next; weighted by cells (Σ L² / Σ L), so that it measures how far the alignment a cell
+    sits in reaches. 0 without such cells."""
+    di, dj = CHAIN_STEP[orient]
+    at = {(i, j) for i, j, o in cells if o == orient}
+    lengths = []
+    for i, j in at:
+        if (i - di, j - dj) in at:
+            continue  # not the first cell of its chain
+        k = 1
+        while (i + k * di, j + k * dj) in at:
+            k += 1
+        lengths.append(k)
+    total = sum(lengths)
+    return sum(k * k for k in lengths) / total if total else 0.0
+
+
+def chain_lengths(runs, steps):
+    """{1: (mean, se), 2: (mean, se)} over seeds of chain_length at the last step, or None."""
+    cells = final_cells(runs, steps)
+    if not cells:
+        return None
+    return {o: rc.mean_se([chain_length(c, o) for c in cells]) for o in CHAIN_STEP}
 
 
 def read_field(vtu):

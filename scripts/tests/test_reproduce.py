@@ -199,6 +199,28 @@ def test_cell_claims_judge_z_as_computed_by_hand():
     # horizontal 190 ± 6 against 150 ± 5: z = 40/√61 = 5.1
     number, v = claims["plane strain cells acquire a more horizontal orientation than plane stress ones"]
     assert "z = 5.1" in number and v == "agrees"
+    # without chain lengths, no chain claims; with them: stress vertical 3.2 ± 0.1 against
+    # horizontal 1.7 ± 0.1, z = 1.5/√0.02 = 10.6; stress 3.2 ± 0.1 against strain 3.0 ± 0.1,
+    # z = 0.2/√0.02 = 1.4, not shown
+    assert not any("alignments" in what for what in claims)
+    chains = {"elastic_nh_plane_stress": {1: (3.2, 0.1), 2: (1.7, 0.1)},
+              "elastic_nh_plane_strain": {1: (3.0, 0.1), 2: (2.5, 0.1)}}
+    claims = {what: (number, v) for _, what, number, v in rc.cell_claims(ens, shares, chains)}
+    number, v = claims["plane stress: the cells form long-range alignments in the vertical direction"]
+    assert f"z = {1.5 / math.sqrt(0.02):.1f}" in number and v == "agrees"
+    number, v = claims["the vertical alignments are shorter in plane strain than in plane stress"]
+    assert f"z = {0.2 / math.sqrt(0.02):.1f}" in number and v == "not shown"
+
+
+def test_chain_length_by_hand():
+    """Vertical cells at (5,5), (5,7), (5,9) form one chain of 3 (each shares an end with the
+    next), (8,8) and (8,12) two of 1 (4 apart, no shared end): Σ L²/Σ L = 11/5; horizontal cells
+    at (1,1), (3,1): one chain of 2; a diagonal cell is in neither."""
+    cells = [[5, 9, 1], [8, 8, 1], [5, 5, 1], [1, 1, 2], [8, 12, 1], [5, 7, 1], [3, 1, 2],
+             [4, 4, 3]]
+    assert rr.chain_length(cells, 1) == pytest.approx(11 / 5)
+    assert rr.chain_length(cells, 2) == pytest.approx(2.0)
+    assert rr.chain_length([[4, 4, 3]], 1) == 0.0
 
 
 def not_started_estimate(script, seeds, only=None):
