@@ -28,7 +28,8 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-/// The exit status of a run stopped by Ctrl-C (128 + SIGINT).
+/// The exit status of a run stopped by Ctrl-C (128 + SIGINT; also after SIGTERM, which stops it
+/// the same way).
 const EXIT_INTERRUPTED: u8 = 130;
 
 /// How long a rank > 0 that failed waits for rank 0 to end the job (module doc).
@@ -101,7 +102,29 @@ fn stop_flag() -> Arc<AtomicBool> {
     // Ctrl-C: finish the current step, then stop with all outputs consistent. A second Ctrl-C
     // after the flag is set is ignored (the step in flight is always completed).
     let _ = ctrlc::set_handler(move || s.store(true, Ordering::Relaxed));
+    term_as_interrupt();
     stop
+}
+
+/// SIGTERM, what a scheduler sends at a job's time limit (Slurm: 30 s before SIGKILL by
+/// default), is turned into SIGINT, so that it stops a run as Ctrl-C does. SIGHUP is left alone,
+/// so that a `nohup` run keeps going (ctrlc's `termination` feature would take over both), and
+/// so is a SIGTERM that the parent set to be ignored.
+fn term_as_interrupt() {
+    extern "C" fn raise_interrupt(_: libc::c_int) {
+        // SAFETY: raise(3) is async-signal-safe; SIGINT goes to ctrlc's handler.
+        unsafe {
+            libc::raise(libc::SIGINT);
+        }
+    }
+    let handler = raise_interrupt as extern "C" fn(libc::c_int) as libc::sighandler_t;
+    // SAFETY: signal(2) with a valid signal number and a handler that only calls an
+    // async-signal-safe function; the previous disposition is put back if it was SIG_IGN.
+    unsafe {
+        if libc::signal(libc::SIGTERM, handler) == libc::SIG_IGN {
+            libc::signal(libc::SIGTERM, libc::SIG_IGN);
+        }
+    }
 }
 
 /// Advances the progress bar by one row: steps, and the share of moves kept (cells) or the
@@ -166,7 +189,7 @@ fn summary_line(scene: &Scene, s: &RunSummary, from: Option<usize>) -> String {
         scene.name,
         s.steps.saturating_sub(first),
         if s.stopped {
-            " (stopped by Ctrl-C)"
+            " (stopped by Ctrl-C or SIGTERM)"
         } else {
             ""
         },

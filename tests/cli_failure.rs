@@ -261,7 +261,18 @@ fn another_python_first_on_path_does_not_hide_dolfinx() {
 /// continues from there.
 #[test]
 fn ctrl_c_stops_with_status_130_and_says_how_to_resume() {
-    let d = tmp("sigint");
+    stops_cleanly_on("INT");
+}
+
+/// SIGTERM, what Slurm sends at a job's time limit, stops a run the same way (without its
+/// handler the run dies of the signal: no status 130, no line on how to continue).
+#[test]
+fn sigterm_stops_like_ctrl_c() {
+    stops_cleanly_on("TERM");
+}
+
+fn stops_cleanly_on(signal: &str) {
+    let d = tmp(&format!("sig{signal}"));
     let scene = d.join("cells.toml");
     std::fs::write(
         &scene,
@@ -281,7 +292,7 @@ fn ctrl_c_stops_with_status_130_and_says_how_to_resume() {
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     let killed = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([&format!("-{signal}"), &child.id().to_string()])
         .status()
         .unwrap();
     assert!(killed.success());

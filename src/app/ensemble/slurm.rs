@@ -11,7 +11,9 @@
 //! [`crate::backend::memory_estimate`]; wall time [`TIME_FACTOR`] × steps × an estimate of the
 //! seconds per step. The estimate is [`SECONDS_PER_STEP_N100`] (the `published` mode on the
 //! 2-core machine of `docs/performance.md`: 0.75 s elastic, 2.2–2.7 s hydrogel) scaled with the
-//! mesh as n² log n; a cluster's cores may differ, so the scripts say where to change it.
+//! mesh as n² log n; a cluster's cores may differ, so the scripts say where to change it. A
+//! task that reaches its time limit gets SIGTERM, which stops the run after its step as Ctrl-C
+//! does; submitting again continues the unfinished runs from their checkpoints.
 
 use super::{run_command, shell_line, Ensemble, RUN_LOG};
 use crate::backend::memory_estimate;
