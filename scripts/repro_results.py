@@ -103,11 +103,11 @@ def final_cells(runs, steps):
     return [last_cells(r.dir) for r in runs if r.step >= steps]
 
 
-def edge_share(runs, steps, n=100):
-    """Share of cells on the clamped edges (j = 0 or j = n) at the last step, over the seeds
-    that reached it (`steps`)."""
+def edge_share(cell_lists, n=100):
+    """(mean, se) over seeds of the share of cells on the clamped edges (j = 0 or j = n), from
+    each seed's cell list (final_cells), or None without any."""
     shares = [sum(1 for (_, j, _) in cells if j == 0 or j == n) / len(cells)
-              for cells in final_cells(runs, steps)]
+              for cells in cell_lists]
     return rc.mean_se(shares) if shares else None
 
 
@@ -135,12 +135,12 @@ def chain_length(cells, orient):
     return sum(k * k for k in lengths) / total if total else 0.0
 
 
-def chain_lengths(runs, steps):
-    """{1: (mean, se), 2: (mean, se)} over seeds of chain_length at the last step, or None."""
-    cells = final_cells(runs, steps)
-    if not cells:
+def chain_lengths(cell_lists):
+    """{1: (mean, se), 2: (mean, se)} over seeds of chain_length, from each seed's cell list
+    (final_cells), or None without any."""
+    if not cell_lists:
         return None
-    return {o: rc.mean_se([chain_length(c, o) for c in cells]) for o in CHAIN_STEP}
+    return {o: rc.mean_se([chain_length(c, o) for c in cell_lists]) for o in CHAIN_STEP}
 
 
 def read_field(vtu):

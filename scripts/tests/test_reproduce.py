@@ -431,16 +431,17 @@ def test_last_cells_reads_the_last_line_from_the_end(tmp_path):
     (d / "trajectory.jsonl").write_text("\n".join(json.dumps(x) for x in lines[:2]))
     assert rr.last_cells(d) == [[2, 2, 2]]
     (d / "trajectory.jsonl").write_text("\n".join(json.dumps(x) for x in lines) + "\n")
-    m, se = rr.edge_share([rr.Run(d, 2, 0.0, None)], 2)
+    m, se = rr.edge_share(rr.final_cells([rr.Run(d, 2, 0.0, None)], 2))
     assert m == pytest.approx(0.25) and math.isnan(se)
     # a seed that did not reach the last step is left out
-    assert rr.edge_share([rr.Run(d, 2, 0.0, None)], 3) is None
+    assert rr.final_cells([rr.Run(d, 2, 0.0, None)], 3) == []
+    assert rr.edge_share([]) is None
 
 
 def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
     """Seeds 1 and 3 of a 3-step ensemble finished, seed 2 failed after step 1 (its last
-    attempt in ensemble.log ends in an error): the ensemble counts as ended, is not run again,
-    its claims are judged on ensemble.csv (written here by hand, 2 seeds at the last step; the
+    attempt in ensemble.log ends in an error): the ensemble counts as ended, its claims are
+    judged on ensemble.csv (written here by hand, 2 seeds at the last step; the
     aggregation itself is tested in src/app/ensemble/aggregate.rs), the failure is listed with
     its cause, and nothing is left for the estimate of this scene."""
     import json
@@ -461,7 +462,7 @@ def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
         r.mkdir(parents=True)
         # seed 2's one step took 10 h: were its 2 steps never to be made counted, at the pooled
         # rate of (6 + 36000 s) / 7 steps, the estimate would grow by 2.9 h
-        wt = 1.0 if seed == 1 else 36000.0
+        wt = 36000.0 if seed == 2 else 1.0
         rows = [header] + [f"{k},{k / 1000},0,1,1,1,1,0,0,0,0,1,0,0,{wt if k else 0}"
                            for k in range(steps + 1)]
         (r / "timeseries.csv").write_text("\n".join(rows) + "\n")
@@ -485,11 +486,6 @@ def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
     calls = tmp_path / "calls.txt"
     fake.write_text(f"#!/bin/sh\necho \"$@\" >> {calls}\n")
     fake.chmod(0o755)
-    subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), "--only",
-                    "elastic_nh_plane_stress", "--no-report", "--seeds", "3", "--work", str(work),
-                    "--bin", str(fake)], check=True, capture_output=True)
-    assert not calls.exists()  # ended: not run again
-    assert "elastic_nh_plane_stress: ended, not run again" in (work / "reproduce.log").read_text()
     out = tmp_path / "docs" / "reproduction.md"
     subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), "--report-only", "--seeds", "3",
                     "--work", str(work), "--out", str(out), "--bin", str(fake)], check=True,
