@@ -46,6 +46,10 @@ EPS_GRID = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
 EPS_FIELD = 0.9
 FIELD_TOL = 0.1
 CORNER = 0.1
+#: Fig. 7's row "near the stress singularity" (the paper's ε = 0.95) is read from both sheets'
+#: snapshots nearest EPS_LOCK, within 0.05: the last strain both elastic plane-stress curves
+#: have a snapshot at (every 100 steps), so that the two are compared at one strain.
+EPS_LOCK = 0.9
 
 
 # ---- ensembles (cell scenes) --------------------------------------------------------------
@@ -408,12 +412,64 @@ def waist(field):
     return 1 + ux((1.0, 0.5)) - ux((0.0, 0.5))
 
 
+def _nearest(f, x, y):
+    """The index of the point of field f nearest (x, y)."""
+    return min(range(len(f["points"])),
+               key=lambda i: (f["points"][i][0] - x) ** 2 + (f["points"][i][1] - y) ** 2)
+
+
+def _largest(f):
+    """(value, distance to the nearest corner) of the largest tr(C − I) of field f."""
+    k = max(range(len(f["trC"])), key=lambda i: f["trC"][i])
+    x, y = f["points"][k]
+    return f["trC"][k], min(math.hypot(x - a, y - b) for a in (0, 1) for b in (0, 1))
+
+
+def _fig7_larger_strains(field_at, gent, nh):
+    """Fig. 7's rows at ε = 0.7 and near 0.95 (read at EPS_LOCK): the neo-Hookean sheet
+    deforms more, in the middle and at the corners; near the lock the Gent sheet's tr(C − I)
+    approaches J_m while the neo-Hookean corner grows further. "More" is judged as an ordering,
+    by ORDER_STEP. Vertex values are averages of the elements' corner values, where the P2 field
+    is extrapolated past the quadrature points at which the solver keeps tr(C − I) < J_m, so a
+    Gent vertex may show a little more than J_m: "close" is within CURVES_SAME either side."""
+    c = []
+    what = ("elastic plane stress, ε = 0.7: the neo-Hookean sheet deforms more than the Gent "
+            "one (larger tr(C − I)), both in the corner and in the centre")
+    fg, fn = field_at(gent, 0.7, 0.05), field_at(nh, 0.7, 0.05)
+    if not (fg and fn and fg.get("trC") and fn.get("trC")):
+        c.append(("7", what, "no fields of both near ε = 0.7", "not run"))
+    else:
+        cg, cn = fg["trC"][_nearest(fg, 0.5, 0.5)], fn["trC"][_nearest(fn, 0.5, 0.5)]
+        (mg, _), (mn, _) = _largest(fg), _largest(fn)
+        ok = rel(cn, cg) > ORDER_STEP and rel(mn, mg) > ORDER_STEP
+        c.append(("7", what, f"tr(C − I) at the centre: neo-Hooke {cn:.4g}, Gent {cg:.4g} "
+                  f"({100 * rel(cn, cg):+.1f} %); largest: {mn:.4g} against {mg:.4g} "
+                  f"({100 * rel(mn, mg):+.1f} %) at ε = {fn['strain']:.3g}; each must exceed "
+                  f"{ORDER_STEP:.0%}", "agrees" if ok else "disagrees"))
+    what = ("elastic plane stress, near the stress singularity (ε = 0.95): the Gent sheet's "
+            "tr(C − I) comes close to J_m, while the neo-Hookean sheet develops larger "
+            "deformation gradients in the corner")
+    fg, fn = field_at(gent, EPS_LOCK, 0.05), field_at(nh, EPS_LOCK, 0.05)
+    if not (fg and fn and fg.get("trC") and fn.get("trC") and fg.get("jm")):
+        c.append(("7", what, f"no fields of both near ε = {EPS_LOCK}", "not run"))
+    else:
+        (mg, _), (mn, dn) = _largest(fg), _largest(fn)
+        ok = abs(mg / fg["jm"] - 1) <= CURVES_SAME and rel(mn, mg) > ORDER_STEP and dn <= CORNER
+        c.append(("7", what, f"largest tr(C − I) (at the vertices) at ε = {fg['strain']:.3g}: "
+                  f"Gent {mg:.4g} = {mg / fg['jm']:.3f} J_m (close: within {CURVES_SAME:.0%}), "
+                  f"neo-Hooke {mn:.4g}, {dn:.3f} from a corner (more: by {ORDER_STEP:.0%}); "
+                  "ε = 0.9 is the last strain both curves have a snapshot at",
+                  "agrees" if ok else "disagrees"))
+    return c
+
+
 def stretch_claims(curves, field_at):
     """Claims of Figs 6-9 from the load-free stretching runs.
 
     curves: scene -> [(strain, stress)]; field_at(scene, eps, tol): the field snapshot of the
     scene nearest strain eps if within tol, else None; a
-    dict with points, triangles, c, trC, u (see solvent_uptake and waist), "strain", "c_bar"."""
+    dict with points, triangles, c, trC, u (see solvent_uptake and waist), "strain", "c_bar"
+    and "jm" (J_m of a Gent scene, else None)."""
     c = []
     g_ps, g_pe = "stretch_gent_plane_stress_elastic", "stretch_gent_plane_strain_elastic"
     n_ps, n_pe = "stretch_nh_plane_stress_elastic", "stretch_nh_plane_strain_elastic"
@@ -477,10 +533,11 @@ def stretch_claims(curves, field_at):
             continue
         k = max(range(len(f["trC"])), key=lambda i: f["trC"][i])
         x, y = f["points"][k]
-        dist = min(math.hypot(x - a, y - b) for a in (0, 1) for b in (0, 1))
+        dist = _largest(f)[1]
         c.append(("7", what, f"max tr(C − I) = {f['trC'][k]:.3f} at ({x:.3f}, {y:.3f}), "
                   f"{dist:.3f} from the nearest corner at ε = {f['strain']:.3g}; agrees within "
                   f"{CORNER}", "agrees" if dist <= CORNER else "disagrees"))
+    c += _fig7_larger_strains(field_at, g_ps, n_ps)
     # Fig. 9: where the solvent goes, at ε ≈ EPS_FIELD
     for s, absorbs, who in ((nh, True, "neo-Hooke absorbs solvent (volume grows)"),
                             (gent, False, "Gent releases solvent (volume shrinks)")):

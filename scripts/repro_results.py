@@ -12,6 +12,7 @@ import xml.etree.ElementTree as ET
 from collections import namedtuple
 from pathlib import Path
 
+import fieldplot
 import repro_claims as rc
 import svgplot
 
@@ -169,18 +170,20 @@ class Fields:
                       for p in sorted((d / "fields").glob("step_*.vtu"))
                       if int(p.stem.split("_")[1]) in strain]
         self.c_bar = float(scene["solvent"]["c_bar"]) if "solvent" in scene else None
+        material = scene.get("material", {})
+        self.jm = float(material["jm"]) if material.get("law") == "gent" else None
         self.cache = {}
 
     def at(self, eps, tol):
         """The snapshot whose strain is nearest eps, if within tol (else None), with its
-        "strain" and "c_bar"."""
+        "strain", "c_bar" and "jm"."""
         if not self.files:
             return None
         e, p = min(self.files, key=lambda f: abs(f[0] - eps))
         if abs(e - eps) > tol:
             return None
         if p not in self.cache:
-            self.cache[p] = dict(read_field(p), strain=e, c_bar=self.c_bar)
+            self.cache[p] = dict(read_field(p), strain=e, c_bar=self.c_bar, jm=self.jm)
         return self.cache[p]
 
 
@@ -263,4 +266,66 @@ def stretch_figures(curves, figs):
                       ymax=FIG_YMAX)
         md += [f"![{paper}](reproduction/{name}.svg)", "",
                f"*{paper}, ours: σ_eng against ε, cut at σ_eng = {FIG_YMAX:g}.*", ""]
+    return md
+
+
+#: The field figures: Fig. 7's rows (the paper's strain, the strain read) of the elastic
+#: plane-stress sheets, and Fig. 9's panels at ε ≈ EPS_FIELD (the paper's 0.94), each
+#: (label, scene); k = C₀/2 (configs/paper).
+FIG7_STRAINS = ((0.2, 0.2), (0.7, 0.7), (0.95, rc.EPS_LOCK))  # (the paper's, read at)
+FIG7 = [("Gent", "stretch_gent_plane_stress_elastic"),
+        ("neo-Hooke", "stretch_nh_plane_stress_elastic")]
+FIG9 = [("a: NH CH, k = 0.5", "stretch_nh_plane_stress_ch_c1"),
+        ("b: NH AC, k = 50", "stretch_nh_plane_stress_ac_c100"),
+        ("c: NH AC, k = 0.5", "stretch_nh_plane_stress_ac_c1"),
+        ("d: Gent CH, k = 0.5", "stretch_gent_plane_stress_ch_c1"),
+        ("e: Gent AC, k = 50", "stretch_gent_plane_stress_ac_c100"),
+        ("f: Gent AC, k = 0.5", "stretch_gent_plane_stress_ac_c1")]
+#: Pixels per unit length of the reference sheet (which is 1 wide).
+FIELD_PX = 110
+
+
+def field_figures(fields, figs):
+    """Figs 7 and 9 as SVG in figs/ (fieldplot), from the snapshots nearest the paper's strains
+    (fields: scene -> Fields); panels without a snapshot within rc.FIELD_TOL are left out. The
+    markdown that shows them, with the strains actually drawn."""
+    md = []
+
+    def at(scene, eps):
+        return fields[scene].at(eps, rc.FIELD_TOL) if scene in fields else None
+    rows = []
+    for paper, eps in FIG7_STRAINS:
+        panels = [(f"{who}, ε = {f['strain']:.3g}", f, "trC", None) for who, s in FIG7
+                  if (f := fields[s].at(eps, 0.05) if s in fields else None) is not None
+                  and f.get("trC")]
+        if panels:
+            rows.append((f"paper: ε = {paper:g}", fieldplot.value_range(
+                [f["trC"] for _, f, _, _ in panels]), panels))
+    if rows:
+        fieldplot.figure(figs / "fig7.svg", rows, FIELD_PX,
+                         "Elastic sheets, plane stress: tr(C − I) on the deformed sheet")
+        md += ["![Fig. 7](reproduction/fig7.svg)", "",
+               "*Fig. 7, ours: tr(C − I) (the 3D trace, with the out-of-plane stretch) on the "
+               "deformed elastic sheets, Gent (J_m = 2) left, neo-Hooke right, at the paper's "
+               "strains; for its 0.95, at 0.9, the last strain both curves have a snapshot at "
+               "(every 100 steps). Each row "
+               "shares its colour bar, from the row's least value to the 99th percentile of its "
+               "vertex values; white: above that (the corners).*", ""]
+    snaps = [(who, f) for who, s in FIG9 if (f := at(s, rc.EPS_FIELD)) is not None
+             and f.get("c") and f.get("trC")]
+    if snaps:
+        strains = sorted({f["strain"] for _, f in snaps})
+        fieldplot.figure(figs / "fig9.svg", [
+            ("tr(C − I)", None, [(who, f, "trC", fieldplot.value_range([f["trC"]]))
+                                 for who, f in snaps]),
+            ("c", None, [(who, f, "c", fieldplot.value_range([f["c"]], 100))
+                         for who, f in snaps])], FIELD_PX,
+            "Hydrogels, plane stress, ε = " + ", ".join(f"{e:.3g}" for e in strains))
+        md += ["![Fig. 9](reproduction/fig9.svg)", "",
+               "*Fig. 9, ours: tr(C − I) (top) and the solvent concentration c (bottom) on the "
+               "deformed hydrogel sheets at ε = " + ", ".join(f"{e:.3g}" for e in strains)
+               + f" (the snapshot nearest the paper's 0.94), panels a–d as the paper's caption, e and f the Gent Allen–Cahn sheets its text names "
+               "(k = C₀/2; c̄ = 0.2). Each panel has its own colour bar: tr(C − I) from its least "
+               "value to the 99th percentile of its vertex values (white above: the corners), c "
+               "over its whole range.*", ""]
     return md

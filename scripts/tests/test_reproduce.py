@@ -22,6 +22,7 @@ SCRIPTS = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(SCRIPTS))
 import repro_claims as rc  # noqa: E402
 import repro_results as rr  # noqa: E402
+from sheets import unit_square  # noqa: E402
 
 GRID = [i / 100 for i in range(0, 100)]
 
@@ -68,20 +69,30 @@ def square_field(c_of_xy, c_bar=0.2, n=4, ux=lambda x, y: 0.0,
                  trc=lambda x, y: (x - 0.5) ** 2 + (y - 0.5) ** 2):
     """A field snapshot on the unit square, n × n squares cut into two triangles each: c, the
     x-displacement ux and tr(C − I) given as functions (the default trC peaks at the corners)."""
-    pts = [(i / n, j / n) for j in range(n + 1) for i in range(n + 1)]
-    v = lambda i, j: j * (n + 1) + i
-    tris = []
-    for j in range(n):
-        for i in range(n):
-            tris += [(v(i, j), v(i + 1, j), v(i + 1, j + 1)), (v(i, j), v(i + 1, j + 1), v(i, j + 1))]
+    pts, tris = unit_square(n)
     return {"points": pts, "triangles": tris, "c": [c_of_xy(x, y) for x, y in pts],
             "u": [(ux(x, y), 0.0) for x, y in pts], "trC": [trc(x, y) for x, y in pts],
             "c_bar": c_bar, "strain": 0.94}
 
 
 def field_at(fields):
-    """The field_at of stretch_claims over a dict scene -> snapshot (any strain asked for)."""
-    return lambda scene, eps, tol: fields.get(scene)
+    """The field_at of stretch_claims over a dict scene -> snapshot (any strain asked for) or
+    scene -> function of the strain asked for, giving the snapshot."""
+    def at(scene, eps, tol):
+        f = fields.get(scene)
+        return f(eps) if callable(f) else f
+    return at
+
+
+def elastic_fields(gent_centre, gent_corner, nh_centre, nh_corner, jm=2.0):
+    """The elastic plane-stress sheets of Fig. 7: the corner-peaked default at ε = 0.2, beyond
+    it tr(C − I) rising quadratically from the given centre value to the given corner value."""
+    def sheet(centre, corner, jm):
+        bowl = lambda x, y: centre + 2 * (corner - centre) * ((x - 0.5) ** 2 + (y - 0.5) ** 2)
+        return lambda eps: dict(square_field(lambda x, y: 0.2) if eps < 0.5 else
+                                square_field(lambda x, y: 0.2, trc=bowl), jm=jm)
+    return {"stretch_gent_plane_stress_elastic": sheet(gent_centre, gent_corner, jm),
+            "stretch_nh_plane_stress_elastic": sheet(nh_centre, nh_corner, None)}
 
 
 def verdicts(claims):
@@ -116,14 +127,14 @@ def test_every_stretch_claim_agrees_on_paper_like_curves():
         # the neo-Hookean sheet 0.9 wide at mid-height, the Gent one 0.6
         "stretch_nh_plane_stress_ac_c1": square_field(lambda x, y: 0.25, ux=lambda x, y: -0.1 * (x - 0.5)),
         "stretch_gent_plane_stress_ac_c1": square_field(lambda x, y: 0.15, ux=lambda x, y: -0.4 * (x - 0.5)),
-        "stretch_gent_plane_stress_elastic": square_field(lambda x, y: 0.2),
-        "stretch_nh_plane_stress_elastic": square_field(lambda x, y: 0.2),
+        # beyond ε = 0.2: neo-Hooke deforms more; the Gent corner reaches 0.98 J_m
+        **elastic_fields(1.0, 1.96, 1.1, 3.1),
         # CH: solvent moves from the middle towards the clamped edges, total conserved
         "stretch_nh_plane_stress_ch_c1": square_field(lambda x, y: 0.2 + 0.05 * math.cos(2 * math.pi * y)),
         "stretch_gent_plane_stress_ch_c1": square_field(lambda x, y: 0.2 + 0.05 * math.cos(2 * math.pi * y)),
     }
     claims = rc.stretch_claims(c, field_at(fields))
-    assert len(claims) == 26
+    assert len(claims) == 28
     bad = [(what, number, v) for _, what, number, v in claims if v != "agrees"]
     assert bad == []
 
@@ -158,6 +169,27 @@ def test_stretch_claims_disagree_where_the_curves_say_otherwise():
     assert rc.waist(fields["stretch_nh_plane_stress_ac_c1"]) == pytest.approx(0.8)
     assert v["Gent Cahn–Hilliard, k = 0.5, stretched: less solvent in the middle, more near the "
              "clamped top and bottom"] == "disagrees"
+
+
+def test_fig7_at_larger_strains_by_hand():
+    c = paper_like()
+    at = lambda f: verdicts(rc.stretch_claims(c, field_at(f)))
+    mid = ("elastic plane stress, ε = 0.7: the neo-Hookean sheet deforms more than the Gent one "
+           "(larger tr(C − I)), both in the corner and in the centre")
+    lock = ("elastic plane stress, near the stress singularity (ε = 0.95): the Gent sheet's "
+            "tr(C − I) comes close to J_m, while the neo-Hookean sheet develops larger "
+            "deformation gradients in the corner")
+    # centre +10 %, corner +58 %; Gent's corner 1.96 = 0.98 J_m
+    assert at(elastic_fields(1.0, 1.96, 1.1, 3.1))[mid] == "agrees"
+    assert at(elastic_fields(1.0, 1.96, 1.1, 3.1))[lock] == "agrees"
+    # the centre only +0.5 %: below ORDER_STEP, not "more"
+    assert at(elastic_fields(1.0, 1.96, 1.005, 3.1))[mid] == "disagrees"
+    # Gent's corner at 0.9 J_m: not close to the lock; at 1.02 J_m (a vertex value): close
+    assert at(elastic_fields(1.0, 1.8, 1.1, 3.1))[lock] == "disagrees"
+    assert at(elastic_fields(1.0, 2.04, 1.1, 3.1))[lock] == "agrees"
+    # the neo-Hookean corner below Gent's
+    assert at(elastic_fields(1.0, 1.96, 1.1, 1.5))[lock] == "disagrees"
+    assert at({})[mid] == "not run" and at({})[lock] == "not run"
 
 
 def test_a_curve_that_ends_early_is_not_judged_beyond_its_end():

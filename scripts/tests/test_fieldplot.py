@@ -1,0 +1,125 @@
+"""Checks the field pictures of docs/reproduction.md (scripts/fieldplot.py).
+
+Expected values come from closed forms computed here: a P1 field that is linear in the
+reference coordinates, on a sheet deformed by an affine map, is known exactly at every pixel
+centre through the inverse map; the PNG is decoded here by the format's own rules (chunk CRCs,
+zlib, the Up filter), independently of the encoder.
+"""
+
+import struct
+import sys
+import xml.etree.ElementTree as ET
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+import fieldplot as fp  # noqa: E402
+from sheets import unit_square  # noqa: E402
+
+
+def square(n, f, u=lambda x, y: (0.0, 0.0)):
+    """The unit square, n × n squares cut into two triangles each, with the point field f and
+    the displacement u, as repro_results.read_field gives a snapshot."""
+    pts, tris = unit_square(n)
+    return {"points": pts, "triangles": tris, "trC": [f(x, y) for x, y in pts],
+            "u": [u(x, y) for x, y in pts]}
+
+
+def decode_png(data):
+    """(width, height, palette, transparency, index rows) of an 8-bit indexed PNG, every chunk's
+    CRC checked."""
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    pos, chunks = 8, {}
+    while pos < len(data):
+        (length,) = struct.unpack(">I", data[pos:pos + 4])
+        kind, body = data[pos + 4:pos + 8], data[pos + 8:pos + 8 + length]
+        (crc,) = struct.unpack(">I", data[pos + 8 + length:pos + 12 + length])
+        assert crc == zlib.crc32(kind + body) & 0xFFFFFFFF, kind
+        chunks.setdefault(kind, b"")
+        chunks[kind] += body
+        pos += 12 + length
+    w, h, depth, colour, _, _, _ = struct.unpack(">IIBBBBB", chunks[b"IHDR"])
+    assert (depth, colour) == (8, 3)
+    raw = zlib.decompress(chunks[b"IDAT"])
+    rows, prev = [], bytes(w)
+    for r in range(h):
+        kind, line = raw[r * (w + 1)], raw[r * (w + 1) + 1:(r + 1) * (w + 1)]
+        if kind == 2:  # Up: each byte plus the one above
+            line = bytes((a + b) % 256 for a, b in zip(line, prev))
+        else:
+            assert kind == 0
+        rows.append(list(line))
+        prev = line
+    pal = chunks[b"PLTE"]
+    return w, h, [tuple(pal[i:i + 3]) for i in range(0, len(pal), 3)], chunks[b"tRNS"], rows
+
+
+def test_sample_is_exact_for_a_linear_field_on_an_affinely_deformed_sheet():
+    # X ↦ (1.5 X, 1.25 Y): the pixel centre (x, y) is the reference point (x/1.5, y/1.25)
+    f = square(5, lambda x, y: 2 * x + 3 * y, u=lambda x, y: (0.5 * x, 0.25 * y))
+    s = 20
+    grid = fp.sample(fp.deformed(f), f["triangles"], f["trC"], (0, 0, 1.5, 1.25), s)
+    assert grid.shape == (25, 30)
+    k, r = np.meshgrid(np.arange(30), np.arange(25))
+    x, y = (k + 0.5) / s, 1.25 - (r + 0.5) / s
+    assert not np.isnan(grid).any()
+    assert np.abs(grid - (2 * x / 1.5 + 3 * y / 1.25)).max() < 1e-12
+
+
+def test_sample_leaves_pixels_off_the_sheet_empty():
+    # the undeformed square in a box twice its width: the right half is off the sheet
+    f = square(3, lambda x, y: 1.0)
+    grid = fp.sample(fp.deformed(f), f["triangles"], f["trC"], (0, 0, 2, 1), 10)
+    assert grid.shape == (10, 20)
+    assert np.abs(grid[:, :10] - 1.0).max() < 1e-12 and np.isnan(grid[:, 10:]).all()
+
+
+def test_indices_map_the_range_onto_the_palette():
+    grid = np.array([[np.nan, 0.0, 0.5, 1.0, 1.5, -1.0]])
+    idx = fp.indices(grid, 0.0, 1.0)
+    assert idx.tolist() == [[fp.LEVELS, 0, round(0.5 * (fp.LEVELS - 1)), fp.LEVELS - 1,
+                             fp.LEVELS + 1, 0]]
+
+
+def test_png_decodes_to_its_indices_and_palette():
+    rng = np.random.default_rng(1)
+    idx = rng.integers(0, fp.LEVELS + 2, size=(7, 5)).astype(np.uint8)
+    colours = fp.palette()
+    w, h, pal, trns, rows = decode_png(fp.png(idx, colours))
+    assert (w, h) == (5, 7)
+    assert rows == idx.tolist()
+    assert pal == colours and len(pal) == fp.LEVELS + 2
+    # viridis's ends, and white above the range; only the off-sheet index is transparent
+    assert pal[0] == (0x44, 0x01, 0x54) and pal[fp.LEVELS - 1] == (0xfd, 0xe7, 0x25)
+    assert pal[fp.LEVELS + 1] == (255, 255, 255)
+    assert [i for i, a in enumerate(trns) if a != 255] == [fp.LEVELS]
+
+
+def test_outline_goes_round_the_deformed_boundary():
+    f = square(2, lambda x, y: 0.0, u=lambda x, y: (x, 0.0))  # x doubled
+    path = fp.outline(f, fp.deformed(f))
+    assert path == [(0, 0), (1, 0), (2, 0), (2, 0), (2, 0.5), (2, 1), (2, 1), (1, 1), (0, 1),
+                    (0, 1), (0, 0.5), (0, 0)]
+
+
+def test_value_range_puts_the_top_at_the_percentile():
+    v = list(range(101))  # 0..100: the 99th percentile is 99
+    assert fp.value_range([v[:50], v[50:]]) == (0.0, pytest.approx(99.0))
+
+
+def test_figure_draws_one_picture_per_panel_to_one_scale(tmp_path):
+    a = square(4, lambda x, y: x)
+    b = square(4, lambda x, y: y, u=lambda x, y: (0.0, 0.5 * y))  # 1.5 tall
+    rows = [("shared", (0.0, 1.0), [("a", a, "trC", None), ("b", b, "trC", None)]),
+            ("own", None, [("a", a, "trC", (0.0, 1.0))])]
+    fp.figure(tmp_path / "f.svg", rows, px_per_unit=40, title="t")
+    svg = ET.parse(tmp_path / "f.svg").getroot()
+    images = [e for e in svg.iter() if e.tag.endswith("image")]
+    # the first row's box holds both sheets: 1 wide, 1.5 tall; the second only a
+    assert [(e.get("width"), e.get("height")) for e in images] == [("40", "60"), ("40", "60"),
+                                                                    ("40", "40")]
+    polygons = [e for e in svg.iter() if e.tag.endswith("polygon")]
+    assert len(polygons) == 3
