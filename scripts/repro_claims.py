@@ -520,9 +520,21 @@ def stretch_claims(curves, field_at):
         dn, dg, dg9 = (abs(rel(v02[nh], v02[n_ps])), abs(rel(v02[gent], v02[g_ps])),
                        abs(rel(v09[gent], v09[g_ps])))
         ok = dn > CURVES_SAME and dg < CURVES_SAME and dg9 > CURVES_SAME
-        c.append(("8 bottom", what, f"relative difference at ε = 0.2: neo-Hooke {100 * dn:.1f} %, "
-                  f"Gent {100 * dg:.1f} %; Gent at ε = {EPS_LARGE}: {100 * dg9:.1f} % "
-                  f"(deviates beyond {CURVES_SAME:.0%})", "agrees" if ok else "disagrees"))
+        # the whole profile, relative and absolute, so that a reader sees where Gent deviates
+        prof = [(e, rel(stress_at(curves[gent], e), stress_at(curves[g_ps], e)),
+                 stress_at(curves[gent], e) - stress_at(curves[g_ps], e))
+                for e in EPS_GRID if stress_at(curves[gent], e) is not None
+                and stress_at(curves[g_ps], e) is not None]
+        text = (f"relative difference at ε = 0.2: neo-Hooke {100 * dn:.1f} %, Gent "
+                f"{100 * dg:.1f} %; Gent at ε = {EPS_LARGE}: {100 * dg9:.1f} % (deviates beyond "
+                f"{CURVES_SAME:.0%})")
+        small = [abs(d) for e, _, d in prof if e <= 0.6]
+        if small:
+            text += (". Gent hydrogel − elastic at ε = " + ", ".join(f"{e:g}" for e, _, _ in prof)
+                     + ": " + ", ".join(f"{100 * r:+.1f}" for _, r, _ in prof) + " % of σ, "
+                     + ", ".join(f"{d:+.2g}" for _, _, d in prof) + " in σ_eng (largest "
+                     f"|Δσ_eng| up to ε = 0.6: {max(small):.2g})")
+        c.append(("8 bottom", what, text, "agrees" if ok else "disagrees"))
     # Fig. 7: where the elastic sheets deform
     for s, who in ((g_ps, "Gent"), (n_ps, "neo-Hooke")):
         what = (f"elastic {who}, plane stress, ε = 0.2: the largest deformation gradients are "
