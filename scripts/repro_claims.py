@@ -21,6 +21,9 @@ Z_SIGNIFICANT = 2.0
 DIAGONAL_RATIO = 0.5
 #: "No clear preference": vertical and horizontal within SAME_SHARE of their sum.
 SAME_SHARE = 0.1
+#: "Much closer": the mean |vertical − horizontal| off the clamped edges below MUCH_CLOSER of
+#: that over all cells.
+MUCH_CLOSER = 0.5
 #: "Comparable" ensemble means: within COMPARABLE of the larger.
 COMPARABLE = 0.2
 #: "Negligible" diagonal orientations: below NEGLIGIBLE of the cells on average.
@@ -97,15 +100,17 @@ def verdict_cmp(z, expect_positive=True):
     return "agrees" if (z > 0) == expect_positive else "disagrees"
 
 
-def cell_claims(ens, edge_shares, chains=None):
+def cell_claims(ens, edge_shares, chains=None, splits=None):
     """Claims of Figs 10, 13, 14, 16 from finished ensembles.
 
     ens: scene -> ensemble.csv rows (dicts of floats, by step); edge_shares: scene ->
     (mean, se) of the share of cells on the clamped edges at the last step; chains: scene ->
     {1: (mean, se), 2: (mean, se)} of the cell-weighted chain length of vertical (1) and
-    horizontal (2) cells at the last step.
+    horizontal (2) cells at the last step; splits: scene -> per seed ((vertical, horizontal)
+    of all cells, (vertical, horizontal) of the cells off the clamped edges) at the last step.
     """
     chains = chains or {}
+    splits = splits or {}
     claims = []
     # a standard error needs two seeds at the last step (more failed): such a scene is not judged
     few = {s for s, rows in ens.items() if (rows[-1].get("n") or 0) < 2}
@@ -171,6 +176,7 @@ def cell_claims(ens, edge_shares, chains=None):
                            "plane stress", f"length of the vertical chain a vertical cell sits "
                            f"in: {fmt(a_, 2)} (stress), {fmt(b_, 2)} (strain), z = {z:.1f}",
                            verdict_cmp(z)))
+    claims += _without_edges(splits, s, s2, ens)
     claims += stretched_claims(ens, edge_shares, t_end)
     for s in ("hydrogel_nh_ac", "hydrogel_gent_ac", "hydrogel_gent_ch"):
         if s in ens:
@@ -266,6 +272,46 @@ def stretched_claims(ens, edge_shares, t_end):
         claims += _more_on_edges(edge_shares, (g, "Gent"), (nh, "neo-Hooke"), "11 e, 12 e",
                                  "cells gather at the clamped top and bottom edges faster on "
                                  "the Gent hydrogel than on the neo-Hookean one")
+    return claims
+
+
+def _without_edges(splits, stress, strain, ens):
+    """The text beside Figs 13 and 14: with the cells on the clamped edges left out, vertical
+    − horizontal grows in plane stress, and in plane strain the two come much closer, the cells
+    off the edges "almost uniformly oriented vertically and horizontally". Per seed, from the
+    final cells (splits, see cell_claims); judged by z of the paired per-seed differences."""
+    claims = []
+    if stress in ens and splits.get(stress) and len(splits[stress]) >= 2:
+        grow = [(vo - ho) - (v - h) for (v, h), (vo, ho) in splits[stress]]
+        m, se = mean_se(grow)
+        _, z = z_of((m, se), (0.0, 0.0))
+        claims.append(("13, 14 left", "plane stress: leaving out the cells on the clamped edges, "
+                       "the difference between vertical and horizontal cells increases",
+                       f"(vertical − horizontal) off the edges minus over all cells: "
+                       f"{fmt((m, se))} per seed (z = {z:.1f})", verdict_cmp(z)))
+    if strain in ens and splits.get(strain) and len(splits[strain]) >= 2:
+        sp = splits[strain]
+        closer = [abs(v - h) - abs(vo - ho) for (v, h), (vo, ho) in sp]
+        m, se = mean_se(closer)
+        _, z = z_of((m, se), (0.0, 0.0))
+        all_, off = (statistics.mean(abs(v - h) for (v, h), _ in sp),
+                     statistics.mean(abs(vo - ho) for _, (vo, ho) in sp))
+        ratio = off / all_ if all_ else math.nan
+        ok = z >= Z_SIGNIFICANT and ratio < MUCH_CLOSER
+        claims.append(("13, 14 right", "plane strain: leaving out the cells on the clamped edges, "
+                       "the numbers of vertical and horizontal cells become much closer",
+                       f"mean |vertical − horizontal|: {all_:.1f} over all cells, {off:.1f} off "
+                       f"the edges ({ratio:.2f} of it; much closer below {MUCH_CLOSER}); the "
+                       f"paired difference {fmt((m, se))} (z = {z:.1f})",
+                       "agrees" if ok else ("disagrees" if z <= -Z_SIGNIFICANT or ratio >= 1
+                                            else "not shown")))
+        share = [abs(vo - ho) / (vo + ho) for _, (vo, ho) in sp if vo + ho]
+        ms = mean_se(share)
+        claims.append(("14 right", "plane strain: the cells away from the clamped edges are "
+                       "almost uniformly oriented vertically and horizontally",
+                       f"|vertical − horizontal| / (vertical + horizontal) off the edges: "
+                       f"{fmt(ms, 3)}; agrees below {SAME_SHARE}",
+                       "agrees" if ms[0] < SAME_SHARE else "disagrees"))
     return claims
 
 

@@ -112,6 +112,14 @@ def edge_share(cell_lists, n=100):
     return rc.mean_se(shares) if shares else None
 
 
+def edge_split(cell_lists, n=100):
+    """Per seed ((vertical, horizontal) of all cells, (vertical, horizontal) of the cells off
+    the clamped edges, 0 < j < n), from each seed's cell list (final_cells)."""
+    def vh(cells):
+        return (sum(1 for c in cells if c[2] == 1), sum(1 for c in cells if c[2] == 2))
+    return [(vh(cells), vh([c for c in cells if 0 < c[1] < n])) for cells in cell_lists]
+
+
 #: Orientation codes (MODEL.md §5) and the lattice step to the next cell of a chain: a vertical
 #: cell at (i, j) has its ends at (i, j ± 1), so the one at (i, j + 2) shares its upper end.
 CHAIN_STEP = {1: (0, 2), 2: (2, 0)}

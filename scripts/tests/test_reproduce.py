@@ -244,6 +244,42 @@ def test_cell_claims_judge_z_as_computed_by_hand():
     assert f"z = {0.2 / math.sqrt(0.02):.1f}" in number and v == "not shown"
 
 
+def test_edge_split_and_the_claims_without_the_edge_cells_by_hand():
+    # j = 0 and j = 100 are the clamped edges: (1, 0), (3, 100), (2, 0) are on them
+    cells = [[1, 0, 2], [3, 100, 2], [5, 5, 1], [7, 7, 1], [9, 9, 2], [2, 0, 1], [4, 4, 3]]
+    assert rr.edge_split([cells]) == [((3, 3), (2, 1))]
+    rows = ensemble_rows({"vertical": (300, 5), "horizontal": (120, 5), "diagonal": (80, 4),
+                          "n_dipole": (300, 3)})
+    ens = {"elastic_nh_plane_stress": rows, "elastic_nh_plane_strain": rows}
+    grow = "plane stress: leaving out the cells on the clamped edges, the difference between " \
+        "vertical and horizontal cells increases"
+    closer = "plane strain: leaving out the cells on the clamped edges, the numbers of " \
+        "vertical and horizontal cells become much closer"
+    uniform = "plane strain: the cells away from the clamped edges are almost uniformly " \
+        "oriented vertically and horizontally"
+    # stress: v − h grows by 10, 10, 11 (mean 31/3, sd √(1/3), se 1/3: z = 31);
+    # strain: |v − h| 80, 70, 76 over all, 10, 10, 10 off the edges: paired 70, 60, 66, ratio
+    # 10 / (226/3); off-edge shares 10/340, 10/350, 10/346
+    splits = {"elastic_nh_plane_stress": [((300, 120), (290, 100)), ((310, 115), (300, 95)),
+                                          ((305, 118), (296, 98))],
+              "elastic_nh_plane_strain": [((170, 250), (165, 175)), ((175, 245), (170, 180)),
+                                          ((172, 248), (168, 178))]}
+    c = {what: (number, v) for _, what, number, v in rc.cell_claims(ens, {}, None, splits)}
+    assert f"z = {(31 / 3) / (1 / 3):.1f}" in c[grow][0] and c[grow][1] == "agrees"
+    m, sd = statistics.mean([70, 60, 66]), statistics.stdev([70, 60, 66])
+    assert f"z = {m / (sd / math.sqrt(3)):.1f}" in c[closer][0]
+    assert f"({10 / (226 / 3):.2f} of it" in c[closer][0] and c[closer][1] == "agrees"
+    share = statistics.mean([10 / 340, 10 / 350, 10 / 346])
+    assert f"{share:.3f}" in c[uniform][0] and c[uniform][1] == "agrees"
+    # no cells on the edges: nothing changes when they are left out
+    same = {"elastic_nh_plane_stress": [((300, 120), (300, 120))] * 3,
+            "elastic_nh_plane_strain": [((170, 250), (170, 250))] * 3}
+    v = verdicts(rc.cell_claims(ens, {}, None, same))
+    assert v[grow] == "not shown"  # a difference of exactly 0, z = 0
+    assert v[closer] == "disagrees" and v[uniform] == "disagrees"  # ratio 1; share 80/420
+    assert not any("clamped edges, the" in what for _, what, _, _ in rc.cell_claims(ens, {}))
+
+
 def test_chain_length_by_hand():
     """Vertical cells at (5,5), (5,7), (5,9) form one chain of 3 (each shares an end with the
     next), (8,8) and (8,12) two of 1 (4 apart, no shared end): Σ L²/Σ L = 11/5; horizontal cells
