@@ -123,3 +123,34 @@ def test_figure_draws_one_picture_per_panel_to_one_scale(tmp_path):
                                                                     ("40", "40")]
     polygons = [e for e in svg.iter() if e.tag.endswith("polygon")]
     assert len(polygons) == 3
+
+
+class FakeFields:
+    """A stand-in for repro_results.Fields: snapshots at the given strains, all the same sheet."""
+
+    def __init__(self, strains, sheet):
+        self.strains, self.sheet = strains, sheet
+
+    def at(self, eps, tol):
+        e = min(self.strains, key=lambda s: abs(s - eps))
+        return dict(self.sheet, strain=e) if abs(e - eps) <= tol else None
+
+
+def test_field_figures_draw_the_panels_that_have_snapshots(tmp_path):
+    import repro_results as rr
+    sheet = dict(square(3, lambda x, y: x * y), c=[0.2] * 16)
+    every_100 = [k / 10 for k in range(10)]  # 0, 0.1, ..., 0.9 as a 1000-step curve writes
+    fields = {s: FakeFields(every_100, sheet) for _, s in rr.FIG7 + rr.FIG9}
+    md = rr.field_figures(fields, tmp_path)
+    count = lambda f: sum(1 for e in ET.parse(tmp_path / f).getroot().iter()
+                          if e.tag.endswith("image"))
+    # Fig. 7: 3 rows (0.2, 0.7, and 0.9 for the paper's 0.95) × 2 sheets; Fig. 9: 2 rows × 6
+    assert count("fig7.svg") == 6 and count("fig9.svg") == 12
+    assert "reproduction/fig7.svg" in "\n".join(md) and "reproduction/fig9.svg" in "\n".join(md)
+    # a curve that ended before ε = 0.6 has no snapshot near 0.7 or 0.9: its panels are left out
+    short = {s: FakeFields(every_100[:6], sheet) for _, s in rr.FIG7}
+    short["stretch_gent_plane_stress_elastic"] = fields["stretch_gent_plane_stress_elastic"]
+    (tmp_path / "fig9.svg").unlink()
+    md = rr.field_figures(short, tmp_path)
+    assert count("fig7.svg") == 2 + 1 + 1  # 0.2: both sheets; 0.7 and 0.9: Gent alone
+    assert not (tmp_path / "fig9.svg").exists() and "fig9" not in "\n".join(md)
