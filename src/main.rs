@@ -286,6 +286,18 @@ fn crosscheck(scene: Scene, output: Option<PathBuf>, tolerance: Option<f64>) -> 
     if let Some(t) = tolerance.filter(|t| t.is_nan() || *t <= 0.0) {
         bail!("--tolerance must be > 0, got {t}");
     }
+    if scene.singlecell.is_some() {
+        use abm_fenicsx::app::crosscheck::singlecell::crosscheck_singlecell;
+        if output.is_some() {
+            bail!("crosscheck of a [singlecell] scene writes no files: --output is not used");
+        }
+        let report = crosscheck_singlecell(&scene, tolerance, &stop_flag())?;
+        println!("{}", report.summary_line());
+        if !report.passed {
+            bail!("crosscheck: the backends disagree beyond tolerance");
+        }
+        return Ok(Outcome::Done);
+    }
     let report = crosscheck(&scene, scene.run.steps, tolerance, output.as_deref())?;
     for s in &report.steps {
         println!("{}", step_line(s));
@@ -325,6 +337,19 @@ fn silence() -> Option<std::fs::File> {
         libc::dup2(null.as_raw_fd(), 2);
         Some(std::fs::File::from_raw_fd(saved))
     }
+}
+
+/// A `[singlecell]` scene (Fig. 21) is computed by `run` and compared by `crosscheck`; the
+/// commands of cell runs (`replay`, `precision`, `probe`, `ensemble`) refuse it, naming the
+/// file, instead of running the scene's other tables.
+fn cell_scene(scene: Scene, path: &Path, command: &str) -> Result<Scene> {
+    if scene.singlecell.is_some() {
+        bail!(
+            "{}: a [singlecell] scene is run by `run` and compared across backends by `crosscheck`; `{command}` needs a cell or stretching scene",
+            path.display()
+        );
+    }
+    Ok(scene)
 }
 
 /// Under mpirun with P > 1: only `run` and `resume` (module doc).
@@ -425,7 +450,9 @@ fn main() -> ExitCode {
                 }),
                 ..Overrides::default()
             };
-            load(&scene, o).and_then(|s| cli::probe::probe(s, threads, quiet))
+            load(&scene, o)
+                .and_then(|s| cell_scene(s, &scene, "probe"))
+                .and_then(|s| cli::probe::probe(s, threads, quiet))
         }
         Command::Replay {
             scene,
@@ -441,7 +468,9 @@ fn main() -> ExitCode {
                 mode,
                 ..Overrides::default()
             };
-            load(&scene, o).and_then(|s| replay(s, default_output, &trajectory))
+            load(&scene, o)
+                .and_then(|s| cell_scene(s, &scene, "replay"))
+                .and_then(|s| replay(s, default_output, &trajectory))
         }
         Command::Crosscheck {
             scene,
@@ -483,7 +512,9 @@ fn main() -> ExitCode {
                 default_output,
                 quiet,
             };
-            load(&scene, o).and_then(|s| cli::precision::precision(s, args))
+            load(&scene, o)
+                .and_then(|s| cell_scene(s, &scene, "precision"))
+                .and_then(|s| cli::precision::precision(s, args))
         }
     };
     let outcome = outcome.and_then(|o| {

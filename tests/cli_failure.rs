@@ -4,6 +4,8 @@
 //!   the last good fields on disk;
 //! - a scene with a bad value stops before any work with one line naming the key, and so does
 //!   an option out of its range (`precision --seeds 0`) instead of being clamped;
+//! - `replay`, `precision`, `probe` and `ensemble` refuse a `[singlecell]` scene in one line
+//!   naming the file, before writing anything;
 //! - the fenicsx backend without a usable dolfinx (an import that fails, or another version,
 //!   simulated by a stand-in `dolfinx` package first on PYTHONPATH) stops with one line that
 //!   says what to install, before any output is written;
@@ -327,6 +329,44 @@ fn stops_cleanly_on(signal: &str) {
         .map(|l| l.split(',').next().unwrap().parse().unwrap())
         .collect();
     assert_eq!(steps, (0..=last + 2).collect::<Vec<_>>());
+}
+
+/// The commands of cell runs refuse a `[singlecell]` scene (Fig. 21) in one line naming the
+/// file and the command, before writing anything, instead of running its other tables.
+#[test]
+fn commands_of_cell_runs_refuse_a_singlecell_scene() {
+    let d = tmp("singlecell");
+    let scene = d.join("cell.toml");
+    std::fs::write(
+        &scene,
+        "[run]\nsteps = 2\n[singlecell]\ncells = [4, 4]\nlevels = 0\n[solver]\nmode = \"published\"\n",
+    )
+    .unwrap();
+    let s = scene.to_str().unwrap();
+    let trajectory = d.join("trajectory.jsonl");
+    let t = trajectory.to_str().unwrap();
+    for args in [
+        vec!["replay", s, t],
+        vec!["precision", s],
+        vec!["probe", s],
+        vec!["ensemble", s, "--seeds", "1-2"],
+    ] {
+        let o = bin().args(&args).current_dir(&d).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?} ran");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(
+            err.starts_with(&format!("error: {s}: a [singlecell] scene"))
+                && err.contains(&format!("`{}`", args[0])),
+            "{args:?}: {err}"
+        );
+    }
+    // nothing written beside the scene file (no out/ of the scene's default output)
+    let entries: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(entries, vec![std::ffi::OsString::from("cell.toml")]);
 }
 
 /// Every argument and option of every subcommand has a help line (INTERFACE.md).

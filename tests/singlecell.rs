@@ -25,6 +25,12 @@
 //!   every step's final residual meets that rule (‖f‖ worked out here from the loads the run
 //!   reports), 1e-3 takes fewer Newton iterations in all than 1e-12, and its u_x at the
 //!   centres is within 1e-3 relative of 1e-12's, which equals Newton at atol = rtol = 1e-12.
+//! - `crosscheck_compares_the_backends` (fenicsx feature): `abm-fenicsx crosscheck` of the
+//!   small scene of `run_writes_the_outputs` solves it on both backends (the native solver and
+//!   dolfinx, each refining the mesh its own way) and passes with u equal to 1e-9 relative and the
+//!   same Newton iterations; the vertex count it reports is the native refined mesh's, counted
+//!   here. (That a difference fails the check is the unit test of its comparison,
+//!   `app::crosscheck::singlecell`.)
 //! - opt-in (`--ignored`), `published_fig21`: the published refined and coarse runs (Gent and
 //!   neo-Hooke, Cahn–Hilliard, C₀ = 0.01, mob = 10, δ₀ = 0.001, f_trac = −0.04 in 40 steps of
 //!   τ = 1e-3, 5 levels or none), printing run time, mesh size, u_x at the Gaussians' centres and
@@ -286,12 +292,10 @@ fn published_fig21() {
     }
 }
 
-#[test]
-fn run_writes_the_outputs() {
-    use abm_fenicsx::app::singlecell::{problem, profile_points};
-    use abm_fenicsx::backend::native::material_of;
-    use abm_fenicsx::config::Scene;
-    let dir = std::env::temp_dir().join(format!("abm_singlecell_{}", std::process::id()));
+/// A small single cell (Gent Cahn–Hilliard, 8 × 8 base mesh, 2 levels, 3 load steps, Newton to
+/// 1e-12) in a fresh temporary directory: (the directory, the scene file).
+fn small_scene(tag: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+    let dir = std::env::temp_dir().join(format!("abm_singlecell_{tag}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let scene_path = dir.join("small.toml");
@@ -303,6 +307,15 @@ fn run_writes_the_outputs() {
          max_iterations = 20\n[output]\nfields_every = 2\n",
     )
     .unwrap();
+    (dir, scene_path)
+}
+
+#[test]
+fn run_writes_the_outputs() {
+    use abm_fenicsx::app::singlecell::{problem, profile_points};
+    use abm_fenicsx::backend::native::material_of;
+    use abm_fenicsx::config::Scene;
+    let (dir, scene_path) = small_scene("run");
     let out = dir.join("out");
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_abm-fenicsx"))
         .args([
@@ -355,4 +368,35 @@ fn run_writes_the_outputs() {
         assert!(out.join("plots").join(plot).is_file(), "{plot}");
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// See the module docs.
+#[cfg(feature = "fenicsx")]
+#[test]
+fn crosscheck_compares_the_backends() {
+    use abm_fenicsx::app::singlecell::problem;
+    use abm_fenicsx::config::Scene;
+    let (_dir, scene_path) = small_scene("crosscheck");
+    let scene = Scene::load(&scene_path).unwrap();
+    let (mesh, _) = problem(&scene, scene.singlecell.as_ref().unwrap())
+        .mesh()
+        .unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_abm-fenicsx"))
+        .args(["crosscheck", scene_path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let field = |name: &str| -> f64 {
+        let v = out.split(&format!(" {name}=")).nth(1).unwrap();
+        v.split([' ', ')']).next().unwrap().parse().unwrap()
+    };
+    assert!(out.starts_with("crosscheck PASSED singlecell"), "{out}");
+    assert_eq!(field("vertices") as usize, mesh.num_vertices(), "{out}");
+    assert!(field("rel_du") <= 1e-9, "{out}");
+    assert!(out.contains("newton=same"), "{out}");
 }

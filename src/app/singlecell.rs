@@ -29,7 +29,7 @@ pub const C_SCALE: f64 = 2.0;
 /// Why a single-cell run could not start or write its outputs.
 #[derive(Debug, Error)]
 pub enum SingleCellAppError {
-    #[error("singlecell runs on the native backend only (run.backend = \"fenicsx\" given); the fenicsx backend checks the refined mesh (tests/fenicsx_backend.rs)")]
+    #[error("`run` of a singlecell scene is native only (run.backend = \"fenicsx\" given); `abm-fenicsx crosscheck SCENE` solves it on both backends and compares them")]
     Backend,
     #[error("the scene has no [singlecell] table")]
     NoTable,

@@ -3,7 +3,7 @@
 //! the summary: one line per run that failed, with its cause.
 
 use super::EnsembleArgs;
-use crate::{load, stop_flag, Outcome, Overrides};
+use crate::{cell_scene, load, stop_flag, Outcome, Overrides};
 use abm_fenicsx::app::ensemble::aggregate::aggregate_dir;
 use abm_fenicsx::app::ensemble::local::{run_local, RunOutcome};
 use abm_fenicsx::app::ensemble::slurm::slurm_files;
@@ -38,7 +38,7 @@ pub(crate) fn ensemble(a: EnsembleArgs) -> Result<Outcome> {
         backend: a.backend,
         ..Overrides::default()
     };
-    let base = load(&path, o)?;
+    let base = cell_scene(load(&path, o)?, &path, "ensemble")?;
     let seeds = match &a.seeds {
         Some(s) => parse_seeds(s)?,
         None => vec![base.run.seed],

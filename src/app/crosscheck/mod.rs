@@ -22,6 +22,11 @@
 //! floors [`U_REL_TOL`] (u, c) and [`ENERGY_REL_TOL`] (E, σ); `--tolerance` sets both.
 //! [`step_line`] and [`CrosscheckReport::summary_line`] are the lines the command prints;
 //! `crosscheck.csv` is written into `out` when given.
+//!
+//! A `[singlecell]` scene (Fig. 21) is compared by [`singlecell`]: the final states of the
+//! refined single cell, vertex by vertex.
+
+pub mod singlecell;
 
 use crate::abm::Cell;
 use crate::backend::fenicsx::Fenicsx;
