@@ -291,7 +291,14 @@ fn crosscheck(scene: Scene, output: Option<PathBuf>, tolerance: Option<f64>) -> 
         if output.is_some() {
             bail!("crosscheck of a [singlecell] scene writes no files: --output is not used");
         }
-        let report = crosscheck_singlecell(&scene, tolerance, &stop_flag())?;
+        use abm_fenicsx::app::crosscheck::singlecell::SingleCellCrosscheckError;
+        let report = match crosscheck_singlecell(&scene, tolerance, &stop_flag()) {
+            Err(SingleCellCrosscheckError::Stopped) => {
+                eprintln!("crosscheck stopped by Ctrl-C during the native run; nothing compared");
+                return Ok(Outcome::Interrupted);
+            }
+            r => r?,
+        };
         println!("{}", report.summary_line());
         if !report.passed {
             bail!("crosscheck: the backends disagree beyond tolerance");

@@ -448,14 +448,20 @@ def test_a_curve_past_its_time_limits_ends_with_the_limit_as_cause(tmp_path):
     real one does after a step): with --curve-limit 1 the curve is stopped, ends with the
     limit and the last row in exit.txt, keeps its run time in elapsed.txt, and is not run
     again; a curve whose saved run time is already past the limit is not started at all."""
+    # In Python, not sh: a shell cannot trap a SIGINT that was ignored when it started (as in a
+    # job started in the background), and the real binary's handler, like Python's, can.
     fake = tmp_path / "abm-fenicsx"
-    fake.write_text("""#!/bin/sh
-out=$(echo "$@" | sed 's/.*--output \\([^ ]*\\).*/\\1/')
-mkdir -p "$out"
-printf 'step,strain,stress,wall_seconds\\n0,0,0,0\\n1,0.001,0.002,0.1\\n' > "$out/timeseries.csv"
-echo started >> "$out/starts.txt"
-trap 'exit 130' INT
-while :; do sleep 0.1; done
+    fake.write_text(f"""#!{sys.executable}
+import os, signal, sys, time
+signal.signal(signal.SIGINT, lambda *_: sys.exit(130))
+out = sys.argv[sys.argv.index("--output") + 1]
+os.makedirs(out, exist_ok=True)
+with open(os.path.join(out, "timeseries.csv"), "w") as f:
+    f.write("step,strain,stress,wall_seconds\\n0,0,0,0\\n1,0.001,0.002,0.1\\n")
+with open(os.path.join(out, "starts.txt"), "a") as f:
+    f.write("started\\n")
+while True:
+    time.sleep(0.1)
 """)
     fake.chmod(0o755)
     work = tmp_path / "work"
