@@ -143,7 +143,8 @@ def _bar_ticks(lo, hi, n):
 
 def figure(path, rows, px_per_unit=150, title=""):
     """One SVG of rows of panels. A row is (label, bar, panels), a panel (title, field, key,
-    bar); a bar is (lo, hi). With a row's bar, its panels share one colour bar at the right
+    bar) or (title, field, key, bar, cells), cells the deformed end points [((x, y), (x, y))]
+    of cells drawn as red segments over the field; a bar is (lo, hi). With a row's bar, its panels share one colour bar at the right
     (their own bar is ignored); without, each panel has its own under it. A row's sheets are
     drawn to one scale in a box that holds every deformed sheet of the row."""
     colours = palette()
@@ -154,15 +155,15 @@ def figure(path, rows, px_per_unit=150, title=""):
                 f'</linearGradient><linearGradient id="right" x1="0" y1="0" x2="1" y2="0">'
                 f'{stops}</linearGradient></defs>')
     for label, shared, panels in rows:
-        xys = [deformed(f) for _, f, _, _ in panels]
+        xys = [deformed(panel[1]) for panel in panels]
         allxy = np.vstack(xys)
         box = (allxy[:, 0].min(), allxy[:, 1].min(), allxy[:, 0].max(), allxy[:, 1].max())
         pw = int(round((box[2] - box[0]) * px_per_unit))
         ph = int(round((box[3] - box[1]) * px_per_unit))
         # room for the longest title (about CHAR_W per character) or the sheet, whichever wider
-        step = max(pw, max(CHAR_W * len(name) for name, _, _, _ in panels)) + GAP
+        step = max(pw, max(CHAR_W * len(panel[0]) for panel in panels)) + GAP
         x = GAP
-        for (name, f, key, own), xy in zip(panels, xys):
+        for (name, f, key, own, *cells), xy in zip(panels, xys):
             lo, hi = shared or own
             grid = sample(xy, f["triangles"], f[key], box, px_per_unit)
             data = base64.b64encode(png(indices(grid, lo, hi), colours)).decode()
@@ -175,6 +176,13 @@ def figure(path, rows, px_per_unit=150, title=""):
                            f"{y + TITLE_H + (box[3] - py) * px_per_unit:.1f}"
                            for px, py in outline(f, xy))
             body.append(f'<polygon points="{pts}" fill="none" stroke="#555" stroke-width="0.6"/>')
+            if cells and cells[0]:
+                d = " ".join(f"M{x + (p[0] - box[0]) * px_per_unit:.1f} "
+                             f"{y + TITLE_H + (box[3] - p[1]) * px_per_unit:.1f}"
+                             f"L{x + (q[0] - box[0]) * px_per_unit:.1f} "
+                             f"{y + TITLE_H + (box[3] - q[1]) * px_per_unit:.1f}"
+                             for p, q in cells[0])
+                body.append(f'<path d="{d}" stroke="red" stroke-width="1.2" fill="none"/>')
             if not shared:
                 by = y + TITLE_H + ph + 6
                 body.append(f'<rect x="{x}" y="{by}" width="{pw}" height="8" fill="url(#right)" '

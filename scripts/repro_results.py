@@ -169,6 +169,18 @@ def read_field(vtu):
             "u": [(u[i], u[i + 1]) for i in range(0, len(u), 3)] if u else None}
 
 
+def read_cells(vtu):
+    """The cells of a cell snapshot (our ascii VTU of line cells): the deformed end points
+    x = X + u of each, [((x, y), (x, y))]."""
+    root = ET.parse(vtu).getroot()
+    arrays = {e.get("Name"): e for e in root.iter("DataArray")}
+    xyz = [float(v) for v in arrays["Points"].text.split()]
+    u = [float(v) for v in arrays["u"].text.split()]
+    ends = [(xyz[i] + u[i], xyz[i + 1] + u[i + 1]) for i in range(0, len(xyz), 3)]
+    conn = [int(v) for v in arrays["connectivity"].text.split()]
+    return [(ends[conn[i]], ends[conn[i + 1]]) for i in range(0, len(conn), 2)]
+
+
 class Fields:
     """The field snapshots of one stretching run, read when first asked for."""
 
@@ -337,3 +349,36 @@ def field_figures(fields, figs):
                "value to the 99th percentile of its vertex values (white above: the corners), c "
                "over its whole range.*", ""]
     return md
+
+
+#: The stretched cell scenes' evolution (Figs 11, 12: (a) the start, (b) ε = 0.06, (c) 0.51,
+#: (d) 0.9 at t = 1, (e) t = 3) at the field snapshots nearest those times (written every 100
+#: steps of τ = 1e-3; ε = 0.9 min(t, 1)): t = 0, 0.1 (ε = 0.09), 0.6 (0.54), 1, 3.
+EVOLUTION_TIMES = (("a", 0.0), ("b", 0.1), ("c", 0.6), ("d", 1.0), ("e", 3.0))
+EVOLUTION_PX = 130
+
+
+def evolution_figure(run_dir, path, title):
+    """tr(C − I) (top) and c (bottom) with the cells at EVOLUTION_TIMES of one cell run (its
+    fields/step_*.vtu and fields/cells_*.vtu), as SVG at path; the times drawn, [] when the run
+    has no snapshot at any of them."""
+    with open(run_dir / "scene.toml", "rb") as f:
+        dt = float(tomllib.load(f)["run"]["dt"])
+    strain = {int(r["step"]): float(r["strain"]) for r in read_csv(run_dir / "timeseries.csv")}
+    panels, drawn = [], []
+    for tag, t in EVOLUTION_TIMES:
+        step = round(t / dt)
+        fv = run_dir / "fields" / f"step_{step:06d}.vtu"
+        cv = run_dir / "fields" / f"cells_{step:06d}.vtu"
+        if fv.exists() and cv.exists() and step in strain:
+            panels.append((f"{tag}: t = {t:g}, ε = {strain[step]:.2g}", read_field(fv),
+                           read_cells(cv)))
+            drawn.append(t)
+    if not panels:
+        return []
+    rows = [(label, None, [(name, f, key, fieldplot.value_range([f[key]], top), cells)
+                           for name, f, cells in panels])
+            for label, key, top in (("tr(C − I)", "trC", 99.0), ("c", "c", 100.0))
+            if all(f.get(key) for _, f, _ in panels)]
+    fieldplot.figure(path, rows, EVOLUTION_PX, title)
+    return drawn

@@ -154,3 +154,62 @@ def test_field_figures_draw_the_panels_that_have_snapshots(tmp_path):
     md = rr.field_figures(short, tmp_path)
     assert count("fig7.svg") == 2 + 1 + 1  # 0.2: both sheets; 0.7 and 0.9: Gent alone
     assert not (tmp_path / "fig9.svg").exists() and "fig9" not in "\n".join(md)
+
+
+def vtu(path, points, conn, arrays):
+    """A minimal ascii VTU as ours: reference points, cells by connectivity, point arrays
+    (vectors given as (x, y) pairs are written with z = 0)."""
+    def text(v):
+        return " ".join(f"{c!r}" for x in v for c in ((x[0], x[1], 0.0) if isinstance(x, tuple)
+                                                       else (x,)))
+    data = "".join(f'<DataArray type="Float64" Name="{k}" format="ascii">{text(v)}</DataArray>'
+                   for k, v in arrays.items())
+    path.write_text(
+        '<?xml version="1.0"?><VTKFile type="UnstructuredGrid"><UnstructuredGrid><Piece>'
+        f"<PointData>{data}</PointData><Points>"
+        f'<DataArray type="Float64" Name="Points" NumberOfComponents="3" format="ascii">'
+        f"{text([(x, y) for x, y in points])}</DataArray></Points><Cells>"
+        f'<DataArray type="Int64" Name="connectivity" format="ascii">'
+        f"{' '.join(str(i) for i in conn)}</DataArray></Cells></Piece></UnstructuredGrid>"
+        "</VTKFile>")
+
+
+def test_cells_are_read_deformed_and_the_evolution_drawn_at_the_snapshots(tmp_path):
+    import repro_results as rr
+    # two cells; u moves every end by (0.01 x, 0.5 y): the ends at (X + 0.01 X, 1.5 Y)
+    ends = [(0.2, 0.5), (0.2, 0.52), (0.6, 0.3), (0.62, 0.3)]
+    cells = tmp_path / "cells.vtu"
+    vtu(cells, ends, [0, 1, 2, 3], {"u": [(0.01 * x, 0.5 * y) for x, y in ends]})
+    got = rr.read_cells(cells)
+    want = [((0.202, 0.75), (0.202, 0.78)), ((0.606, 0.45), (0.6262, 0.45))]
+    assert len(got) == 2 and all(abs(a - b) < 1e-12 for g, w in zip(got, want)
+                                 for p, q in zip(g, w) for a, b in zip(p, q))
+    # a run with snapshots at steps 0, 100 and 1000 of τ = 1e-3 (t = 0, 0.1, 1): panels a, b, d
+    run = tmp_path / "seed-1"
+    (run / "fields").mkdir(parents=True)
+    (run / "scene.toml").write_text("[run]\ndt = 0.001\n")
+    (run / "timeseries.csv").write_text(
+        "step,strain\n" + "".join(f"{k},{0.9 * min(k / 1000, 1):g}\n" for k in range(0, 1001, 100)))
+    sheet = square(3, lambda x, y: x + y)
+    tris = [i for t in sheet["triangles"] for i in t]
+    for step in (0, 100, 1000):
+        vtu(run / "fields" / f"step_{step:06d}.vtu", sheet["points"], tris,
+            {"u": [(0.0, 0.9 * step / 1000 * y) for _, y in sheet["points"]],
+             "trC": sheet["trC"], "c": [0.2] * 16})
+        vtu(run / "fields" / f"cells_{step:06d}.vtu", ends, [0, 1, 2, 3],
+            {"u": [(0.0, 0.0)] * 4})
+    drawn = rr.evolution_figure(run, tmp_path / "evo.svg", "t")
+    assert drawn == [0.0, 0.1, 1.0]
+    svg = ET.parse(tmp_path / "evo.svg").getroot()
+    images = [e for e in svg.iter() if e.tag.endswith("image")]
+    paths = [e for e in svg.iter() if e.tag.endswith("path")]
+    assert len(images) == 6 and len(paths) == 6  # 3 snapshots × (trC, c), cells on each
+    titles = [e.text for e in svg.iter() if e.tag.endswith("text") and e.text and "t = " in e.text]
+    assert titles[:3] == ["a: t = 0, ε = 0", "b: t = 0.1, ε = 0.09", "d: t = 1, ε = 0.9"]
+    # a run without snapshots: nothing drawn
+    bare = tmp_path / "seed-2"
+    (bare / "fields").mkdir(parents=True)
+    (bare / "scene.toml").write_text("[run]\ndt = 0.001\n")
+    (bare / "timeseries.csv").write_text("step,strain\n0,0\n")
+    assert rr.evolution_figure(bare, tmp_path / "none.svg", "t") == []
+    assert not (tmp_path / "none.svg").exists()
