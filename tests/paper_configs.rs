@@ -320,15 +320,23 @@ fn the_reference_scenes_match_their_paper_configs_except_for_the_shortening() {
         r.output.fields_every = paper.output.fields_every;
         assert_eq!(r, paper, "{name}");
     }
-    // The published seed-30 cell run: 20 steps of the elastic plane-stress scene.
-    let (_, paper) = load("elastic_nh_plane_stress");
-    let mut r = common::scene_file::load_scene(&common::reference_dir().join("scene.toml"));
-    assert_eq!(r.run.steps, 20);
-    r.run.steps = paper.run.steps;
-    r.output.fields_every = paper.output.fields_every;
-    r.name = paper.name.clone();
-    r.output_dir = paper.output_dir.clone();
-    assert_eq!(r, paper, "abm_elastic_nh_plane_stress_seed30");
+    // The published seed-30 cell runs: 20 steps of the elastic plane-stress and plane-strain
+    // scenes.
+    for kin in ["stress", "strain"] {
+        let (_, paper) = load(&format!("elastic_nh_plane_{kin}"));
+        let name = format!("abm_elastic_nh_plane_{kin}_seed30");
+        let mut r = common::scene_file::load_scene(
+            &Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data"))
+                .join(&name)
+                .join("scene.toml"),
+        );
+        assert_eq!(r.run.steps, 20);
+        r.run.steps = paper.run.steps;
+        r.output.fields_every = paper.output.fields_every;
+        r.name = paper.name.clone();
+        r.output_dir = paper.output_dir.clone();
+        assert_eq!(r, paper, "{name}");
+    }
 }
 
 #[test]

@@ -20,7 +20,7 @@
 
 use abm_fenicsx::backend::native::Native;
 use abm_fenicsx::backend::Backend;
-use abm_fenicsx::coupling::{replay, run, CouplingError, StepRecord, StepSink};
+use abm_fenicsx::coupling::{run, CouplingError, StepRecord, StepSink};
 use abm_fenicsx::io::{read_trajectory, read_vertex_u};
 use std::collections::BTreeMap;
 use std::sync::atomic::AtomicBool;
@@ -150,51 +150,5 @@ fn free_run_matches_the_first_published_steps() {
 
 #[test]
 fn replay_of_the_published_run_agrees() {
-    let dir = common::reference_dir();
-    let traj = read_trajectory(dir.join("trajectory.jsonl")).expect("reading trajectory.jsonl");
-    let lists: Vec<_> = traj.into_iter().map(|(_, c)| c).collect();
-    assert_eq!(lists.len(), 21);
-    let vu = read_vertex_u(dir.join("vertex_u.csv"), N, 20).expect("reading vertex_u.csv");
-    assert_eq!(vu.keys().copied().collect::<Vec<_>>(), vec![0, 1, 20]);
-    let sc = scene();
-    assert_eq!(sc.run.steps, 20);
-
-    let t0 = Instant::now();
-    let mut b = Native::new(&sc);
-    let rep = replay(&sc, &mut b, &lists, Some(&vu), &AtomicBool::new(false)).expect("replay");
-    eprintln!(
-        "replay: {} in {:.1} s",
-        rep.summary_line(),
-        t0.elapsed().as_secs_f64()
-    );
-    for s in &rep.steps {
-        eprintln!(
-            "  step {:2}: decisions {:3} agree {:3} differ {} ties {:2} max_du {}",
-            s.step,
-            s.decisions,
-            s.agree,
-            s.differ,
-            s.ties,
-            s.max_du.map_or("-".into(), |x| format!("{x:.3e}"))
-        );
-    }
-    assert!(
-        rep.seeding_matches,
-        "our seeding differs from the recorded step 0"
-    );
-    assert_eq!(rep.step_count(), 20);
-    assert_eq!(rep.agree() + rep.differ() + rep.ties(), rep.decisions());
-    assert_eq!(rep.differ(), 0, "{}", rep.summary_line());
-    let with_du: Vec<(usize, f64)> = rep
-        .steps
-        .iter()
-        .filter_map(|s| s.max_du.map(|d| (s.step, d)))
-        .collect();
-    assert_eq!(
-        with_du.iter().map(|x| x.0).collect::<Vec<_>>(),
-        vec![0, 1, 20]
-    );
-    for (step, d) in with_du {
-        assert!(d <= TOL_U, "step {step}: max |du| = {d:.3e} > {TOL_U:e}");
-    }
+    common::replay_published_recording(&common::reference_dir(), &scene(), TOL_U);
 }

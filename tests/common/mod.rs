@@ -34,6 +34,76 @@ pub fn decision_key(r: &TimeseriesRow) -> DecisionKey {
     )
 }
 
+/// Replays the published recording in `dir` (trajectory.jsonl of steps 0..=20, vertex_u.csv of
+/// steps 0, 1, 20) on the native backend with `scene` and checks it as
+/// [`assert_published_replay_agrees`] does with `tol_u`; the report, for more checks.
+pub fn replay_published_recording(
+    dir: &Path,
+    scene: &abm_fenicsx::config::Scene,
+    tol_u: f64,
+) -> abm_fenicsx::coupling::ReplayReport {
+    use abm_fenicsx::io::{read_trajectory, read_vertex_u};
+    let traj = read_trajectory(dir.join("trajectory.jsonl")).expect("reading trajectory.jsonl");
+    let lists: Vec<_> = traj.into_iter().map(|(_, c)| c).collect();
+    assert_eq!(lists.len(), 21);
+    let vu = read_vertex_u(dir.join("vertex_u.csv"), scene.mesh.n, 20).expect("vertex_u.csv");
+    assert_eq!(vu.keys().copied().collect::<Vec<_>>(), vec![0, 1, 20]);
+    assert_eq!(scene.run.steps, 20);
+    let t0 = std::time::Instant::now();
+    let mut b = abm_fenicsx::backend::native::Native::new(scene);
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let rep =
+        abm_fenicsx::coupling::replay(scene, &mut b, &lists, Some(&vu), &stop).expect("replay");
+    eprintln!(
+        "replay: {} in {:.1} s",
+        rep.summary_line(),
+        t0.elapsed().as_secs_f64()
+    );
+    for s in &rep.steps {
+        eprintln!(
+            "  step {:2}: decisions {:3} agree {:3} differ {} ties {:2} max_du {}",
+            s.step,
+            s.decisions,
+            s.agree,
+            s.differ,
+            s.ties,
+            s.max_du.map_or("-".into(), |x| format!("{x:.3e}"))
+        );
+    }
+    assert_published_replay_agrees(&rep, 20, tol_u);
+    rep
+}
+
+/// The checks of a replay of a published recording of `steps` steps whose vertex_u.csv holds
+/// steps 0, 1 and `steps`: our seeding gives its step 0, every decision is counted once, none
+/// differs (ties allowed), and max |Δu| ≤ `tol_u` at those steps (printed).
+pub fn assert_published_replay_agrees(
+    rep: &abm_fenicsx::coupling::ReplayReport,
+    steps: usize,
+    tol_u: f64,
+) {
+    assert!(
+        rep.seeding_matches,
+        "our seeding differs from the recorded step 0"
+    );
+    assert_eq!(rep.step_count(), steps);
+    assert_eq!(rep.agree() + rep.differ() + rep.ties(), rep.decisions());
+    assert_eq!(rep.differ(), 0, "{}", rep.summary_line());
+    let with_du: Vec<(usize, f64)> = rep
+        .steps
+        .iter()
+        .filter_map(|s| s.max_du.map(|d| (s.step, d)))
+        .collect();
+    assert_eq!(
+        with_du.iter().map(|x| x.0).collect::<Vec<_>>(),
+        vec![0, 1, steps]
+    );
+    for (step, d) in with_du {
+        eprintln!("step {step}: max |du| = {d:.3e}");
+        assert!(d <= tol_u, "step {step}: max |du| = {d:.3e} > {tol_u:e}");
+    }
+}
+
 /// The published seed-30 elastic run (`tests/data/README.md`).
 pub fn reference_dir() -> PathBuf {
     PathBuf::from(concat!(
