@@ -16,6 +16,10 @@
 //!   `tests/data/stretch_gent_plane_stress_elastic/stress_strain.csv` (written by the
 //!   authors' legacy FEniCS code, see `tests/data/README.md`) reproduced through
 //!   `Fenicsx` + `coupling::run` (E and σ_eng within 1e-5 relative).
+//! - `published_recordings_on_fenicsx`: the published code's 20-step recordings of the elastic
+//!   seed-30 run in plane stress and in plane strain (`tests/data/README.md`) replayed on the
+//!   fenicsx backend in `published` mode: our seeding is their step 0, no acceptance decision
+//!   differs (ties allowed), and max |Δu| ≤ 1e-9 at the steps their vertex_u.csv holds.
 //! - `replay_native_recording_with_fenicsx`: a 200-step native run (n = 40, 60 cells, elastic
 //!   neo-Hooke plane stress, substeps 2, atol = rtol = 1e-6, at most 50 Newton iterations, as in
 //!   the paper cell runs) is recorded (ordered cell lists of every row) and replayed through
@@ -402,6 +406,60 @@ fn published_rows(label: &str, dir: &str, failures: &mut Vec<String>) {
         }
     }
     println!("{label} rows 1-10: max relative error of E and sigma {worst:.3e}");
+}
+
+/// The published code's 20-step recordings (`tests/data/abm_elastic_nh_plane_{stress,
+/// strain}_seed30`) replayed on the fenicsx backend in `published` mode: the seeding is step 0,
+/// no decision differs (ties allowed), max |Δu| ≤ 1e-9 at steps 0, 1 and 20.
+fn published_recordings_on_fenicsx(failures: &mut Vec<String>) {
+    use abm_fenicsx::io::{read_trajectory, read_vertex_u};
+    for kin in ["stress", "strain"] {
+        let label = format!("published plane-{kin} recording on fenicsx");
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data")
+            .join(format!("abm_elastic_nh_plane_{kin}_seed30"));
+        let mut s = match abm_fenicsx::config::Scene::load(dir.join("scene.toml")) {
+            Ok(s) => s,
+            Err(e) => return failures.push(format!("{label}: {e}")),
+        };
+        s.solver.mode = SolverMode::Published;
+        let lists: Vec<_> = match read_trajectory(dir.join("trajectory.jsonl")) {
+            Ok(t) => t.into_iter().map(|(_, c)| c).collect(),
+            Err(e) => return failures.push(format!("{label}: {e}")),
+        };
+        let vu = match read_vertex_u(dir.join("vertex_u.csv"), s.mesh.n, s.run.steps) {
+            Ok(v) => v,
+            Err(e) => return failures.push(format!("{label}: {e}")),
+        };
+        let t = Instant::now();
+        let mut fx = match Fenicsx::new(&s) {
+            Ok(b) => b,
+            Err(e) => return failures.push(format!("{label}: {e}")),
+        };
+        match coupling::replay(&s, &mut fx, &lists, Some(&vu), &AtomicBool::new(false)) {
+            Ok(r) => {
+                let du: Vec<(usize, f64)> = r
+                    .steps
+                    .iter()
+                    .filter_map(|x| x.max_du.map(|d| (x.step, d)))
+                    .collect();
+                println!(
+                    "{label}: {} in {:.1}s, max |du| at steps {du:?}",
+                    r.summary_line(),
+                    t.elapsed().as_secs_f64()
+                );
+                if !r.seeding_matches || r.step_count() != 20 || r.differ() != 0 {
+                    failures.push(format!("{label}: {}", r.summary_line()));
+                }
+                if du.len() != 3 || du.iter().any(|&(_, d)| d.is_nan() || d > 1e-9) {
+                    failures.push(format!(
+                        "{label}: max |du| at steps {du:?} (tolerance 1e-9)"
+                    ));
+                }
+            }
+            Err(e) => failures.push(format!("{label}: replay: {e}")),
+        }
+    }
 }
 
 /// Record a native run (ordered cell lists of every row) and replay it on the fenicsx backend.
@@ -923,7 +981,7 @@ fn singlecell_agrees(failures: &mut Vec<String>) {
 fn fenicsx_backend() {
     let mut failures = Vec::new();
     type Part = fn(&mut Vec<String>);
-    let parts: [(&str, Part); 14] = [
+    let parts: [(&str, Part); 15] = [
         ("converged_rule_on_fenicsx", converged_rule_on_fenicsx),
         ("refinement_agrees", refinement_agrees),
         ("singlecell_agrees", singlecell_agrees),
@@ -940,6 +998,10 @@ fn fenicsx_backend() {
         ("cell_trajectories_agree_n40", cell_trajectories_agree_n40),
         ("published_gent_stretch_rows", published_gent_stretch_rows),
         ("published_ac_stretch_rows", published_ac_stretch_rows),
+        (
+            "published_recordings_on_fenicsx",
+            published_recordings_on_fenicsx,
+        ),
         (
             "replay_native_recording_with_fenicsx",
             replay_native_recording_with_fenicsx,
