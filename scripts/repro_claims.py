@@ -465,10 +465,11 @@ def _nearest(f, x, y):
 
 
 def _largest(f):
-    """(value, distance to the nearest corner) of the largest tr(C − I) of field f."""
+    """(value, its point, the point's distance to the nearest corner) of the largest
+    tr(C − I) of field f."""
     k = max(range(len(f["trC"])), key=lambda i: f["trC"][i])
     x, y = f["points"][k]
-    return f["trC"][k], min(math.hypot(x - a, y - b) for a in (0, 1) for b in (0, 1))
+    return f["trC"][k], (x, y), min(math.hypot(x - a, y - b) for a in (0, 1) for b in (0, 1))
 
 
 def _fig7_larger_strains(field_at, gent, nh):
@@ -486,7 +487,7 @@ def _fig7_larger_strains(field_at, gent, nh):
         c.append(("7", what, "no fields of both near ε = 0.7", "not run"))
     else:
         cg, cn = fg["trC"][_nearest(fg, 0.5, 0.5)], fn["trC"][_nearest(fn, 0.5, 0.5)]
-        (mg, _), (mn, _) = _largest(fg), _largest(fn)
+        (mg, _, _), (mn, _, _) = _largest(fg), _largest(fn)
         ok = rel(cn, cg) > ORDER_STEP and rel(mn, mg) > ORDER_STEP
         c.append(("7", what, f"tr(C − I) at the centre: neo-Hooke {cn:.4g}, Gent {cg:.4g} "
                   f"({100 * rel(cn, cg):+.1f} %); largest: {mn:.4g} against {mg:.4g} "
@@ -499,7 +500,7 @@ def _fig7_larger_strains(field_at, gent, nh):
     if not (fg and fn and fg.get("trC") and fn.get("trC") and fg.get("jm")):
         c.append(("7", what, f"no fields of both near ε = {EPS_LOCK}", "not run"))
     else:
-        (mg, _), (mn, dn) = _largest(fg), _largest(fn)
+        (mg, _, _), (mn, _, dn) = _largest(fg), _largest(fn)
         ok = abs(mg / fg["jm"] - 1) <= CURVES_SAME and rel(mn, mg) > ORDER_STEP and dn <= CORNER
         c.append(("7", what, f"largest tr(C − I) (at the vertices) at ε = {fg['strain']:.3g}: "
                   f"Gent {mg:.4g} = {mg / fg['jm']:.3f} J_m (close: within {CURVES_SAME:.0%}), "
@@ -589,10 +590,8 @@ def stretch_claims(curves, field_at):
         if f is None or f.get("trC") is None:
             c.append(("7", what, f"no field of {s} near ε = 0.2", "not run"))
             continue
-        k = max(range(len(f["trC"])), key=lambda i: f["trC"][i])
-        x, y = f["points"][k]
-        dist = _largest(f)[1]
-        c.append(("7", what, f"max tr(C − I) = {f['trC'][k]:.3f} at ({x:.3f}, {y:.3f}), "
+        top, (x, y), dist = _largest(f)
+        c.append(("7", what, f"max tr(C − I) = {top:.3f} at ({x:.3f}, {y:.3f}), "
                   f"{dist:.3f} from the nearest corner at ε = {f['strain']:.3g}; agrees within "
                   f"{CORNER}", "agrees" if dist <= CORNER else "disagrees"))
     c += _fig7_larger_strains(field_at, g_ps, n_ps)
