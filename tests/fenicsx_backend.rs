@@ -84,6 +84,8 @@ use abm_fenicsx::coupling::{self, VecSink};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+mod common;
+
 fn scene(
     n: usize,
     law: Law,
@@ -412,53 +414,16 @@ fn published_rows(label: &str, dir: &str, failures: &mut Vec<String>) {
 /// strain}_seed30`) replayed on the fenicsx backend in `published` mode: the seeding is step 0,
 /// no decision differs (ties allowed), max |Δu| ≤ 1e-9 at steps 0, 1 and 20.
 fn published_recordings_on_fenicsx(failures: &mut Vec<String>) {
-    use abm_fenicsx::io::{read_trajectory, read_vertex_u};
     for kin in ["stress", "strain"] {
-        let label = format!("published plane-{kin} recording on fenicsx");
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("tests/data")
             .join(format!("abm_elastic_nh_plane_{kin}_seed30"));
-        let mut s = match abm_fenicsx::config::Scene::load(dir.join("scene.toml")) {
-            Ok(s) => s,
-            Err(e) => return failures.push(format!("{label}: {e}")),
-        };
-        s.solver.mode = SolverMode::Published;
-        let lists: Vec<_> = match read_trajectory(dir.join("trajectory.jsonl")) {
-            Ok(t) => t.into_iter().map(|(_, c)| c).collect(),
-            Err(e) => return failures.push(format!("{label}: {e}")),
-        };
-        let vu = match read_vertex_u(dir.join("vertex_u.csv"), s.mesh.n, s.run.steps) {
-            Ok(v) => v,
-            Err(e) => return failures.push(format!("{label}: {e}")),
-        };
-        let t = Instant::now();
+        let s = common::scene_file::load_published_scene(&dir.join("scene.toml"));
         let mut fx = match Fenicsx::new(&s) {
             Ok(b) => b,
-            Err(e) => return failures.push(format!("{label}: {e}")),
+            Err(e) => return failures.push(format!("plane-{kin} recording on fenicsx: {e}")),
         };
-        match coupling::replay(&s, &mut fx, &lists, Some(&vu), &AtomicBool::new(false)) {
-            Ok(r) => {
-                let du: Vec<(usize, f64)> = r
-                    .steps
-                    .iter()
-                    .filter_map(|x| x.max_du.map(|d| (x.step, d)))
-                    .collect();
-                println!(
-                    "{label}: {} in {:.1}s, max |du| at steps {du:?}",
-                    r.summary_line(),
-                    t.elapsed().as_secs_f64()
-                );
-                if !r.seeding_matches || r.step_count() != 20 || r.differ() != 0 {
-                    failures.push(format!("{label}: {}", r.summary_line()));
-                }
-                if du.len() != 3 || du.iter().any(|&(_, d)| d.is_nan() || d > 1e-9) {
-                    failures.push(format!(
-                        "{label}: max |du| at steps {du:?} (tolerance 1e-9)"
-                    ));
-                }
-            }
-            Err(e) => failures.push(format!("{label}: replay: {e}")),
-        }
+        failures.extend(common::replay_published_recording(&dir, &s, &mut fx, 1e-9));
     }
 }
 

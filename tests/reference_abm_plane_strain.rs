@@ -36,5 +36,7 @@ fn replay_of_the_published_plane_strain_run_agrees() {
         abm_fenicsx::model::Kinematics::PlaneStrain
     );
     assert_eq!((sc.mesh.n, sc.cells.count), (N, 500));
-    common::replay_published_recording(&d, &sc, TOL_U);
+    let mut b = abm_fenicsx::backend::native::Native::new(&sc);
+    let failures = common::replay_published_recording(&d, &sc, &mut b, TOL_U);
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

@@ -34,28 +34,43 @@ pub fn decision_key(r: &TimeseriesRow) -> DecisionKey {
     )
 }
 
-/// Replays the published recording in `dir` (trajectory.jsonl of steps 0..=20, vertex_u.csv of
-/// steps 0, 1, 20) on the native backend with `scene` and checks it as
-/// [`assert_published_replay_agrees`] does with `tol_u`; the report, for more checks.
-pub fn replay_published_recording(
-    dir: &Path,
-    scene: &abm_fenicsx::config::Scene,
-    tol_u: f64,
-) -> abm_fenicsx::coupling::ReplayReport {
+/// A recording: the ordered cell lists of its steps, and the vertex displacements of some.
+pub type Recording = (
+    Vec<Vec<(usize, usize, u8)>>,
+    std::collections::BTreeMap<usize, Vec<[f64; 2]>>,
+);
+
+/// A published 20-step recording in `dir` (`tests/data/README.md`): the ordered cell lists of
+/// steps 0..=20 and the vertex displacements of steps 0, 1 and 20.
+pub fn read_published_recording(dir: &Path, n: usize) -> Recording {
     use abm_fenicsx::io::{read_trajectory, read_vertex_u};
     let traj = read_trajectory(dir.join("trajectory.jsonl")).expect("reading trajectory.jsonl");
     let lists: Vec<_> = traj.into_iter().map(|(_, c)| c).collect();
-    assert_eq!(lists.len(), 21);
-    let vu = read_vertex_u(dir.join("vertex_u.csv"), scene.mesh.n, 20).expect("vertex_u.csv");
+    assert_eq!(lists.len(), 21, "{}", dir.display());
+    let vu = read_vertex_u(dir.join("vertex_u.csv"), n, 20).expect("vertex_u.csv");
     assert_eq!(vu.keys().copied().collect::<Vec<_>>(), vec![0, 1, 20]);
+    (lists, vu)
+}
+
+/// Replays the published recording in `dir` on `backend` with `scene` (20 steps) and returns
+/// what fails the checks of [`published_replay_failures`] with `tol_u`, each line labelled.
+pub fn replay_published_recording(
+    dir: &Path,
+    scene: &abm_fenicsx::config::Scene,
+    backend: &mut dyn abm_fenicsx::backend::Backend,
+    tol_u: f64,
+) -> Vec<String> {
     assert_eq!(scene.run.steps, 20);
+    let (lists, vu) = read_published_recording(dir, scene.mesh.n);
+    let label = format!("replay of {} on {}", dir.display(), backend.name());
     let t0 = std::time::Instant::now();
-    let mut b = abm_fenicsx::backend::native::Native::new(scene);
     let stop = std::sync::atomic::AtomicBool::new(false);
-    let rep =
-        abm_fenicsx::coupling::replay(scene, &mut b, &lists, Some(&vu), &stop).expect("replay");
+    let rep = match abm_fenicsx::coupling::replay(scene, backend, &lists, Some(&vu), &stop) {
+        Ok(r) => r,
+        Err(e) => return vec![format!("{label}: {e}")],
+    };
     eprintln!(
-        "replay: {} in {:.1} s",
+        "{label}: {} in {:.1} s",
         rep.summary_line(),
         t0.elapsed().as_secs_f64()
     );
@@ -70,38 +85,46 @@ pub fn replay_published_recording(
             s.max_du.map_or("-".into(), |x| format!("{x:.3e}"))
         );
     }
-    assert_published_replay_agrees(&rep, 20, tol_u);
-    rep
+    published_replay_failures(&rep, 20, tol_u)
+        .into_iter()
+        .map(|f| format!("{label}: {f}"))
+        .collect()
 }
 
 /// The checks of a replay of a published recording of `steps` steps whose vertex_u.csv holds
 /// steps 0, 1 and `steps`: our seeding gives its step 0, every decision is counted once, none
-/// differs (ties allowed), and max |Δu| ≤ `tol_u` at those steps (printed).
-pub fn assert_published_replay_agrees(
+/// differs (ties allowed), and max |Δu| ≤ `tol_u` at those steps; what fails them.
+pub fn published_replay_failures(
     rep: &abm_fenicsx::coupling::ReplayReport,
     steps: usize,
     tol_u: f64,
-) {
-    assert!(
-        rep.seeding_matches,
-        "our seeding differs from the recorded step 0"
-    );
-    assert_eq!(rep.step_count(), steps);
-    assert_eq!(rep.agree() + rep.differ() + rep.ties(), rep.decisions());
-    assert_eq!(rep.differ(), 0, "{}", rep.summary_line());
+) -> Vec<String> {
+    let mut f = Vec::new();
+    if !rep.seeding_matches {
+        f.push("our seeding differs from the recorded step 0".to_string());
+    }
+    if rep.step_count() != steps {
+        f.push(format!("{} steps replayed, not {steps}", rep.step_count()));
+    }
+    if rep.agree() + rep.differ() + rep.ties() != rep.decisions() || rep.differ() != 0 {
+        f.push(rep.summary_line());
+    }
     let with_du: Vec<(usize, f64)> = rep
         .steps
         .iter()
         .filter_map(|s| s.max_du.map(|d| (s.step, d)))
         .collect();
-    assert_eq!(
-        with_du.iter().map(|x| x.0).collect::<Vec<_>>(),
-        vec![0, 1, steps]
-    );
-    for (step, d) in with_du {
-        eprintln!("step {step}: max |du| = {d:.3e}");
-        assert!(d <= tol_u, "step {step}: max |du| = {d:.3e} > {tol_u:e}");
+    if with_du.iter().map(|x| x.0).collect::<Vec<_>>() != vec![0, 1, steps] {
+        f.push(format!(
+            "max |du| at steps {with_du:?}, not at 0, 1, {steps}"
+        ));
     }
+    for (step, d) in with_du {
+        if d.is_nan() || d > tol_u {
+            f.push(format!("step {step}: max |du| = {d:.3e} > {tol_u:e}"));
+        }
+    }
+    f
 }
 
 /// The published seed-30 elastic run (`tests/data/README.md`).
