@@ -6,13 +6,13 @@ Everything here reads files; nothing runs or judges (the claims are in repro_cla
 
 import csv
 import json
-import os
 import tomllib
 import xml.etree.ElementTree as ET
 from collections import namedtuple
 from pathlib import Path
 
 import fieldplot
+import repro_archive
 import repro_claims as rc
 import svgplot
 
@@ -73,7 +73,7 @@ def ensemble_progress(d):
     steps = int(p["steps"])
     runs = []
     for r in p.get("run", []):
-        run_dir = Path(r["dir"])
+        run_dir = d / r["dir"]  # relative in an archived plan
         step, wt = run_progress(run_dir)
         runs.append(Run(run_dir, step, wt, None if step >= steps else run_failure(run_dir)))
     return {"steps": steps, "runs": runs}
@@ -85,18 +85,13 @@ def ensemble_ended(p):
 
 
 def last_cells(run_dir):
-    """The cell list of the last line of trajectory.jsonl: [(i, j, o)], read from the file's
-    end (a full-length run's file holds thousands of lines)."""
-    with open(run_dir / "trajectory.jsonl", "rb") as f:
-        f.seek(0, os.SEEK_END)
-        end = f.tell()
-        block = b""
-        while end > 0 and block.rstrip().count(b"\n") < 1:
-            start = max(0, end - 65536)
-            f.seek(start)
-            block = f.read(end - start) + block
-            end = start
-    return json.loads(block.rstrip().rsplit(b"\n", 1)[-1])["cells"]
+    """The cell list at a run's last step: [(i, j, o)], from its archived final_cells.json, else
+    the last line of its trajectory.jsonl (read from the file's end: a full-length run's file
+    holds thousands of lines)."""
+    kept = run_dir / "final_cells.json"
+    line = (kept.read_bytes() if kept.exists()
+            else repro_archive.last_line(run_dir / "trajectory.jsonl"))
+    return json.loads(line)["cells"]
 
 
 def final_cells(runs, steps):
@@ -182,7 +177,8 @@ def read_cells(vtu):
 
 
 class Fields:
-    """The field snapshots of one stretching run, read when first asked for."""
+    """The field snapshots of one stretching run, read when first asked for; `used`: the files
+    returned so far (what the archive keeps of them)."""
 
     def __init__(self, d, rows, scene):
         strain = {int(r["step"]): float(r["strain"]) for r in rows}
@@ -193,6 +189,7 @@ class Fields:
         material = scene.get("material", {})
         self.jm = float(material["jm"]) if material.get("law") == "gent" else None
         self.cache = {}
+        self.used = set()
 
     def at(self, eps, tol):
         """The snapshot whose strain is nearest eps, if within tol (else None), with its
@@ -204,6 +201,7 @@ class Fields:
             return None
         if p not in self.cache:
             self.cache[p] = dict(read_field(p), strain=e, c_bar=self.c_bar, jm=self.jm)
+        self.used.add(p)
         return self.cache[p]
 
 
@@ -358,18 +356,26 @@ EVOLUTION_TIMES = (("a", 0.0), ("b", 0.1), ("c", 0.6), ("d", 1.0), ("e", 3.0))
 EVOLUTION_PX = 130
 
 
-def evolution_figure(run_dir, path, title):
-    """tr(C − I) (top) and c (bottom) with the cells at EVOLUTION_TIMES of one cell run (its
-    fields/step_*.vtu and fields/cells_*.vtu), as SVG at path; the times drawn, [] when the run
-    has no snapshot at any of them."""
+def evolution_files(run_dir):
+    """[(tag, t, step, field snapshot, cell snapshot)] of EVOLUTION_TIMES in one cell run (its
+    fields/step_*.vtu and fields/cells_*.vtu, written every 100 steps; they need not exist)."""
     with open(run_dir / "scene.toml", "rb") as f:
         dt = float(tomllib.load(f)["run"]["dt"])
-    strain = {int(r["step"]): float(r["strain"]) for r in read_csv(run_dir / "timeseries.csv")}
-    panels, drawn = [], []
+    out = []
     for tag, t in EVOLUTION_TIMES:
         step = round(t / dt)
-        fv = run_dir / "fields" / f"step_{step:06d}.vtu"
-        cv = run_dir / "fields" / f"cells_{step:06d}.vtu"
+        out.append((tag, t, step, run_dir / "fields" / f"step_{step:06d}.vtu",
+                    run_dir / "fields" / f"cells_{step:06d}.vtu"))
+    return out
+
+
+def evolution_figure(run_dir, path, title):
+    """tr(C − I) (top) and c (bottom) with the cells at EVOLUTION_TIMES of one cell run
+    (evolution_files), as SVG at path; the times drawn, [] when the run has no snapshot at any
+    of them."""
+    strain = {int(r["step"]): float(r["strain"]) for r in read_csv(run_dir / "timeseries.csv")}
+    panels, drawn = [], []
+    for tag, t, step, fv, cv in evolution_files(run_dir):
         if fv.exists() and cv.exists() and step in strain:
             panels.append((f"{tag}: t = {t:g}, ε = {strain[step]:.2g}", read_field(fv),
                            read_cells(cv)))

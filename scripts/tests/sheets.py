@@ -1,5 +1,5 @@
-"""The unit square as the tests' field snapshots use it: n × n squares, each cut into two
-triangles along its diagonal from (i, j) to (i + 1, j + 1)."""
+"""The tests' field snapshots: the unit square, n × n squares each cut into two triangles
+along its diagonal from (i, j) to (i + 1, j + 1), and a writer of our ascii VTU."""
 
 
 def unit_square(n):
@@ -11,3 +11,21 @@ def unit_square(n):
         for i in range(n):
             tris += [(v(i, j), v(i + 1, j), v(i + 1, j + 1)), (v(i, j), v(i + 1, j + 1), v(i, j + 1))]
     return pts, tris
+
+
+def vtu(path, points, conn, arrays):
+    """A minimal ascii VTU as ours: reference points, cells by connectivity, point arrays
+    (vectors given as (x, y) pairs are written with z = 0)."""
+    def text(v):
+        return " ".join(f"{c!r}" for x in v for c in ((x[0], x[1], 0.0) if isinstance(x, tuple)
+                                                       else (x,)))
+    data = "".join(f'<DataArray type="Float64" Name="{k}" format="ascii">{text(v)}</DataArray>'
+                   for k, v in arrays.items())
+    path.write_text(
+        '<?xml version="1.0"?><VTKFile type="UnstructuredGrid"><UnstructuredGrid><Piece>'
+        f"<PointData>{data}</PointData><Points>"
+        f'<DataArray type="Float64" Name="Points" NumberOfComponents="3" format="ascii">'
+        f"{text([(x, y) for x, y in points])}</DataArray></Points><Cells>"
+        f'<DataArray type="Int64" Name="connectivity" format="ascii">'
+        f"{' '.join(str(i) for i in conn)}</DataArray></Cells></Piece></UnstructuredGrid>"
+        "</VTKFile>")

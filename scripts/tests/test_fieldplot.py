@@ -17,7 +17,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import fieldplot as fp  # noqa: E402
-from sheets import unit_square  # noqa: E402
+from sheets import unit_square, vtu  # noqa: E402
 
 
 def square(n, f, u=lambda x, y: (0.0, 0.0)):
@@ -154,24 +154,6 @@ def test_field_figures_draw_the_panels_that_have_snapshots(tmp_path):
     md = rr.field_figures(short, tmp_path)
     assert count("fig7.svg") == 2 + 1 + 1  # 0.2: both sheets; 0.7 and 0.9: Gent alone
     assert not (tmp_path / "fig9.svg").exists() and "fig9" not in "\n".join(md)
-
-
-def vtu(path, points, conn, arrays):
-    """A minimal ascii VTU as ours: reference points, cells by connectivity, point arrays
-    (vectors given as (x, y) pairs are written with z = 0)."""
-    def text(v):
-        return " ".join(f"{c!r}" for x in v for c in ((x[0], x[1], 0.0) if isinstance(x, tuple)
-                                                       else (x,)))
-    data = "".join(f'<DataArray type="Float64" Name="{k}" format="ascii">{text(v)}</DataArray>'
-                   for k, v in arrays.items())
-    path.write_text(
-        '<?xml version="1.0"?><VTKFile type="UnstructuredGrid"><UnstructuredGrid><Piece>'
-        f"<PointData>{data}</PointData><Points>"
-        f'<DataArray type="Float64" Name="Points" NumberOfComponents="3" format="ascii">'
-        f"{text([(x, y) for x, y in points])}</DataArray></Points><Cells>"
-        f'<DataArray type="Int64" Name="connectivity" format="ascii">'
-        f"{' '.join(str(i) for i in conn)}</DataArray></Cells></Piece></UnstructuredGrid>"
-        "</VTKFile>")
 
 
 def test_cells_are_read_deformed_and_the_evolution_drawn_at_the_snapshots(tmp_path):

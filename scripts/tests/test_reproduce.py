@@ -27,6 +27,21 @@ from sheets import unit_square  # noqa: E402
 GRID = [i / 100 for i in range(0, 100)]
 
 
+def ARCHIVE(tmp_path):
+    """The arguments that keep a test's archive in its own directory (the default is the
+    repository's)."""
+    return ["--archive", str(tmp_path / "archive")]
+
+
+def recording_binary(tmp_path, then=""):
+    """A stand-in abm-fenicsx that appends its arguments to calls.txt (then runs the shell
+    line `then`): (its path, the path of calls.txt)."""
+    fake, calls = tmp_path / "abm-fenicsx", tmp_path / "calls.txt"
+    fake.write_text(f"#!/bin/sh\necho \"$@\" >> {calls}\n{then}\n")
+    fake.chmod(0o755)
+    return fake, calls
+
+
 def load_script():
     """scripts/reproduce as a module (it has no .py suffix)."""
     loader = importlib.machinery.SourceFileLoader("reproduce", str(SCRIPTS / "reproduce"))
@@ -322,7 +337,8 @@ def test_report_of_a_run_under_way_counts_progress(tmp_path):
     (d / "ensemble.toml").write_text("\n".join(plan) + "\n")
     (work / "reproduce.args").write_text("--jobs 2 --work x\n")
     out = tmp_path / "docs" / "reproduction.md"
-    subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), "--report-only", "--seeds", "2",
+    subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), *ARCHIVE(tmp_path),
+                    "--report-only", "--seeds", "2",
                     "--work", str(work), "--out", str(out)], check=True, capture_output=True)
     text = out.read_text()
     assert "Cell runs finished: 1 of 14 planned" in text  # 2 seeds × 7 scenes
@@ -351,12 +367,10 @@ def test_emitted_curve_array_runs_what_the_local_runner_runs(tmp_path):
     curve i, and the bookkeeping marks that curve (and only it) as ended."""
     root = SCRIPTS.parent
     names = sorted(p.stem for p in (root / "configs" / "paper").glob("stretch_*.toml"))
-    fake = tmp_path / "abm-fenicsx"
-    calls = tmp_path / "calls.txt"
-    fake.write_text(f"#!/bin/sh\necho \"$@\" >> {calls}\n")
-    fake.chmod(0o755)
+    fake, calls = recording_binary(tmp_path)
     work = tmp_path / "work"
-    subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), "--emit", "slurm", "--only",
+    subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), *ARCHIVE(tmp_path),
+                    "--emit", "slurm", "--only",
                     "stretch", "--work", str(work), "--bin", str(fake)], check=True,
                    capture_output=True)
     script = work / "stretch" / "slurm" / "curves.sbatch"
@@ -468,7 +482,8 @@ while True:
     a, b = "stretch_nh_plane_stress_elastic", "stretch_nh_plane_strain_elastic"
     (work / "stretch" / b).mkdir(parents=True)
     (work / "stretch" / b / "elapsed.txt").write_text("5\n")
-    cmd = [sys.executable, str(SCRIPTS / "reproduce"), "--only", f"{a},{b}", "--work", str(work),
+    cmd = [sys.executable, str(SCRIPTS / "reproduce"), *ARCHIVE(tmp_path), "--only",
+           f"{a},{b}", "--work", str(work),
            "--bin", str(fake), "--curve-limit", "1", "--no-report", "--jobs", "1"]
     subprocess.run(cmd, check=True, capture_output=True, timeout=60)
     d = work / "stretch" / a
@@ -481,7 +496,8 @@ while True:
     assert (d / "starts.txt").read_text().splitlines() == ["started"]
     # the same hang under a generous total limit: stopped because no row came for 1 s
     c = "stretch_gent_plane_stress_elastic"
-    cmd = [sys.executable, str(SCRIPTS / "reproduce"), "--only", c, "--work", str(work),
+    cmd = [sys.executable, str(SCRIPTS / "reproduce"), *ARCHIVE(tmp_path), "--only", c,
+           "--work", str(work),
            "--bin", str(fake), "--curve-limit", "1000", "--stall-limit", "1", "--no-report"]
     subprocess.run(cmd, check=True, capture_output=True, timeout=60)
     first, reason = (work / "stretch" / c / "exit.txt").read_text().splitlines()
@@ -542,29 +558,31 @@ def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
         (r / "timeseries.csv").write_text("\n".join(rows) + "\n")
         (r / "trajectory.jsonl").write_text(json.dumps({"step": steps, "cells": [[0, 0, 1], [5, 5, 1]]}) + "\n")
         (r / "ensemble.log").write_text(logs[seed])
+        (r / "scene.toml").write_text("[run]\nsteps = 3\n")
         (r / "plots").mkdir()
         (r / "plots" / "final.png").write_bytes(f"final of seed {seed}".encode())
         plan += ["[[run]]", "combination = []", f"seed = {seed}", f"dir = \"{r}\""]
     (d / "ensemble.toml").write_text("\n".join(plan) + "\n")
-    (d / "ensemble.csv").write_text(
+    # the aggregation (tested in src/app/ensemble/aggregate.rs) as a stand-in that records its
+    # arguments and writes this ensemble.csv and plot into the directory it is given
+    made = tmp_path / "made"
+    (made / "plots").mkdir(parents=True)
+    (made / "ensemble.csv").write_text(
         "combination,step,n,t_mean,vertical_mean,vertical_se,horizontal_mean,horizontal_se,"
         "diagonal_mean,diagonal_se\n,0,3,0,120,5,130,5,250,5\n,3,2,0.003,200,5,150,5,100,4\n")
-    (d / "plots").mkdir()
-    (d / "plots" / "ensemble.png").write_bytes(b"png")
+    (made / "plots" / "ensemble.png").write_bytes(b"png")
     # the last attempt decides: an error before a later Ctrl-C is not a failure
     assert rr.run_failure(d / "seed-2") == cause
     prog = rr.ensemble_progress(d)
     assert [(r.step, r.failure) for r in prog["runs"]] == [(3, None), (1, cause), (3, None)]
     assert rr.ensemble_ended(prog)
-    fake = tmp_path / "abm-fenicsx"
-    calls = tmp_path / "calls.txt"
-    fake.write_text(f"#!/bin/sh\necho \"$@\" >> {calls}\n")
-    fake.chmod(0o755)
+    fake, calls = recording_binary(tmp_path, f'cp -r {made}/. "$3"')
     out = tmp_path / "docs" / "reproduction.md"
-    subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), "--report-only", "--seeds", "3",
-                    "--work", str(work), "--out", str(out), "--bin", str(fake)], check=True,
-                   capture_output=True)
-    assert calls.read_text().splitlines() == [f"ensemble --aggregate {d}"]
+    cmd = [sys.executable, str(SCRIPTS / "reproduce"), *ARCHIVE(tmp_path), "--report-only",
+           "--seeds", "3", "--work", str(work), "--out", str(out), "--bin", str(fake)]
+    subprocess.run(cmd, check=True, capture_output=True)
+    archive = tmp_path / "archive" / "elastic_nh_plane_stress"
+    assert calls.read_text().splitlines() == [f"ensemble --aggregate {archive}"]
     text = out.read_text()
     assert "Cell runs finished: 2 of 21 planned; ensembles finished: 1 of 7" in text
     assert "| `elastic_nh_plane_stress` | 2 of 3 | 1 | 1–3 of 3 |" in text
@@ -572,7 +590,7 @@ def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
     # judged on the row of the last step: vertical 200 ± 5 against horizontal 150 ± 5, z = 7.1
     row = next(l for l in text.splitlines() if "cells favour a vertical orientation" in l)
     assert "z = 7.1" in row and "**agrees**" in row
-    # the final configuration shown is that of the first seed, in plan order, at the last step
+    # the final configuration shown is that of seed 1
     shown = out.parent / "reproduction" / "elastic_nh_plane_stress_final.png"
     assert shown.read_bytes() == b"final of seed 1"
     assert "*As Fig. 14 left: the last step of seed-1" in text
@@ -580,6 +598,39 @@ def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
     # nothing left of this scene: only the six scenes not started, 3 seeds each
     left = not_started_estimate(script, seeds=3)
     assert f"need about {script.duration(left)} more" in text
+
+    # the archive: every ended run with what the report reads of it, the plan over seeds
+    # 1..3 with run directories relative to it, the final picture of seed 1 alone
+    for seed, steps in ((1, 3), (2, 1), (3, 3)):
+        kept = archive / f"seed-{seed}"
+        ran = d / f"seed-{seed}"
+        assert (kept / "timeseries.csv").read_text() == (ran / "timeseries.csv").read_text()
+        assert (kept / "ensemble.log").read_text() == logs[seed]
+        assert json.loads((kept / "final_cells.json").read_text())["step"] == steps
+        assert "sha256 " in (kept / "provenance.txt").read_text()
+        assert (kept / "plots" / "final.png").exists() == (seed == 1)
+        assert not (kept / "trajectory.jsonl").exists()
+    plan = (archive / "ensemble.toml").read_text()
+    assert [l for l in plan.splitlines() if l.startswith("dir")] == [
+        f'dir = "seed-{k}"' for k in (1, 2, 3)]
+    # without the work directory the page is written again from the archive alone, the same
+    # but for its time stamp, and the ensemble is not run again
+    import shutil
+    shutil.rmtree(work)
+    shutil.copy(out, tmp_path / "first.md")
+    subprocess.run(cmd, check=True, capture_output=True)
+    def body(path):
+        return [l for l in path.read_text().splitlines() if not l.startswith("Runs made by")]
+    assert body(out) == body(tmp_path / "first.md")
+    assert shown.read_bytes() == b"final of seed 1"
+    run = cmd[:]
+    run.remove("--report-only")
+    subprocess.run(run + ["--only", "elastic_nh_plane_stress", "--no-report"], check=True,
+                   capture_output=True)
+    assert calls.read_text().splitlines() == [f"ensemble --aggregate {archive}"] * 2
+    # another mode is refused this archive, naming it
+    r = subprocess.run(cmd + ["--mode", "published"], capture_output=True, text=True)
+    assert r.returncode != 0 and "settings.toml" in r.stderr and "published" in r.stderr
 
 
 def test_a_scene_with_one_seed_at_its_end_is_not_judged():
@@ -610,3 +661,54 @@ def test_what_remains_counts_only_the_runs_left():
     assert remaining == pytest.approx(1000.0 / 21)
     assert longest == (pytest.approx(1000.0 / 21), "elastic_nh_plane_stress")
     assert unknown == script.CELL_SCENES[1:]
+
+
+def test_an_ended_curve_is_archived_with_the_snapshots_the_report_read(tmp_path):
+    """The two elastic plane-stress curves, ended, with snapshots every 0.1 of strain: the
+    report archives them with the snapshots its Fig. 7 claims and figure read (nearest 0.2, 0.7
+    and 0.9) and no others; without the work directory it reads them from the archive, judges
+    the same, and the runner does not run them again."""
+    import shutil
+    from sheets import vtu
+    work, paper = tmp_path / "work", SCRIPTS.parent / "configs" / "paper"
+    pts, tris = unit_square(4)
+    conn = [i for t in tris for i in t]
+    # tr(C − I) grows with the strain, fastest at the corners, faster for neo-Hooke
+    sheets = {"stretch_gent_plane_stress_elastic": 1.0, "stretch_nh_plane_stress_elastic": 3.0}
+    for s, k in sheets.items():
+        d = work / "stretch" / s
+        (d / "fields").mkdir(parents=True)
+        shutil.copy(paper / f"{s}.toml", d / "scene.toml")
+        rows = ["step,strain,stress,wall_seconds"] + [
+            f"{n},{n / 1000},{n / 1000 * (1 + k / 10)},0.5" for n in range(0, 1000, 10)]
+        (d / "timeseries.csv").write_text("\n".join(rows) + "\n")
+        (d / "exit.txt").write_text("0\n\n")
+        (d / "elapsed.txt").write_text("60\n")
+        for n in range(100, 1000, 100):
+            e = n / 1000
+            vtu(d / "fields" / f"step_{n:06d}.vtu", pts, conn,
+                {"u": [(0.0, e * y) for _, y in pts],
+                 "trC": [e * (1 + k * ((x - 0.5) ** 2 + (y - 0.5) ** 2)) for x, y in pts]})
+    fake, calls = recording_binary(tmp_path)
+    out = tmp_path / "docs" / "reproduction.md"
+    cmd = [sys.executable, str(SCRIPTS / "reproduce"), *ARCHIVE(tmp_path), "--report-only",
+           "--work", str(work), "--out", str(out), "--bin", str(fake)]
+    subprocess.run(cmd, check=True, capture_output=True)
+    first = [l for l in out.read_text().splitlines() if l.startswith("| 7 |")]
+    # judged (not "not run" for want of a snapshot); the verdicts themselves are tested above
+    assert len(first) == 4 and all("**agrees**" in l or "**disagrees**" in l for l in first)
+    for s in sheets:
+        kept = tmp_path / "archive" / "stretch" / s
+        assert sorted(p.name for p in (kept / "fields").iterdir()) == [
+            "step_000200.vtu", "step_000700.vtu", "step_000900.vtu"]
+        for name in ("scene.toml", "timeseries.csv", "exit.txt", "elapsed.txt"):
+            assert (kept / name).read_bytes() == (work / "stretch" / s / name).read_bytes()
+    shutil.rmtree(work)
+    subprocess.run(cmd, check=True, capture_output=True)
+    assert [l for l in out.read_text().splitlines() if l.startswith("| 7 |")] == first
+    assert (out.parent / "reproduction" / "fig7.svg").exists()
+    run = cmd[:]
+    run.remove("--report-only")
+    subprocess.run(run + ["--only", ",".join(sheets), "--no-report"], check=True,
+                   capture_output=True)
+    assert not calls.exists()

@@ -172,7 +172,8 @@ pub struct PlannedRun {
     /// The swept (key, value) pairs, in `--set` order; empty without a sweep.
     pub combination: Vec<(String, String)>,
     pub seed: u64,
-    /// The run's output directory (absolute).
+    /// The run's output directory: absolute as planned; a relative one in a plan file is read
+    /// against the plan's directory ([`read_plan`]), so that a plan can move with its runs.
     pub dir: PathBuf,
 }
 
@@ -321,14 +322,20 @@ pub fn write_plan(dir: &Path, plan: &Plan) -> Result<(), EnsembleError> {
     Ok(())
 }
 
-/// Read `DIR/ensemble.toml`.
+/// Read `DIR/ensemble.toml`; a run directory given relative is taken as under `DIR`.
 pub fn read_plan(dir: &Path) -> Result<Plan, EnsembleError> {
     let path = dir.join(PLAN_FILE);
     let text = std::fs::read_to_string(&path).map_err(|e| IoError::io(&path, e))?;
-    toml::from_str(&text).map_err(|e| EnsembleError::Plan {
+    let mut plan: Plan = toml::from_str(&text).map_err(|e| EnsembleError::Plan {
         path,
         reason: e.message().to_string(),
-    })
+    })?;
+    for run in &mut plan.runs {
+        if run.dir.is_relative() {
+            run.dir = dir.join(&run.dir);
+        }
+    }
+    Ok(plan)
 }
 
 /// The command that starts or continues one run, as program arguments (the program first).
@@ -456,6 +463,24 @@ mod tests {
         assert!(unknown.contains("cells.tracton"), "{unknown}");
         let range = with_value(&base, "mesh.n", "0").unwrap_err().to_string();
         assert!(range.contains("mesh.n"), "{range}");
+    }
+
+    #[test]
+    fn a_plan_with_relative_run_directories_reads_them_under_its_own() {
+        let dir = std::env::temp_dir().join(format!("abm-plan-rel-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join(PLAN_FILE),
+            "scene = \"s.toml\"\nsteps = 3\nkeys = []\n\n[[run]]\ncombination = []\n\
+             seed = 2\ndir = \"seed-2\"\n\n[[run]]\ncombination = []\nseed = 5\n\
+             dir = \"/elsewhere/seed-5\"\n",
+        )
+        .unwrap();
+        let plan = read_plan(&dir).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(plan.runs[0].dir, dir.join("seed-2"));
+        assert_eq!(plan.runs[0].seed, 2);
+        assert_eq!(plan.runs[1].dir, PathBuf::from("/elsewhere/seed-5"));
     }
 
     #[test]

@@ -1,0 +1,150 @@
+"""The reproduction's archive: the runs that ended, kept in the repository with what the report
+reads of them, so that the report can be written again, and the reproduction continued, on a
+machine that does not have the work directory the runs were made in.
+
+`scripts/reproduce` archives a run once it has ended (a cell run at its last step or failed, a
+stretching curve with its exit.txt), when it writes the report; it then reads the run from the
+archive, and does not run it again. Layout of ARCHIVE (default docs/reproduction/runs/):
+
+    settings.toml                the settings of the cell runs (mode, tolerance, seeds, steps);
+                                 a reproduction with others is refused this archive
+    <cell scene>/seed-K/         scene.toml, timeseries.csv, ensemble.log (the run's commands
+                                 and its error, if any), final_cells.json (the last line of its
+                                 trajectory.jsonl), provenance.txt; for seed 1 also
+                                 plots/final.png and the field snapshots of the evolution figure
+    <cell scene>/ensemble.toml   once seeds 1..K have all ended: the plan over them (relative
+                                 run directories), with ensemble.csv and plots/ensemble.png
+                                 from `abm-fenicsx ensemble --aggregate`
+    stretch/<scene>/             scene.toml, timeseries.csv, exit.txt, elapsed.txt,
+                                 provenance.txt, and fields/step_*.vtu: the snapshots the report
+                                 read (Figs 7 and 9 and their claims)
+
+Everything here copies files; nothing runs a model or judges a claim.
+"""
+
+import hashlib
+import json
+import shutil
+import time
+import tomllib
+from pathlib import Path
+
+#: What a cell run and a curve keep (besides what is written or chosen per run).
+CELL_FILES = ("scene.toml", "timeseries.csv", "ensemble.log")
+CURVE_FILES = ("scene.toml", "timeseries.csv", "exit.txt", "elapsed.txt")
+#: The seed whose pictures (final configuration, evolution) are kept and shown.
+SHOWN_SEED = 1
+
+
+def settings(a):
+    """The settings an archive's cell runs share, as a dict (from reproduce's arguments)."""
+    return {"mode": a.mode, "tolerance": a.tolerance, "seeds": a.seeds,
+            "steps": a.steps or 0}
+
+
+def check_settings(archive, a):
+    """Write ARCHIVE/settings.toml, or check that the one there matches `a`; returns None, or
+    the line that says why this archive is not for these runs."""
+    want = settings(a)
+    path = archive / "settings.toml"
+    if path.exists():
+        with open(path, "rb") as f:
+            have = tomllib.load(f)
+        if have != want:
+            return (f"{path}: the archive holds runs with {have}, not {want}; give another "
+                    "--archive")
+        return None
+    archive.mkdir(parents=True, exist_ok=True)
+    path.write_text("".join(f"{k} = {json.dumps(v)}\n" for k, v in want.items()))
+    return None
+
+
+def sha256(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def provenance(src, binary, checkout, machine):
+    """provenance.txt's text: where and when a run was archived from, the binary that ran it
+    (its sha256) and the checkout that archived it."""
+    return (f"archived: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} from {src}\n"
+            f"binary: {binary} (sha256 {sha256(binary) if Path(binary).exists() else '?'})\n"
+            f"checkout: {checkout}\nmachine: {machine}\n")
+
+
+def archived_runs(archive, scene):
+    """{seed: directory} of a cell scene's archived runs."""
+    d = archive / scene
+    out = {}
+    for r in sorted(d.glob("seed-*")) if d.exists() else []:
+        if (r / "timeseries.csv").exists() and r.name[5:].isdigit():
+            out[int(r.name[5:])] = r
+    return out
+
+
+def planned_steps(run_dir):
+    """The steps a run was to make: run.steps of its scene.toml."""
+    with open(run_dir / "scene.toml", "rb") as f:
+        return int(tomllib.load(f)["run"]["steps"])
+
+
+def last_line(path):
+    """The last non-empty line of a (possibly long) text file, as bytes."""
+    with open(path, "rb") as f:
+        f.seek(0, 2)
+        end = f.tell()
+        block = b""
+        while end > 0 and block.rstrip().count(b"\n") < 1:
+            start = max(0, end - 65536)
+            f.seek(start)
+            block = f.read(end - start) + block
+            end = start
+    return block.rstrip().rsplit(b"\n", 1)[-1]
+
+
+def fresh_copy(src, dest, names, prov):
+    """dest emptied, then the files `names` of src that exist copied into it, and provenance."""
+    if dest.exists():
+        shutil.rmtree(dest)
+    dest.mkdir(parents=True)
+    for name in names:
+        if (src / name).exists():
+            shutil.copy2(src / name, dest / name)
+    (dest / "provenance.txt").write_text(prov)
+
+
+def archive_cell_run(run_dir, dest, seed, snapshots, prov):
+    """Copy one ended cell run into dest (replacing what was there): CELL_FILES, the final cells,
+    provenance; for SHOWN_SEED its final picture and `snapshots` ([paths under run_dir])."""
+    fresh_copy(run_dir, dest, CELL_FILES, prov)
+    if (run_dir / "trajectory.jsonl").exists():
+        (dest / "final_cells.json").write_bytes(last_line(run_dir / "trajectory.jsonl") + b"\n")
+    if seed == SHOWN_SEED:
+        archive_snapshots(run_dir, dest, [run_dir / "plots" / "final.png", *snapshots])
+
+
+def write_plan(scene_dir, scene_file, steps, seeds):
+    """ARCHIVE/<scene>/ensemble.toml over the archived seeds (relative run directories, read by
+    `abm-fenicsx ensemble --aggregate` against the plan's directory)."""
+    text = f"scene = {json.dumps(str(scene_file))}\nsteps = {steps}\nkeys = []\n"
+    for s in seeds:
+        text += f"\n[[run]]\ncombination = []\nseed = {s}\ndir = \"seed-{s}\"\n"
+    (scene_dir / "ensemble.toml").write_text(text)
+
+
+def archive_curve(curve_dir, dest, prov):
+    """Copy an ended curve's CURVE_FILES and provenance into dest (its snapshots follow with
+    archive_snapshots, once the report has read them)."""
+    fresh_copy(curve_dir, dest, CURVE_FILES, prov)
+
+
+def archive_snapshots(run_dir, dest, paths):
+    """Copy the files `paths` under run_dir that exist to the same places under dest."""
+    for p in map(Path, paths):
+        if p.exists():
+            rel = p.relative_to(run_dir)
+            (dest / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(p, dest / rel)
