@@ -458,7 +458,7 @@ def test_svg_plot_places_points_by_the_axes(tmp_path):
 
 
 def test_a_curve_past_its_time_limits_ends_with_the_limit_as_cause(tmp_path):
-    """A stand-in binary that writes two rows and then hangs (exiting 130 on SIGINT, as the
+    """A stand-in binary that writes two rows and then spins (exiting 130 on SIGINT, as the
     real one does after a step): with --curve-limit 1 the curve is stopped, ends with the
     limit and the last row in exit.txt, keeps its run time in elapsed.txt, and is not run
     again; a curve whose saved run time is already past the limit is not started at all."""
@@ -474,8 +474,8 @@ with open(os.path.join(out, "timeseries.csv"), "w") as f:
     f.write("step,strain,stress,wall_seconds\\n0,0,0,0\\n1,0.001,0.002,0.1\\n")
 with open(os.path.join(out, "starts.txt"), "a") as f:
     f.write("started\\n")
-while True:
-    time.sleep(0.1)
+while True:  # busy: the limits count CPU seconds
+    pass
 """)
     fake.chmod(0o755)
     work = tmp_path / "work"
@@ -503,6 +503,24 @@ while True:
     first, reason = (work / "stretch" / c / "exit.txt").read_text().splitlines()
     assert first == "limit" and "limit of 1 s for one step" in reason
     assert float((work / "stretch" / c / "elapsed.txt").read_text()) < 30
+
+
+def test_cpu_seconds_count_what_a_process_ran_not_what_it_waited():
+    """A child that sleeps 1.5 s has used almost no CPU; one that spins for 1.5 s of wall time
+    has used at least a third of it, even on a loaded 2-core machine; a process that has gone
+    gives None."""
+    script = load_script()
+    import time
+    for body, lo, hi in (("import time; time.sleep(3)", 0.0, 0.3),
+                         ("import time\nt = time.time()\nwhile time.time() - t < 3: pass",
+                          0.5, 1.6)):
+        p = subprocess.Popen([sys.executable, "-c", body])
+        time.sleep(1.5)
+        cpu = script.cpu_seconds(p.pid)
+        p.kill()
+        p.wait()
+        assert lo <= cpu <= hi, (body, cpu)
+    assert script.cpu_seconds(p.pid) is None
 
 
 def test_last_cells_reads_the_last_line_from_the_end(tmp_path):
