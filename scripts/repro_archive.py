@@ -75,6 +75,17 @@ def provenance(src, binary, checkout, machine):
             f"checkout: {checkout}\nmachine: {machine}\n")
 
 
+def made_on(archive):
+    """{(machine, binary sha256): number of runs} over the archive's provenance.txt files."""
+    out = {}
+    for p in sorted(Path(archive).glob("**/provenance.txt")):
+        lines = dict(l.split(": ", 1) for l in p.read_text().splitlines() if ": " in l)
+        sha = lines.get("binary", "").rsplit("sha256 ", 1)[-1].rstrip(")")
+        key = (lines.get("machine", "?"), sha or "?")
+        out[key] = out.get(key, 0) + 1
+    return out
+
+
 def archived_runs(archive, scene):
     """{seed: directory} of a cell scene's archived runs."""
     d = archive / scene

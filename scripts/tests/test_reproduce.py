@@ -628,6 +628,10 @@ def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
         assert "sha256 " in (kept / "provenance.txt").read_text()
         assert (kept / "plots" / "final.png").exists() == (seed == 1)
         assert not (kept / "trajectory.jsonl").exists()
+    # the page names where the archived runs were made: the 3 cell runs, by the stand-in
+    import hashlib
+    sha = hashlib.sha256(fake.read_bytes()).hexdigest()[:12]
+    assert f"by the binary with sha256 {sha} (3 runs)." in text
     plan = (archive / "ensemble.toml").read_text()
     assert [l for l in plan.splitlines() if l.startswith("dir")] == [
         f'dir = "seed-{k}"' for k in (1, 2, 3)]
