@@ -79,6 +79,8 @@ def made_on(archive):
     """{(machine, binary sha256): number of runs} over the archive's provenance.txt files."""
     out = {}
     for p in sorted(Path(archive).glob("**/provenance.txt")):
+        if p.parent.name.endswith(".part"):
+            continue
         lines = dict(l.split(": ", 1) for l in p.read_text().splitlines() if ": " in l)
         sha = lines.get("binary", "").rsplit("sha256 ", 1)[-1].rstrip(")")
         key = (lines.get("machine", "?"), sha or "?")
@@ -116,25 +118,31 @@ def last_line(path):
     return block.rstrip().rsplit(b"\n", 1)[-1]
 
 
-def fresh_copy(src, dest, names, prov):
-    """dest emptied, then the files `names` of src that exist copied into it, and provenance."""
-    if dest.exists():
-        shutil.rmtree(dest)
-    dest.mkdir(parents=True)
-    for name in names:
-        if (src / name).exists():
-            shutil.copy2(src / name, dest / name)
-    (dest / "provenance.txt").write_text(prov)
+def copy_run(src, dest, names, files, prov):
+    """dest replaced by: the files `names` of src, the files `files` (paths under src) at the
+    same places, and provenance.txt. Written beside dest first (DEST.part) and then renamed,
+    so that a copy cut short leaves no run in the archive."""
+    part = dest.with_name(dest.name + ".part")
+    for d in (part, dest):
+        if d.exists():
+            shutil.rmtree(d)
+    part.mkdir(parents=True)
+    for p in [src / n for n in names] + [Path(p) for p in files]:
+        if p.exists():
+            (part / p.relative_to(src)).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(p, part / p.relative_to(src))
+    (part / "provenance.txt").write_text(prov)
+    return part
 
 
 def archive_cell_run(run_dir, dest, seed, snapshots, prov):
     """Copy one ended cell run into dest (replacing what was there): CELL_FILES, the final cells,
     provenance; for SHOWN_SEED its final picture and `snapshots` ([paths under run_dir])."""
-    fresh_copy(run_dir, dest, CELL_FILES, prov)
+    shown = [run_dir / "plots" / "final.png", *snapshots] if seed == SHOWN_SEED else []
+    part = copy_run(run_dir, dest, CELL_FILES, shown, prov)
     if (run_dir / "trajectory.jsonl").exists():
-        (dest / "final_cells.json").write_bytes(last_line(run_dir / "trajectory.jsonl") + b"\n")
-    if seed == SHOWN_SEED:
-        archive_snapshots(run_dir, dest, [run_dir / "plots" / "final.png", *snapshots])
+        (part / "final_cells.json").write_bytes(last_line(run_dir / "trajectory.jsonl") + b"\n")
+    part.rename(dest)
 
 
 def write_plan(scene_dir, scene_file, steps, seeds):
@@ -146,16 +154,7 @@ def write_plan(scene_dir, scene_file, steps, seeds):
     (scene_dir / "ensemble.toml").write_text(text)
 
 
-def archive_curve(curve_dir, dest, prov):
-    """Copy an ended curve's CURVE_FILES and provenance into dest (its snapshots follow with
-    archive_snapshots, once the report has read them)."""
-    fresh_copy(curve_dir, dest, CURVE_FILES, prov)
-
-
-def archive_snapshots(run_dir, dest, paths):
-    """Copy the files `paths` under run_dir that exist to the same places under dest."""
-    for p in map(Path, paths):
-        if p.exists():
-            rel = p.relative_to(run_dir)
-            (dest / rel).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(p, dest / rel)
+def archive_curve(curve_dir, dest, snapshots, prov):
+    """Copy an ended curve into dest (replacing what was there): CURVE_FILES, the field
+    snapshots `snapshots` (what the report read of them), provenance."""
+    copy_run(curve_dir, dest, CURVE_FILES, snapshots, prov).rename(dest)

@@ -640,6 +640,8 @@ def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
     import shutil
     shutil.rmtree(work)
     shutil.copy(out, tmp_path / "first.md")
+    # a copy cut short (DIR.part, renamed only once complete) is not a run of the archive
+    shutil.copytree(archive / "seed-3", archive / "seed-4.part")
     subprocess.run(cmd, check=True, capture_output=True)
     def body(path):
         return [l for l in path.read_text().splitlines() if not l.startswith("Runs made by")]
