@@ -3,8 +3,10 @@ reads of them, so that the report can be written again, and the reproduction con
 machine that does not have the work directory the runs were made in.
 
 `scripts/reproduce` archives a run once it has ended (a cell run at its last step or failed, a
-stretching curve with its exit.txt), when it writes the report; it then reads the run from the
-archive, and does not run it again. Layout of ARCHIVE (default docs/reproduction/runs/):
+stretching curve with its exit.txt), when it writes the report; it does not run an archived run
+again, and reads it from the archive (a curve from WORK while WORK has it: the snapshots the
+report reads are the ones archived). A run is copied to DEST.part and renamed once complete.
+Layout of ARCHIVE (default docs/reproduction/runs/):
 
     settings.toml                the settings of the cell runs (mode, tolerance, seeds, steps);
                                  a reproduction with others is refused this archive
