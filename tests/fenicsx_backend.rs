@@ -17,8 +17,8 @@
 //!   authors' legacy FEniCS code, see `tests/data/README.md`) reproduced through
 //!   `Fenicsx` + `coupling::run` (E and σ_eng within 1e-5 relative).
 //! - `published_recordings_on_fenicsx`: the published code's 20-step recordings of the elastic
-//!   seed-30 run in plane stress and in plane strain (`tests/data/README.md`) replayed on the
-//!   fenicsx backend in `published` mode: our seeding is their step 0, no acceptance decision
+//!   seed-30 run in plane stress and in plane strain and of the Gent Allen–Cahn hydrogel
+//!   (`tests/data/README.md`) replayed on the fenicsx backend in `published` mode: our seeding is their step 0, no acceptance decision
 //!   differs (ties allowed), and max |Δu| ≤ 1e-9 at the steps their vertex_u.csv holds.
 //! - `replay_native_recording_with_fenicsx`: a 200-step native run (n = 40, 60 cells, elastic
 //!   neo-Hooke plane stress, substeps 2, atol = rtol = 1e-6, at most 50 Newton iterations, as in
@@ -411,19 +411,26 @@ fn published_rows(label: &str, dir: &str, failures: &mut Vec<String>) {
 }
 
 /// The published code's 20-step recordings (`tests/data/abm_elastic_nh_plane_{stress,
-/// strain}_seed30`) replayed on the fenicsx backend in `published` mode: the seeding is step 0,
-/// no decision differs (ties allowed), max |Δu| ≤ 1e-9 at steps 0, 1 and 20.
+/// strain}_seed30`, `tests/data/abm_hydrogel_gent_ac_seed30`) replayed on the fenicsx backend in
+/// `published` mode: the seeding is step 0, no decision differs (ties allowed), max |Δu| ≤ 1e-9
+/// at steps 0, 1 and 20.
 fn published_recordings_on_fenicsx(failures: &mut Vec<String>) {
-    for kin in ["stress", "strain"] {
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("tests/data")
-            .join(format!("abm_elastic_nh_plane_{kin}_seed30"));
-        let s = common::scene_file::load_published_scene(&dir.join("scene.toml"));
+    for name in [
+        "abm_elastic_nh_plane_stress_seed30",
+        "abm_elastic_nh_plane_strain_seed30",
+        "abm_hydrogel_gent_ac_seed30",
+    ] {
+        let (dir, s) = common::published_recording(name);
         let mut fx = match Fenicsx::new(&s) {
             Ok(b) => b,
-            Err(e) => return failures.push(format!("plane-{kin} recording on fenicsx: {e}")),
+            Err(e) => return failures.push(format!("{name} on fenicsx: {e}")),
         };
+        let t = Instant::now();
         failures.extend(common::replay_published_recording(&dir, &s, &mut fx, 1e-9));
+        println!(
+            "{name} replayed on fenicsx in {:.0} s",
+            t.elapsed().as_secs_f64()
+        );
     }
 }
 

@@ -321,13 +321,22 @@ fn the_reference_scenes_match_their_paper_configs_except_for_the_shortening() {
         assert_eq!(r, paper, "{name}");
     }
     // The published seed-30 cell runs: 20 steps of the elastic plane-stress and plane-strain
-    // scenes.
-    for kin in ["stress", "strain"] {
-        let (_, paper) = load(&format!("elastic_nh_plane_{kin}"));
-        let name = format!("abm_elastic_nh_plane_{kin}_seed30");
+    // scenes and of the Gent Allen-Cahn hydrogel.
+    for (scene, name) in [
+        (
+            "elastic_nh_plane_stress",
+            "abm_elastic_nh_plane_stress_seed30",
+        ),
+        (
+            "elastic_nh_plane_strain",
+            "abm_elastic_nh_plane_strain_seed30",
+        ),
+        ("hydrogel_gent_ac", "abm_hydrogel_gent_ac_seed30"),
+    ] {
+        let (_, paper) = load(scene);
         let mut r = common::scene_file::load_scene(
             &Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data"))
-                .join(&name)
+                .join(name)
                 .join("scene.toml"),
         );
         assert_eq!(r.run.steps, 20);

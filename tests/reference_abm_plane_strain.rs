@@ -13,30 +13,19 @@
 //! holds. The published Newton stops at |R| < 1e-6 or |R|/|R0| < 1e-6; agreement far below that
 //! is expected because the native Newton takes the same iterates with the same stopping rule.
 
-use std::path::PathBuf;
-
 mod common;
 
 const N: usize = 100;
 const TOL_U: f64 = 1e-10;
 
-fn dir() -> PathBuf {
-    PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/abm_elastic_nh_plane_strain_seed30"
-    ))
-}
-
 #[test]
 fn replay_of_the_published_plane_strain_run_agrees() {
-    let d = dir();
-    let sc = common::scene_file::load_published_scene(&d.join("scene.toml"));
+    let (sc, failures) =
+        common::replay_published_on_native("abm_elastic_nh_plane_strain_seed30", TOL_U);
     assert_eq!(
         sc.material.kinematics,
         abm_fenicsx::model::Kinematics::PlaneStrain
     );
     assert_eq!((sc.mesh.n, sc.cells.count), (N, 500));
-    let mut b = abm_fenicsx::backend::native::Native::new(&sc);
-    let failures = common::replay_published_recording(&d, &sc, &mut b, TOL_U);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

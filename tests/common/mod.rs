@@ -52,6 +52,28 @@ pub fn read_published_recording(dir: &Path, n: usize) -> Recording {
     (lists, vu)
 }
 
+/// The published 20-step recording `tests/data/<name>`: its folder and its scene in `published`
+/// mode.
+pub fn published_recording(name: &str) -> (std::path::PathBuf, abm_fenicsx::config::Scene) {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name);
+    let scene = scene_file::load_published_scene(&dir.join("scene.toml"));
+    (dir, scene)
+}
+
+/// The published recording `tests/data/<name>` replayed on the native backend: its scene, and
+/// what fails the checks of [`replay_published_recording`] with `tol_u`.
+pub fn replay_published_on_native(
+    name: &str,
+    tol_u: f64,
+) -> (abm_fenicsx::config::Scene, Vec<String>) {
+    let (dir, scene) = published_recording(name);
+    let mut b = abm_fenicsx::backend::native::Native::new(&scene);
+    let failures = replay_published_recording(&dir, &scene, &mut b, tol_u);
+    (scene, failures)
+}
+
 /// Replays the published recording in `dir` on `backend` with `scene` (20 steps) and returns
 /// what fails the checks of [`published_replay_failures`] with `tol_u`, each line labelled.
 pub fn replay_published_recording(
