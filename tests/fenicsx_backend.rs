@@ -17,8 +17,9 @@
 //!   authors' legacy FEniCS code, see `tests/data/README.md`) reproduced through
 //!   `Fenicsx` + `coupling::run` (E and σ_eng within 1e-5 relative).
 //! - `published_recordings_on_fenicsx`: the published code's 20-step recordings of the elastic
-//!   seed-30 run in plane stress and in plane strain and of the Gent Allen–Cahn hydrogel
-//!   (`tests/data/README.md`) replayed on the fenicsx backend in `published` mode: our seeding is their step 0, no acceptance decision
+//!   seed-30 run in plane stress and in plane strain (`tests/data/README.md`; the Gent
+//!   Allen–Cahn hydrogel's opt-in, `FENICSX_TEST_ONLY=hydrogel_recording`) replayed on the
+//!   fenicsx backend in `published` mode: our seeding is their step 0, no acceptance decision
 //!   differs (ties allowed), and max |Δu| ≤ 1e-9 at the steps their vertex_u.csv holds.
 //! - `replay_native_recording_with_fenicsx`: a 200-step native run (n = 40, 60 cells, elastic
 //!   neo-Hooke plane stress, substeps 2, atol = rtol = 1e-6, at most 50 Newton iterations, as in
@@ -410,16 +411,29 @@ fn published_rows(label: &str, dir: &str, failures: &mut Vec<String>) {
     println!("{label} rows 1-10: max relative error of E and sigma {worst:.3e}");
 }
 
-/// The published code's 20-step recordings (`tests/data/abm_elastic_nh_plane_{stress,
-/// strain}_seed30`, `tests/data/abm_hydrogel_gent_ac_seed30`) replayed on the fenicsx backend in
-/// `published` mode: the seeding is step 0, no decision differs (ties allowed), max |Δu| ≤ 1e-9
-/// at steps 0, 1 and 20.
+/// The published code's 20-step elastic recordings (`tests/data/abm_elastic_nh_plane_{stress,
+/// strain}_seed30`) replayed on the fenicsx backend in `published` mode: the seeding is step 0,
+/// no decision differs (ties allowed), max |Δu| ≤ 1e-9 at steps 0, 1 and 20.
 fn published_recordings_on_fenicsx(failures: &mut Vec<String>) {
-    for name in [
-        "abm_elastic_nh_plane_stress_seed30",
-        "abm_elastic_nh_plane_strain_seed30",
-        "abm_hydrogel_gent_ac_seed30",
-    ] {
+    replay_recordings_on_fenicsx(
+        &[
+            "abm_elastic_nh_plane_stress_seed30",
+            "abm_elastic_nh_plane_strain_seed30",
+        ],
+        failures,
+    );
+}
+
+/// Opt-in (`FENICSX_TEST_ONLY=hydrogel_recording`; 280 s on a 2-core machine, which CI's time
+/// does not afford beside the native replay of `tests/reference_abm_hydrogel.rs`): the
+/// published hydrogel recording (`tests/data/abm_hydrogel_gent_ac_seed30`) replayed on the
+/// fenicsx backend, as [`published_recordings_on_fenicsx`].
+fn hydrogel_recording_on_fenicsx(failures: &mut Vec<String>) {
+    replay_recordings_on_fenicsx(&["abm_hydrogel_gent_ac_seed30"], failures);
+}
+
+fn replay_recordings_on_fenicsx(names: &[&str], failures: &mut Vec<String>) {
+    for &name in names {
         let (dir, s) = common::published_recording(name);
         let mut fx = match Fenicsx::new(&s) {
             Ok(b) => b,
@@ -990,6 +1004,9 @@ fn fenicsx_backend() {
     }
     if only.as_deref() == Some("timing") {
         timing_hydrogel_n100(&mut failures);
+    }
+    if only.as_deref() == Some("hydrogel_recording") {
+        hydrogel_recording_on_fenicsx(&mut failures);
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
