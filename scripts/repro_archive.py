@@ -31,6 +31,8 @@ import time
 import tomllib
 from pathlib import Path
 
+from repro_results import last_line, seed_of
+
 #: What a cell run and a curve keep (besides what is written or chosen per run).
 CELL_FILES = ("scene.toml", "timeseries.csv", "ensemble.log")
 CURVE_FILES = ("scene.toml", "timeseries.csv", "exit.txt", "elapsed.txt")
@@ -69,11 +71,12 @@ def sha256(path):
     return h.hexdigest()
 
 
-def provenance(src, binary, checkout, machine):
+def provenance(src, binary, binary_sha, checkout, machine):
     """provenance.txt's text: where and when a run was archived from, the binary that ran it
-    (its sha256) and the checkout that archived it."""
+    and its sha256 (sha256, worked out once by the caller), and the checkout that archived
+    it."""
     return (f"archived: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} from {src}\n"
-            f"binary: {binary} (sha256 {sha256(binary) if Path(binary).exists() else '?'})\n"
+            f"binary: {binary} (sha256 {binary_sha})\n"
             f"checkout: {checkout}\nmachine: {machine}\n")
 
 
@@ -95,8 +98,8 @@ def archived_runs(archive, scene):
     d = archive / scene
     out = {}
     for r in sorted(d.glob("seed-*")) if d.exists() else []:
-        if (r / "timeseries.csv").exists() and r.name[5:].isdigit():
-            out[int(r.name[5:])] = r
+        if (r / "timeseries.csv").exists() and seed_of(r) is not None:  # not DIR.part
+            out[seed_of(r)] = r
     return out
 
 
@@ -104,20 +107,6 @@ def planned_steps(run_dir):
     """The steps a run was to make: run.steps of its scene.toml."""
     with open(run_dir / "scene.toml", "rb") as f:
         return int(tomllib.load(f)["run"]["steps"])
-
-
-def last_line(path):
-    """The last non-empty line of a (possibly long) text file, as bytes."""
-    with open(path, "rb") as f:
-        f.seek(0, 2)
-        end = f.tell()
-        block = b""
-        while end > 0 and block.rstrip().count(b"\n") < 1:
-            start = max(0, end - 65536)
-            f.seek(start)
-            block = f.read(end - start) + block
-            end = start
-    return block.rstrip().rsplit(b"\n", 1)[-1]
 
 
 def copy_run(src, dest, names, files, prov):

@@ -12,7 +12,6 @@ from collections import namedtuple
 from pathlib import Path
 
 import fieldplot
-import repro_archive
 import repro_claims as rc
 import svgplot
 
@@ -63,6 +62,19 @@ def run_failure(run_dir):
 Run = namedtuple("Run", "dir step wall failure")
 
 
+def seed_of(run_dir):
+    """The seed of a run directory named `seed-K` (as `abm-fenicsx ensemble` names them), else
+    None."""
+    name = Path(run_dir).name
+    return int(name[5:]) if name.startswith("seed-") and name[5:].isdigit() else None
+
+
+def read_run(run_dir, steps):
+    """The Run in run_dir, of a run that is to make `steps` steps."""
+    step, wt = run_progress(run_dir)
+    return Run(run_dir, step, wt, None if step >= steps else run_failure(run_dir))
+
+
 def ensemble_progress(d):
     """{steps, runs: [Run]} of an ensemble directory, or None before it has a plan."""
     plan = d / "ensemble.toml"
@@ -71,12 +83,8 @@ def ensemble_progress(d):
     with open(plan, "rb") as f:
         p = tomllib.load(f)
     steps = int(p["steps"])
-    runs = []
-    for r in p.get("run", []):
-        run_dir = d / r["dir"]  # relative in an archived plan
-        step, wt = run_progress(run_dir)
-        runs.append(Run(run_dir, step, wt, None if step >= steps else run_failure(run_dir)))
-    return {"steps": steps, "runs": runs}
+    # run directories are relative in an archived plan
+    return {"steps": steps, "runs": [read_run(d / r["dir"], steps) for r in p.get("run", [])]}
 
 
 def ensemble_ended(p):
@@ -84,14 +92,27 @@ def ensemble_ended(p):
     return bool(p and p["runs"]) and all(r.step >= p["steps"] or r.failure for r in p["runs"])
 
 
+def last_line(path):
+    """The last non-empty line of a (possibly long) text file, as bytes, read from its end."""
+    with open(path, "rb") as f:
+        f.seek(0, 2)
+        end = f.tell()
+        block = b""
+        while end > 0 and block.rstrip().count(b"\n") < 1:
+            start = max(0, end - 65536)
+            f.seek(start)
+            block = f.read(end - start) + block
+            end = start
+    return block.rstrip().rsplit(b"\n", 1)[-1]
+
+
 def last_cells(run_dir):
     """The cell list at a run's last step: [(i, j, o)], from its archived final_cells.json, else
-    the last line of its trajectory.jsonl (read from the file's end: a full-length run's file
-    holds thousands of lines)."""
+    the last line of its trajectory.jsonl (a full-length run's file holds thousands of
+    lines)."""
     kept = run_dir / "final_cells.json"
-    line = (kept.read_bytes() if kept.exists()
-            else repro_archive.last_line(run_dir / "trajectory.jsonl"))
-    return json.loads(line)["cells"]
+    return json.loads(kept.read_bytes() if kept.exists()
+                      else last_line(run_dir / "trajectory.jsonl"))["cells"]
 
 
 def final_cells(runs, steps):

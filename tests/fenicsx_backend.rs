@@ -417,7 +417,7 @@ fn published_rows(label: &str, dir: &str, failures: &mut Vec<String>) {
 fn published_recordings_on_fenicsx(failures: &mut Vec<String>) {
     replay_recordings_on_fenicsx(
         &[
-            "abm_elastic_nh_plane_stress_seed30",
+            common::PLANE_STRESS_SEED30,
             "abm_elastic_nh_plane_strain_seed30",
         ],
         failures,

@@ -150,8 +150,6 @@ fn free_run_matches_the_first_published_steps() {
 
 #[test]
 fn replay_of_the_published_run_agrees() {
-    let sc = scene();
-    let mut b = Native::new(&sc);
-    let failures = common::replay_published_recording(&common::reference_dir(), &sc, &mut b, TOL_U);
+    let (_, failures) = common::replay_published_on_native(common::PLANE_STRESS_SEED30, TOL_U);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

@@ -54,10 +54,8 @@ pub fn read_published_recording(dir: &Path, n: usize) -> Recording {
 
 /// The published 20-step recording `tests/data/<name>`: its folder and its scene in `published`
 /// mode.
-pub fn published_recording(name: &str) -> (std::path::PathBuf, abm_fenicsx::config::Scene) {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name);
+pub fn published_recording(name: &str) -> (PathBuf, abm_fenicsx::config::Scene) {
+    let dir = data_dir(name);
     let scene = scene_file::load_published_scene(&dir.join("scene.toml"));
     (dir, scene)
 }
@@ -151,10 +149,17 @@ pub fn published_replay_failures(
 
 /// The published seed-30 elastic run (`tests/data/README.md`).
 pub fn reference_dir() -> PathBuf {
-    PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/abm_elastic_nh_plane_stress_seed30"
-    ))
+    data_dir(PLANE_STRESS_SEED30)
+}
+
+/// The folder of the published seed-30 elastic plane-stress run, under tests/data.
+pub const PLANE_STRESS_SEED30: &str = "abm_elastic_nh_plane_stress_seed30";
+
+/// The folder `tests/data/<name>`.
+pub fn data_dir(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
 }
 
 /// The rows of a comma-separated reference file below its header line, which must be `header`,
