@@ -289,10 +289,15 @@ fn stops_cleanly_on(signal: &str) {
         .unwrap();
     let ts = out.join("timeseries.csv");
     let t0 = std::time::Instant::now();
-    while std::fs::read_to_string(&ts).map_or(0, |t| t.lines().count()) < 4 {
+    let mut lines_seen = 0;
+    while lines_seen < 4 {
         assert!(t0.elapsed().as_secs() < 120, "the run wrote no rows");
         std::thread::sleep(std::time::Duration::from_millis(50));
+        lines_seen = std::fs::read_to_string(&ts).map_or(0, |t| t.lines().count());
     }
+    // The header and steps 0..=seen are on disk before the signal: the run may stop before
+    // the next step starts (the signal came between steps) or after it, never before `seen`.
+    let seen = lines_seen - 2;
     let killed = Command::new("kill")
         .args([&format!("-{signal}"), &child.id().to_string()])
         .status()
@@ -315,7 +320,7 @@ fn stops_cleanly_on(signal: &str) {
         .unwrap()
         .parse()
         .unwrap();
-    assert!((3..1_000_000).contains(&last), "{last}");
+    assert!((seen..1_000_000).contains(&last), "{last} < {seen}");
     let more = (last + 2).to_string();
     let r = bin()
         .args(["resume", out.to_str().unwrap(), "--steps", &more, "--quiet"])
