@@ -26,6 +26,7 @@ Everything here copies files; nothing runs a model or judges a claim.
 
 import hashlib
 import json
+import re
 import shutil
 import time
 import tomllib
@@ -80,15 +81,40 @@ def provenance(src, binary, binary_sha, checkout, machine):
             f"checkout: {checkout}\nmachine: {machine}\n")
 
 
+#: A line of scene.toml's header naming a build that made the run: the first line, then one
+#: per resume (Rust `io::OutputDir::write_scene`, `write_resumed_scene`).
+BUILD_LINE = re.compile(r"# (?:the scene as run|resumed after step \d+) by abm-fenicsx "
+                        r"(.+?)(?:, every default filled in)?")
+
+
+def builds(run_dir):
+    """The builds that made a run (`abm-fenicsx --version` less the name, e.g. `0.1.0 (commit
+    0123456789ab)`), oldest first, without repeats, from its scene.toml's header; [] where
+    the header names none (runs made before it did)."""
+    out = []
+    with open(run_dir / "scene.toml") as f:
+        for line in f:
+            if not line.startswith("#"):
+                break
+            m = BUILD_LINE.fullmatch(line.rstrip("\n"))
+            if m and m.group(1) not in out:
+                out.append(m.group(1))
+    return out
+
+
 def made_on(archive):
-    """{(machine, binary sha256): number of runs} over the archive's provenance.txt files."""
+    """{(machine, what made the runs): number of runs} over the archive's runs: the builds
+    their scene.toml names, else the binary's sha256 from provenance.txt."""
     out = {}
     for p in sorted(Path(archive).glob("**/provenance.txt")):
         if p.parent.name.endswith(".part"):
             continue
         lines = dict(l.split(": ", 1) for l in p.read_text().splitlines() if ": " in l)
         sha = lines.get("binary", "").rsplit("sha256 ", 1)[-1].rstrip(")")
-        key = (lines.get("machine", "?"), sha or "?")
+        made = builds(p.parent) if (p.parent / "scene.toml").exists() else []
+        by = (" then ".join(f"abm-fenicsx {b}" for b in made) if made
+              else f"the binary with sha256 {sha[:12] or '?'}")
+        key = (lines.get("machine", "?"), by)
         out[key] = out.get(key, 0) + 1
     return out
 

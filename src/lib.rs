@@ -21,3 +21,6 @@ pub mod coupling;
 pub mod fem;
 pub mod io;
 pub mod model;
+
+/// The build's name (version and commit), as `--version` prints it: [`io::VERSION`].
+pub use io::VERSION;

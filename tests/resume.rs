@@ -338,7 +338,7 @@ fn native_stretching_run_resumes() {
 }
 
 /// The command line: `run --steps 3` then `resume DIR --steps 6` writes what `run` with 6 steps
-/// writes (same cell lists); edited `[solver]` and `[output]` values are taken; a directory
+/// writes (same cell lists), and `scene.toml`'s header names the build of each part; edited `[solver]` and `[output]` values are taken; a directory
 /// without a checkpoint, an edited model and too few steps each end in one line naming the file,
 /// the key or the step.
 #[test]
@@ -377,6 +377,21 @@ fn command_line_resume() {
     assert!(
         scene_toml.contains("steps = 6"),
         "scene.toml records the new total"
+    );
+    // its header names the build that made rows 0..=3 and the one that resumed after row 3
+    let version = ok(bin().arg("--version"));
+    let version = version.trim().strip_prefix("abm-fenicsx ").unwrap();
+    let header: Vec<&str> = scene_toml
+        .lines()
+        .take_while(|l| l.starts_with('#'))
+        .collect();
+    assert_eq!(
+        header,
+        [
+            format!("# the scene as run by abm-fenicsx {version}, every default filled in"),
+            format!("# resumed after step 3 by abm-fenicsx {version}"),
+        ],
+        "{scene_toml}"
     );
     let out = ok(bin().args(["resume", p]));
     assert!(out.contains("complete at step 6"), "{out}");

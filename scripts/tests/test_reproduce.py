@@ -576,7 +576,14 @@ def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
         (r / "timeseries.csv").write_text("\n".join(rows) + "\n")
         (r / "trajectory.jsonl").write_text(json.dumps({"step": steps, "cells": [[0, 0, 1], [5, 5, 1]]}) + "\n")
         (r / "ensemble.log").write_text(logs[seed])
-        (r / "scene.toml").write_text("[run]\nsteps = 3\n")
+        # seed 3 as a run made by one build and resumed by another names both in its
+        # header (Rust io::OutputDir::write_resumed_scene); the others, made before the header
+        # named builds, are known by the binary's sha256
+        built = ("# the scene as run by abm-fenicsx 0.1.0 (commit aaaa), every default filled in\n"
+                 "# resumed after step 1 by abm-fenicsx 0.1.0 (commit bbbb-dirty)\n"
+                 "# resumed after step 2 by abm-fenicsx 0.1.0 (commit bbbb-dirty)\n"
+                 if seed == 3 else "# the scene as run by abm-fenicsx, every default filled in\n")
+        (r / "scene.toml").write_text(built + "[run]\nsteps = 3\n")
         (r / "plots").mkdir()
         (r / "plots" / "final.png").write_bytes(f"final of seed {seed}".encode())
         plan += ["[[run]]", "combination = []", f"seed = {seed}", f"dir = \"{r}\""]
@@ -628,10 +635,13 @@ def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
         assert "sha256 " in (kept / "provenance.txt").read_text()
         assert (kept / "plots" / "final.png").exists() == (seed == 1)
         assert not (kept / "trajectory.jsonl").exists()
-    # the page names where the archived runs were made: the 3 cell runs, by the stand-in
+    # the page names where and by what the archived runs were made: seed 3 by the builds its
+    # header names, the other two by the stand-in binary
     import hashlib
     sha = hashlib.sha256(fake.read_bytes()).hexdigest()[:12]
-    assert f"by the binary with sha256 {sha} (3 runs)." in text
+    assert ("by abm-fenicsx 0.1.0 (commit aaaa) then abm-fenicsx 0.1.0 (commit bbbb-dirty) "
+            f"(1 run); " in text), text
+    assert f"by the binary with sha256 {sha} (2 runs)." in text
     plan = (archive / "ensemble.toml").read_text()
     assert [l for l in plan.splitlines() if l.startswith("dir")] == [
         f'dir = "seed-{k}"' for k in (1, 2, 3)]

@@ -96,7 +96,7 @@ impl OutputSink {
 
     /// Reopen the output directory of a run stopped after row `step` (its checkpoint): keep
     /// the rows, trajectory lines and snapshots up to `step`, drop later ones, rewrite
-    /// `scene.toml` (e.g. with more steps) and append from there.
+    /// `scene.toml` (e.g. with more steps; its header adds this build) and append from there.
     pub fn resume(scene: &Scene, step: usize) -> Result<OutputSink, IoError> {
         let dir = OutputDir::create(&scene.output_dir)?;
         drop_partial_line(&dir.timeseries_path())?;
@@ -111,7 +111,7 @@ impl OutputSink {
                 dir.timeseries_path().display()
             )));
         }
-        dir.write_scene(scene)?;
+        dir.write_resumed_scene(scene, step)?;
         let timeseries = TimeseriesWriter::rewrite(dir.timeseries_path(), &rows)?;
         let trajectory = if scene.cells.count > 0 {
             let mut kept = read_trajectory(dir.trajectory_path())?;

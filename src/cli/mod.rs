@@ -14,7 +14,7 @@ use std::path::PathBuf;
 #[derive(Parser)]
 #[command(
     name = "abm-fenicsx",
-    version,
+    version = abm_fenicsx::VERSION,
     about = "Cells migrating on a nonlinear hydrogel sheet: agent-based model + finite elements"
 )]
 pub(crate) struct Cli {

@@ -2,7 +2,8 @@
 //!
 //! Layout made by [`OutputDir`]:
 //! ```text
-//! <dir>/scene.toml           the scene as run, every default filled in
+//! <dir>/scene.toml           the scene as run, every default filled in; header: the builds
+//!                            that made it (`VERSION`, one line per resume)
 //! <dir>/timeseries.csv       one row per step (timeseries)
 //! <dir>/trajectory.jsonl     {"step": k, "cells": [[i, j, o], ...]} per line (trajectory)
 //! <dir>/fields.pvd           ParaView collection of fields/step_NNNNNN.vtu (vtu)
@@ -131,6 +132,21 @@ pub struct OutputDir {
     root: PathBuf,
 }
 
+/// The version and the commit this build is made from (`build.rs`), as `--version` prints it
+/// and every run's `scene.toml` names it: e.g. `0.1.0 (commit 0123456789ab)`, `-dirty` when the
+/// sources differ from that commit, `unknown` outside a git checkout.
+pub const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (commit ",
+    env!("ABM_FENICSX_COMMIT"),
+    ")"
+);
+
+/// How `scene.toml`'s first line starts; the build's name follows.
+const SCENE_HEADER: &str = "# the scene as run by abm-fenicsx";
+/// How its lines for each resume start.
+const RESUMED_HEADER: &str = "# resumed";
+
 impl OutputDir {
     /// Create `root`, `root/fields` and `root/plots` (existing directories are fine).
     pub fn create(root: impl AsRef<Path>) -> Result<OutputDir, IoError> {
@@ -171,10 +187,35 @@ impl OutputDir {
     pub fn checkpoint_path(&self) -> PathBuf {
         self.path("checkpoint.bin")
     }
-    /// Write `scene.toml`: the scene as run, every default filled in.
+    /// Write `scene.toml`: the scene as run, every default filled in, under a line naming the
+    /// build ([`VERSION`]).
     pub fn write_scene(&self, scene: &crate::config::Scene) -> Result<(), IoError> {
+        let header = format!("{SCENE_HEADER} {}, every default filled in\n", VERSION);
+        self.write_scene_under(&header, scene)
+    }
+    /// Rewrite `scene.toml` for a run resumed after row `step`: the header keeps its lines
+    /// naming the builds that made the rows before and adds one naming this build.
+    pub fn write_resumed_scene(
+        &self,
+        scene: &crate::config::Scene,
+        step: usize,
+    ) -> Result<(), IoError> {
+        let path = self.scene_path();
+        let old = std::fs::read_to_string(&path).map_err(|e| IoError::io(&path, e))?;
+        let mut header: String = old
+            .lines()
+            .take_while(|l| l.starts_with('#'))
+            .filter(|l| l.starts_with(SCENE_HEADER) || l.starts_with(RESUMED_HEADER))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        header += &format!(
+            "{RESUMED_HEADER} after step {step} by abm-fenicsx {}\n",
+            VERSION
+        );
+        self.write_scene_under(&header, scene)
+    }
+    fn write_scene_under(&self, header: &str, scene: &crate::config::Scene) -> Result<(), IoError> {
         let text = scene.to_toml()?;
-        let header = "# the scene as run by abm-fenicsx, every default filled in\n";
         write_atomically(&self.scene_path(), format!("{header}{text}").as_bytes())
     }
     /// `timeseries.csv`, header written.
