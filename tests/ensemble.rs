@@ -228,7 +228,39 @@ fn a_killed_ensemble_run_again_gives_the_uninterrupted_statistics() {
         partial < 26,
         "the ensemble was killed after it had finished"
     );
+    // seed 1 as if begun by another build: planned again, it keeps the line naming that build
+    // (and, resumed, adds one naming this one)
+    let scene1 = killed.join("seed-1").join("scene.toml");
+    let text = std::fs::read_to_string(&scene1).unwrap();
+    let (first, body) = text.split_once('\n').unwrap();
+    assert!(
+        first.starts_with("# the scene as run by abm-fenicsx "),
+        "{first}"
+    );
+    let earlier =
+        "# the scene as run by abm-fenicsx 0.0.9 (commit feedfacefeed), every default filled in";
+    std::fs::write(&scene1, format!("{earlier}\n{body}")).unwrap();
+    let rows1 = std::fs::read_to_string(killed.join("seed-1").join("timeseries.csv"))
+        .unwrap()
+        .lines()
+        .count();
     ok(&Command::new(EXE).args(args(&killed)).output().unwrap());
+    let header: Vec<String> = std::fs::read_to_string(&scene1)
+        .unwrap()
+        .lines()
+        .take_while(|l| l.starts_with('#'))
+        .map(String::from)
+        .collect();
+    assert_eq!(header[0], earlier, "{header:?}");
+    let version = String::from_utf8(abm(&["--version"]).stdout).unwrap();
+    let this = version.trim().trim_start_matches("abm-fenicsx ");
+    if rows1 < 26 {
+        // killed before its last row: resumed by this build
+        assert!(
+            header[1].starts_with("# resumed after step ") && header[1].ends_with(this),
+            "{header:?}"
+        );
+    }
 
     let a = ensemble_table(&whole.join("ensemble.csv"));
     let b = ensemble_table(&killed.join("ensemble.csv"));

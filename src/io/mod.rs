@@ -200,19 +200,29 @@ impl OutputDir {
         scene: &crate::config::Scene,
         step: usize,
     ) -> Result<(), IoError> {
-        let path = self.scene_path();
-        let old = std::fs::read_to_string(&path).map_err(|e| IoError::io(&path, e))?;
-        let mut header: String = old
-            .lines()
-            .take_while(|l| l.starts_with('#'))
-            .filter(|l| l.starts_with(SCENE_HEADER) || l.starts_with(RESUMED_HEADER))
-            .map(|l| format!("{l}\n"))
-            .collect();
+        let mut header = self.build_lines()?;
         header += &format!(
             "{RESUMED_HEADER} after step {step} by abm-fenicsx {}\n",
             VERSION
         );
         self.write_scene_under(&header, scene)
+    }
+    /// Rewrite `scene.toml` of a run under way that is not resumed by this call (an ensemble
+    /// planned again over it): the header keeps its lines naming the builds that made its rows.
+    pub fn rewrite_scene(&self, scene: &crate::config::Scene) -> Result<(), IoError> {
+        let header = self.build_lines()?;
+        self.write_scene_under(&header, scene)
+    }
+    /// The lines of `scene.toml`'s header that name builds (the first, and one per resume).
+    fn build_lines(&self) -> Result<String, IoError> {
+        let path = self.scene_path();
+        let old = std::fs::read_to_string(&path).map_err(|e| IoError::io(&path, e))?;
+        Ok(old
+            .lines()
+            .take_while(|l| l.starts_with('#'))
+            .filter(|l| l.starts_with(SCENE_HEADER) || l.starts_with(RESUMED_HEADER))
+            .map(|l| format!("{l}\n"))
+            .collect())
     }
     fn write_scene_under(&self, header: &str, scene: &crate::config::Scene) -> Result<(), IoError> {
         let text = scene.to_toml()?;

@@ -299,13 +299,18 @@ fn absolute(p: &Path) -> Result<PathBuf, EnsembleError> {
 
 impl Ensemble {
     /// Write the plan file and every run's `scene.toml` (a run already under way keeps its
-    /// checkpoint; `resume` checks that the scene still matches it).
+    /// checkpoint and the header lines naming the builds that made it; `resume` checks that
+    /// the scene still matches the checkpoint).
     pub fn write(&self) -> Result<(), EnsembleError> {
         std::fs::create_dir_all(&self.dir).map_err(|e| IoError::io(&self.dir, e))?;
         write_plan(&self.dir, &self.plan)?;
         for scene in &self.scenes {
             let out = crate::io::OutputDir::create(&scene.output_dir)?;
-            out.write_scene(scene)?;
+            if out.checkpoint_path().exists() && out.scene_path().exists() {
+                out.rewrite_scene(scene)?;
+            } else {
+                out.write_scene(scene)?;
+            }
         }
         Ok(())
     }
