@@ -20,14 +20,23 @@ Layout of ARCHIVE (default docs/reproduction/runs/):
     stretch/<scene>/             scene.toml, timeseries.csv, exit.txt, elapsed.txt,
                                  provenance.txt, and fields/step_*.vtu: the snapshots the report
                                  read (Figs 7 and 9 and their claims)
+    under_way/<path>.tar.xz      a run under way when the report was written (its directory
+                                 but the field snapshots the report will not read; <path> its
+                                 place under WORK: stretch/<scene> or <cell scene>/seed-K),
+                                 carried to the next machine: the runner
+                                 unpacks it into a WORK that does not have the run as far, and
+                                 continues it from its checkpoint; removed once the run has
+                                 ended and is archived
 
 Everything here copies files; nothing runs a model or judges a claim.
 """
 
 import hashlib
+import io
 import json
 import re
 import shutil
+import tarfile
 import time
 import tomllib
 from pathlib import Path
@@ -175,3 +184,97 @@ def archive_curve(curve_dir, dest, snapshots, prov):
     """Copy an ended curve into dest (replacing what was there): CURVE_FILES, the field
     snapshots `snapshots` (what the report read of them), provenance."""
     copy_run(curve_dir, dest, CURVE_FILES, snapshots, prov).rename(dest)
+
+
+#: Where the runs under way are carried, under ARCHIVE.
+UNDER_WAY = "under_way"
+
+
+def checkpoint_step(header):
+    """The step of a checkpoint from its first line (the JSON header, `io::Checkpoint`), or
+    None where it cannot be read."""
+    try:
+        return int(json.loads(header)["step"])
+    except (ValueError, KeyError, TypeError):
+        return None
+
+
+def run_step(run_dir):
+    """The step of the checkpoint in run_dir, or None (no checkpoint, or not readable)."""
+    p = Path(run_dir) / "checkpoint.bin"
+    if not p.exists():
+        return None
+    with open(p, "rb") as f:
+        return checkpoint_step(f.readline())
+
+
+def carried_step(tarball):
+    """The step of the checkpoint packed in a carried run, or None."""
+    with tarfile.open(tarball, "r:xz") as t:
+        try:
+            f = t.extractfile("checkpoint.bin")
+        except KeyError:
+            return None
+        return checkpoint_step(f.readline()) if f else None
+
+
+def carry(run_dir, dest, fields=()):
+    """Pack the run under way in run_dir into dest, a .tar.xz, written as DEST.part and
+    renamed: every file of it but the snapshots in fields/ (1.8 MB each at n = 100), of which
+    only `fields` (paths under run_dir: those the report will read; a resumed run rewrites its
+    .pvd collections over the snapshots it finds). The checkpoint goes first: rows and
+    trajectory lines are only ever appended, so those packed after it reach at least its step
+    even if the run is writing (`resume` drops the later ones)."""
+    run_dir = Path(run_dir)
+    keep = {Path(f) for f in fields}
+    files = sorted(p for p in run_dir.rglob("*") if p.is_file() and (
+        p.relative_to(run_dir).parts[0] != "fields" or p in keep))
+    files.sort(key=lambda p: p.relative_to(run_dir) != Path("checkpoint.bin"))
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    part = dest.with_name(dest.name + ".part")
+    with tarfile.open(part, "w:xz") as t:
+        for p in files:
+            try:  # read in one go: the checkpoint is replaced (renamed over), never rewritten
+                data, mtime = p.read_bytes(), p.stat().st_mtime
+            except FileNotFoundError:  # a temporary file renamed meanwhile
+                continue
+            info = tarfile.TarInfo(str(p.relative_to(run_dir)))
+            info.size, info.mtime, info.mode = len(data), int(mtime), 0o644
+            t.addfile(info, io.BytesIO(data))
+    part.rename(dest)
+
+
+def carried_runs(archive):
+    """{path under WORK: tarball} of the runs carried in ARCHIVE/under_way."""
+    root = Path(archive) / UNDER_WAY
+    return {str(t.relative_to(root))[:-len(".tar.xz")]: t
+            for t in sorted(root.glob("**/*.tar.xz"))} if root.exists() else {}
+
+
+def unpack(tarball, run_dir):
+    """Replace run_dir by the carried run (unpacked beside it, DIR.part, then renamed)."""
+    run_dir = Path(run_dir)
+    part = run_dir.with_name(run_dir.name + ".part")
+    if part.exists():
+        shutil.rmtree(part)
+    part.mkdir(parents=True)
+    with tarfile.open(tarball, "r:xz") as t:
+        for m in t.getmembers():  # only the files of a run, only under it
+            if not m.isfile() or Path(m.name).is_absolute() or ".." in Path(m.name).parts:
+                raise ValueError(f"{tarball}: {m.name} is not a file of a run")
+        t.extractall(part)
+    if run_dir.exists():
+        shutil.rmtree(run_dir)
+    part.rename(run_dir)
+
+
+def restore(archive, work):
+    """Unpack each carried run into WORK where WORK does not have it as far (no checkpoint, or
+    one at an earlier step); [(path under WORK, step)] of those unpacked."""
+    out = []
+    for rel, tarball in carried_runs(archive).items():
+        step, have = carried_step(tarball), run_step(Path(work) / rel)
+        if step is not None and (have is None or have < step):
+            unpack(tarball, Path(work) / rel)
+            out.append((rel, step))
+    return out

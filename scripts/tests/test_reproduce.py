@@ -746,3 +746,78 @@ def test_an_ended_curve_is_archived_with_the_snapshots_the_report_read(tmp_path)
     subprocess.run(run + ["--only", ",".join(sheets), "--no-report"], check=True,
                    capture_output=True)
     assert not calls.exists()
+
+
+def test_a_run_under_way_is_carried_to_a_new_work_directory_and_continued(tmp_path):
+    """A curve and a cell run under way (checkpoints at steps 40 and 10): the report carries
+    each, byte for byte and checkpoint first, into the archive's under_way/, the curve with the
+    field snapshots the report reads (ε = 0.2) and without the others (ε = 0); a runner started
+    on an empty work directory unpacks them and continues them from their checkpoints (the
+    curve by `resume`, the cell run by the ensemble, which resumes a run directory that has a
+    checkpoint); a work directory further along than the carried copy is left as it is; once
+    the curve has ended and is archived its carried copy is removed."""
+    import shutil
+    import tarfile
+    work, paper = tmp_path / "work", SCRIPTS.parent / "configs" / "paper"
+    curve_name, cell = "stretch_nh_plane_stress_elastic", "elastic_nh_plane_stress"
+
+    from sheets import vtu
+    pts, tris = unit_square(2)
+    vtu(tmp_path / "sheet.vtu", pts, [i for t in tris for i in t],
+        {"u": [(0.0, 0.2 * y) for _, y in pts], "trC": [0.2 for _ in pts]})
+    sheet = (tmp_path / "sheet.vtu").read_bytes()
+
+    def checkpoint(step):  # the JSON header line of io::Checkpoint, then binary state
+        return (f'{{"format":"abm-fenicsx checkpoint","version":3,"step":{step}}}\n'
+                ).encode() + bytes(range(256)) * 4
+
+    runs = {f"stretch/{curve_name}": {
+                "scene.toml": (paper / f"{curve_name}.toml").read_bytes(),
+                "timeseries.csv": b"step,strain,stress,wall_seconds\n" + b"".join(
+                    f"{n},{n / 100},{n / 100},0.5\n".encode() for n in range(41)),
+                "elapsed.txt": b"120\n", "checkpoint.bin": checkpoint(40),
+                "fields/step_000020.vtu": sheet},
+            f"{cell}/seed-2": {
+                "scene.toml": (paper / f"{cell}.toml").read_bytes(),
+                "timeseries.csv": b"step,t\n0,0\n", "trajectory.jsonl": b"[]\n" * 11,
+                "ensemble.log": b"$ abm-fenicsx resume seed-2 --start --quiet\n",
+                "checkpoint.bin": checkpoint(10)}}
+    for r, files in runs.items():
+        for name, data in files.items():
+            (work / r / name).parent.mkdir(parents=True, exist_ok=True)
+            (work / r / name).write_bytes(data)
+    (work / "stretch" / curve_name / "fields" / "step_000000.vtu").write_bytes(sheet)
+    fake, calls = recording_binary(tmp_path)
+    archive = tmp_path / "archive"
+    base = [sys.executable, str(SCRIPTS / "reproduce"), *ARCHIVE(tmp_path), "--work", str(work),
+            "--bin", str(fake)]
+    report = base + ["--report-only", "--out", str(tmp_path / "docs" / "reproduction.md")]
+    subprocess.run(report, check=True, capture_output=True)
+    for r, files in runs.items():
+        with tarfile.open(archive / "under_way" / f"{r}.tar.xz") as t:
+            assert t.getnames()[0] == "checkpoint.bin"
+            assert {m: t.extractfile(m).read() for m in t.getnames()} == files
+
+    shutil.rmtree(work)
+    runner = base + ["--only", f"{curve_name},{cell}", "--no-report"]
+    subprocess.run(runner, check=True, capture_output=True)
+    for r, files in runs.items():  # as carried (and exit.txt: the fake curve "ended")
+        assert {str(p.relative_to(work / r)): p.read_bytes()
+                for p in (work / r).rglob("*") if p.is_file() and p.name != "exit.txt"} == files
+    made = calls.read_text().splitlines()
+    assert made[0] == f"resume {work / 'stretch' / curve_name} --quiet"
+    assert made[1].startswith(f"ensemble {paper / (cell + '.toml')} --seeds 1,2,3,4,5,6,7,8 ")
+
+    # further along in WORK than the carried copy: kept
+    (work / f"{cell}/seed-2/checkpoint.bin").write_bytes(checkpoint(12))
+    subprocess.run(runner, check=True, capture_output=True)
+    assert (work / f"{cell}/seed-2/checkpoint.bin").read_bytes() == checkpoint(12)
+
+    # the curve ended (the fake runner wrote exit.txt): archived, its carried copy removed;
+    # the cell run, further along, carried again
+    assert (work / "stretch" / curve_name / "exit.txt").exists()
+    subprocess.run(report, check=True, capture_output=True)
+    assert (archive / "stretch" / curve_name / "exit.txt").exists()
+    assert not (archive / "under_way" / "stretch" / f"{curve_name}.tar.xz").exists()
+    with tarfile.open(archive / "under_way" / cell / "seed-2.tar.xz") as t:
+        assert t.extractfile("checkpoint.bin").read() == checkpoint(12)
