@@ -22,7 +22,8 @@ Layout of ARCHIVE (default docs/reproduction/runs/):
                                  read (Figs 7 and 9 and their claims)
     under_way/<path>.tar.xz      a run under way when the report was written (its directory
                                  but the field snapshots the report will not read; <path> its
-                                 place under WORK: stretch/<scene> or <cell scene>/seed-K),
+                                 place under WORK: stretch/<scene>, or <cell scene>/ then
+                                 the ensemble's combination directory, if any, and seed-K),
                                  carried to the next machine: the runner
                                  unpacks it into a WORK that does not have the run as far, and
                                  continues it from its checkpoint; removed once the run has

@@ -777,7 +777,7 @@ def test_a_run_under_way_is_carried_to_a_new_work_directory_and_continued(tmp_pa
                     f"{n},{n / 100},{n / 100},0.5\n".encode() for n in range(41)),
                 "elapsed.txt": b"120\n", "checkpoint.bin": checkpoint(40),
                 "fields/step_000020.vtu": sheet},
-            f"{cell}/seed-2": {
+            f"{cell}/solver.tolerance=1e-06/seed-2": {  # as `ensemble --set` lays it out
                 "scene.toml": (paper / f"{cell}.toml").read_bytes(),
                 "timeseries.csv": b"step,t\n0,0\n", "trajectory.jsonl": b"[]\n" * 11,
                 "ensemble.log": b"$ abm-fenicsx resume seed-2 --start --quiet\n",
@@ -809,9 +809,10 @@ def test_a_run_under_way_is_carried_to_a_new_work_directory_and_continued(tmp_pa
     assert made[1].startswith(f"ensemble {paper / (cell + '.toml')} --seeds 1,2,3,4,5,6,7,8 ")
 
     # further along in WORK than the carried copy: kept
-    (work / f"{cell}/seed-2/checkpoint.bin").write_bytes(checkpoint(12))
+    cell_checkpoint = work / cell / "solver.tolerance=1e-06" / "seed-2" / "checkpoint.bin"
+    cell_checkpoint.write_bytes(checkpoint(12))
     subprocess.run(runner, check=True, capture_output=True)
-    assert (work / f"{cell}/seed-2/checkpoint.bin").read_bytes() == checkpoint(12)
+    assert cell_checkpoint.read_bytes() == checkpoint(12)
 
     # the curve ended (the fake runner wrote exit.txt): archived, its carried copy removed;
     # the cell run, further along, carried again
@@ -819,5 +820,6 @@ def test_a_run_under_way_is_carried_to_a_new_work_directory_and_continued(tmp_pa
     subprocess.run(report, check=True, capture_output=True)
     assert (archive / "stretch" / curve_name / "exit.txt").exists()
     assert not (archive / "under_way" / "stretch" / f"{curve_name}.tar.xz").exists()
-    with tarfile.open(archive / "under_way" / cell / "seed-2.tar.xz") as t:
+    with tarfile.open(archive / "under_way" / cell / "solver.tolerance=1e-06" / "seed-2.tar.xz"
+                      ) as t:
         assert t.extractfile("checkpoint.bin").read() == checkpoint(12)
