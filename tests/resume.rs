@@ -338,9 +338,9 @@ fn native_stretching_run_resumes() {
 }
 
 /// The command line: `run --steps 3` then `resume DIR --steps 6` writes what `run` with 6 steps
-/// writes (same cell lists), and `scene.toml`'s header names the build of each part; edited `[solver]` and `[output]` values are taken; a directory
-/// without a checkpoint, an edited model and too few steps each end in one line naming the file,
-/// the key or the step.
+/// writes (same cell lists), and `scene.toml`'s header names the build of each part; edited
+/// `[solver]` and `[output]` values are taken; a directory without a checkpoint, an edited model
+/// and too few steps each end in one line naming the file, the key or the step.
 #[test]
 fn command_line_resume() {
     let d = tmp("cli");
