@@ -31,6 +31,11 @@ fn main() {
         (None, _) => "unknown".to_string(),
     };
     println!("cargo:rustc-env=ABM_FENICSX_COMMIT={name}");
+    // for tests/version.rs, which asks git about the same files
+    println!(
+        "cargo:rustc-env=ABM_FENICSX_BUILT_FROM={}",
+        BUILT_FROM.join(" ")
+    );
     // A new commit moves the branch's ref (loose, or in packed-refs after `git gc`); checking
     // out another branch or commit rewrites HEAD; staging rewrites the index.
     if let Some(dir) = git(&["rev-parse", "--git-dir"]) {

@@ -25,9 +25,9 @@ Layout of ARCHIVE (default docs/reproduction/runs/):
                                  place under WORK: stretch/<scene>, or <cell scene>/ then
                                  the ensemble's combination directory, if any, and seed-K),
                                  carried to the next machine: the runner
-                                 unpacks it into a WORK that does not have the run as far, and
-                                 continues it from its checkpoint; removed once the run has
-                                 ended and is archived
+                                 unpacks it, unless the run has since been archived, into a
+                                 WORK that does not have the run as far, and continues it from
+                                 its checkpoint; removed once the run has ended and is archived
 
 Everything here copies files; nothing runs a model or judges a claim.
 """
@@ -136,6 +136,24 @@ def archived_runs(archive, scene):
     for r in sorted(d.glob("seed-*")) if d.exists() else []:
         if (r / "timeseries.csv").exists() and seed_of(r) is not None:  # not DIR.part
             out[seed_of(r)] = r
+    return out
+
+
+def archived(archive, paths):
+    """Those of paths (places under WORK: stretch/<scene>, or <cell scene>/[<combination>/]
+    seed-K) whose runs are archived in ARCHIVE: a curve with its exit.txt, a cell run by its
+    scene and seed; each scene's archive is listed once."""
+    archive, seeds, out = Path(archive), {}, set()
+    for rel in paths:
+        parts = Path(rel).parts
+        if parts[0] == "stretch":
+            if (archive / "stretch" / parts[-1] / "exit.txt").exists():
+                out.add(rel)
+            continue
+        if parts[0] not in seeds:
+            seeds[parts[0]] = archived_runs(archive, parts[0])
+        if seed_of(Path(parts[-1])) in seeds[parts[0]]:
+            out.add(rel)
     return out
 
 
@@ -270,10 +288,13 @@ def unpack(tarball, run_dir):
 
 
 def restore(archive, work):
-    """Unpack each carried run into WORK where WORK does not have it as far (no checkpoint, or
-    one at an earlier step); [(path under WORK, step)] of those unpacked."""
-    out = []
-    for rel, tarball in carried_runs(archive).items():
+    """Unpack each carried run not yet archived into WORK where WORK does not have it as far
+    (no checkpoint, or one at an earlier step); [(path under WORK, step)] of those unpacked."""
+    out, carried = [], carried_runs(archive)
+    done = archived(archive, carried)
+    for rel, tarball in carried.items():
+        if rel in done:  # its pack is removed when the next report is written
+            continue
         step, have = carried_step(tarball), run_step(Path(work) / rel)
         if step is not None and (have is None or have < step):
             unpack(tarball, Path(work) / rel)

@@ -5,6 +5,7 @@ Everything here reads files; nothing runs or judges (the claims are in repro_cla
 """
 
 import csv
+import io
 import json
 import tomllib
 import xml.etree.ElementTree as ET
@@ -21,6 +22,13 @@ ROOT = Path(__file__).resolve().parent.parent
 def read_csv(path):
     with open(path) as f:
         return list(csv.DictReader(f))
+
+
+def read_timeseries(path):
+    """The rows of a run's timeseries.csv, as dicts, but a last line without its newline: a
+    run under way appends whole rows, so that is a row still being written."""
+    text = Path(path).read_text()
+    return list(csv.DictReader(io.StringIO(text[:text.rfind("\n") + 1])))
 
 
 def read_ensemble(d):
@@ -41,7 +49,7 @@ def wall(rows):
 def run_progress(run_dir):
     """(last step in timeseries.csv, summed wall seconds over its rows), (0, 0) if none."""
     p = run_dir / "timeseries.csv"
-    rows = read_csv(p) if p.exists() else []
+    rows = read_timeseries(p) if p.exists() else []
     return (int(rows[-1]["step"]), wall(rows)) if rows else (0, 0.0)
 
 
@@ -197,15 +205,20 @@ def read_cells(vtu):
     return [(ends[conn[i]], ends[conn[i + 1]]) for i in range(0, len(conn), 2)]
 
 
+def snapshots(d, rows):
+    """[(strain, path)] of the field snapshots fields/step_*.vtu of the stretching run in d
+    whose step has a row in rows (its timeseries)."""
+    strain = {int(r["step"]): float(r["strain"]) for r in rows}
+    steps = ((int(p.stem.split("_")[1]), p) for p in sorted((d / "fields").glob("step_*.vtu")))
+    return [(strain[k], p) for k, p in steps if k in strain]
+
+
 class Fields:
     """The field snapshots of one stretching run, read when first asked for; `used`: the files
     returned so far (what the archive keeps of them)."""
 
     def __init__(self, d, rows, scene):
-        strain = {int(r["step"]): float(r["strain"]) for r in rows}
-        self.files = [(strain[int(p.stem.split("_")[1])], p)
-                      for p in sorted((d / "fields").glob("step_*.vtu"))
-                      if int(p.stem.split("_")[1]) in strain]
+        self.files = snapshots(d, rows)
         self.c_bar = float(scene["solvent"]["c_bar"]) if "solvent" in scene else None
         material = scene.get("material", {})
         self.jm = float(material["jm"]) if material.get("law") == "gent" else None
@@ -233,7 +246,7 @@ Curve = namedtuple("Curve", "points fields scene ended took")
 
 
 def read_curve(d):
-    rows = read_csv(d / "timeseries.csv")
+    rows = read_timeseries(d / "timeseries.csv")
     with open(d / "scene.toml", "rb") as f:
         scene = tomllib.load(f)
     ended = (d / "exit.txt").read_text().splitlines() if (d / "exit.txt").exists() else None
@@ -394,7 +407,8 @@ def evolution_figure(run_dir, path, title):
     """tr(C − I) (top) and c (bottom) with the cells at EVOLUTION_TIMES of one cell run
     (evolution_files), as SVG at path; the times drawn, [] when the run has no snapshot at any
     of them."""
-    strain = {int(r["step"]): float(r["strain"]) for r in read_csv(run_dir / "timeseries.csv")}
+    strain = {int(r["step"]): float(r["strain"])
+              for r in read_timeseries(run_dir / "timeseries.csv")}
     panels, drawn = [], []
     for tag, t, step, fv, cv in evolution_files(run_dir):
         if fv.exists() and cv.exists() and step in strain:

@@ -338,9 +338,10 @@ fn native_stretching_run_resumes() {
 }
 
 /// The command line: `run --steps 3` then `resume DIR --steps 6` writes what `run` with 6 steps
-/// writes (same cell lists), and `scene.toml`'s header names the build of each part; edited
-/// `[solver]` and `[output]` values are taken; a directory without a checkpoint, an edited model
-/// and too few steps each end in one line naming the file, the key or the step.
+/// writes (same cell lists), and `scene.toml`'s header names the build of each part, as
+/// `scripts/reproduce` reads it back (`repro_archive`); edited `[solver]` and `[output]` values
+/// are taken; a directory without a checkpoint, an edited model and too few steps each end in
+/// one line naming the file, the key or the step.
 #[test]
 fn command_line_resume() {
     let d = tmp("cli");
@@ -392,6 +393,21 @@ fn command_line_resume() {
             format!("# resumed after step 3 by abm-fenicsx {version}"),
         ],
         "{scene_toml}"
+    );
+    // scripts/reproduce reads these lines back (repro_archive): each line names the build, and
+    // `builds` lists it once
+    let script = "import sys, pathlib, repro_archive as ra\n\
+        d = pathlib.Path(sys.argv[1])\n\
+        lines = (d / 'scene.toml').read_text().splitlines()\n\
+        print([m.group(1) for m in map(ra.BUILD_LINE.fullmatch, lines) if m])\n\
+        print(ra.builds(d))";
+    let mut read_back = std::process::Command::new("/usr/bin/python3");
+    read_back
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts"))
+        .args(["-c", script, p]);
+    assert_eq!(
+        ok(&mut read_back),
+        format!("['{version}', '{version}']\n['{version}']\n")
     );
     let out = ok(bin().args(["resume", p]));
     assert!(out.contains("complete at step 6"), "{out}");

@@ -3,7 +3,8 @@
 //!
 //! Expected value: git itself, asked here about the checkout the test is built in
 //! (`git rev-parse --short=12 HEAD`, and `git status` of the files the build reads for
-//! `-dirty`); outside a git checkout (a source tarball), `unknown`.
+//! `-dirty`, the list `build.rs` passes as `ABM_FENICSX_BUILT_FROM`); outside a git checkout
+//! (a source tarball), `unknown`.
 
 use std::process::Command;
 
@@ -29,18 +30,9 @@ fn version_names_the_commit_built_from() {
     let commit = match git(&["rev-parse", "--short=12", "HEAD"]) {
         None => "unknown".to_string(),
         Some(c) => {
-            let status = git(&[
-                "status",
-                "--porcelain",
-                "--untracked-files=no",
-                "--",
-                "src",
-                "fem_py",
-                "Cargo.toml",
-                "Cargo.lock",
-                "build.rs",
-            ])
-            .unwrap();
+            let mut status = vec!["status", "--porcelain", "--untracked-files=no", "--"];
+            status.extend(env!("ABM_FENICSX_BUILT_FROM").split(' '));
+            let status = git(&status).unwrap();
             if status.is_empty() {
                 c
             } else {

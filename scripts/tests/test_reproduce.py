@@ -748,6 +748,51 @@ def test_an_ended_curve_is_archived_with_the_snapshots_the_report_read(tmp_path)
     assert not calls.exists()
 
 
+def test_a_row_being_written_is_left_out_of_a_timeseries(tmp_path):
+    """A run under way appends whole rows: a last line without its newline is a row still
+    being written, and is not read (its step "1" would be taken for step 12); the snapshots
+    are mapped to the strains of the rows read."""
+    d = tmp_path / "curve"
+    (d / "fields").mkdir(parents=True)
+    rows = "step,strain,wall_seconds\n0,0,0.5\n10,0.01,0.5\n11,0.011,0.5\n1"
+    (d / "timeseries.csv").write_text(rows)
+    for k in (0, 10, 12):
+        (d / "fields" / f"step_{k:06}.vtu").write_text("")
+    got = rr.read_timeseries(d / "timeseries.csv")
+    assert [r["step"] for r in got] == ["0", "10", "11"]
+    assert rr.run_progress(d) == (11, 1.5)
+    assert rr.snapshots(d, got) == [(0.0, d / "fields" / "step_000000.vtu"),
+                                    (0.01, d / "fields" / "step_000010.vtu")]
+    (d / "timeseries.csv").write_text(rows + "2,0.012,0.5\n")
+    assert rr.run_progress(d) == (12, 2.0)
+
+
+def test_a_carried_run_already_archived_is_not_unpacked(tmp_path):
+    """restore unpacks only the carried runs not yet archived: here a curve with its exit.txt
+    in the archive and seed 2 of a cell scene are archived (their packs not yet removed, as
+    between a run's end and the next report), seed 3 is not; archived() names those two."""
+    import tarfile
+    import repro_archive as ra
+    archive, work = tmp_path / "archive", tmp_path / "work"
+    (archive / "stretch" / "stretch_a").mkdir(parents=True)
+    (archive / "stretch" / "stretch_a" / "exit.txt").write_text("completed\n")
+    (archive / "cells" / "seed-2").mkdir(parents=True)
+    (archive / "cells" / "seed-2" / "timeseries.csv").write_text("step\n0\n")
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "checkpoint.bin").write_bytes(b'{"step":7}\n' + bytes(64))
+    packs = ["stretch/stretch_a", "cells/solver.tolerance=1e-06/seed-2",
+             "cells/solver.tolerance=1e-06/seed-3"]
+    for r in packs:
+        ra.carry(run, archive / ra.UNDER_WAY / f"{r}.tar.xz")
+    assert ra.archived(archive, packs) == set(packs[:2])
+    assert ra.restore(archive, work) == [(packs[2], 7)]
+    assert [str(p.relative_to(work)) for p in work.rglob("checkpoint.bin")] == [
+        f"{packs[2]}/checkpoint.bin"]
+    with tarfile.open(archive / ra.UNDER_WAY / f"{packs[0]}.tar.xz") as t:
+        assert t.getnames() == ["checkpoint.bin"]
+
+
 def test_a_run_under_way_is_carried_to_a_new_work_directory_and_continued(tmp_path):
     """A curve and a cell run under way (checkpoints at steps 40 and 10): the report carries
     each, byte for byte and checkpoint first, into the archive's under_way/, the curve with the
