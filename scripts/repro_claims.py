@@ -17,8 +17,10 @@ import statistics
 
 #: A comparison of ensemble means is significant at |z| >= Z_SIGNIFICANT.
 Z_SIGNIFICANT = 2.0
-#: "The diagonal count decreases rapidly": it ends below DIAGONAL_RATIO of its start.
+#: "The diagonal count decreases rapidly": it ends below DIAGONAL_RATIO of its start, and its
+#: ensemble mean is halfway from the start to the end within the first RAPID of the run's time.
 DIAGONAL_RATIO = 0.5
+RAPID = 0.1
 #: "No clear preference": vertical and horizontal within SAME_SHARE of their sum.
 SAME_SHARE = 0.1
 #: "Much closer": the mean |vertical − horizontal| off the clamped edges below MUCH_CLOSER of
@@ -128,10 +130,15 @@ def cell_claims(ens, edge_shares, chains=None, splits=None):
         if s in ens:
             d0, d1 = stat(ens[s][0], "diagonal"), stat(final(s), "diagonal")
             ratio = d1[0] / d0[0] if d0[0] else float("nan")
+            half = next(r["t_mean"] for r in ens[s]
+                        if r["diagonal_mean"] <= (d0[0] + d1[0]) / 2)
             claims.append(("13", f"{s}: the number of diagonal cells decreases rapidly",
-                           f"diagonal {fmt(d0)} at t = 0, {fmt(d1)} at t = {t_end[s]:.3g} "
-                           f"({ratio:.2f} of the start; agrees below {DIAGONAL_RATIO})",
-                           "agrees" if ratio < DIAGONAL_RATIO else "disagrees"))
+                           f"diagonal {fmt(d0)} at t = 0, {fmt(d1)} at t = {t_end[s]:.3g}, "
+                           f"{ratio:.2f} of the start, halfway there by t = {half:.3g}; agrees "
+                           f"below {DIAGONAL_RATIO} of the start, halfway within the first "
+                           f"{RAPID:.0%} of the run",
+                           "agrees" if ratio < DIAGONAL_RATIO and half <= RAPID * t_end[s]
+                           else "disagrees"))
     s, s2 = "elastic_nh_plane_stress", "elastic_nh_plane_strain"
     if s in ens:
         d, z = z_of(stat(final(s), "vertical"), stat(final(s), "horizontal"))

@@ -214,13 +214,16 @@ def test_a_curve_that_ends_early_is_not_judged_beyond_its_end():
     assert v["elastic neo-Hooke, plane strain: the stress grows sub-linearly (strain-softening)"] == "not run far enough"
 
 
-def ensemble_rows(final, n=8, t_end=5.0):
-    """Two ensemble.csv rows (t = 0 and t_end) from {column: (mean, se)} at the end."""
+def ensemble_rows(final, n=8, t_end=5.0, t_half=0.1):
+    """ensemble.csv rows from {column: (mean, se)} at the end: t = 0 (250 diagonal cells), t =
+    t_half (the diagonal count halfway from there to its end) and t_end."""
     start = {"t_mean": 0.0, "diagonal_mean": 250.0, "diagonal_se": 5.0}
     end = {"t_mean": t_end, "n": n}
     for col, (m, se) in final.items():
         end[f"{col}_mean"], end[f"{col}_se"] = m, se
-    return [start, end]
+    d_end = end.get("diagonal_mean", 250.0)
+    mid = {"t_mean": t_half, "diagonal_mean": (250.0 + d_end) / 2, "diagonal_se": 5.0}
+    return [start, mid, end]
 
 
 def test_cell_claims_judge_z_as_computed_by_hand():
@@ -239,6 +242,14 @@ def test_cell_claims_judge_z_as_computed_by_hand():
     assert claims["plane strain: no clear preference for one orientation"][1] == "agrees"
     assert claims["elastic_nh_plane_strain: the number of diagonal cells decreases rapidly"][1] == "disagrees"
     assert claims["elastic_nh_plane_stress: the number of diagonal cells decreases rapidly"][1] == "agrees"
+    # 250 to 100 diagonal cells, halfway (175) at t = 0.1 of 5: rapid; at t = 2.5: not
+    assert "halfway there by t = 0.1;" in claims[
+        "elastic_nh_plane_stress: the number of diagonal cells decreases rapidly"][0]
+    slow = dict(ens, elastic_nh_plane_stress=ensemble_rows(
+        {"vertical": (200, 5), "horizontal": (150, 5), "diagonal": (100, 4),
+         "n_dipole": (300, 3)}, t_half=2.5))
+    slow = {what: v for _, what, _, v in rc.cell_claims(slow, shares)}
+    assert slow["elastic_nh_plane_stress: the number of diagonal cells decreases rapidly"] == "disagrees"
     assert claims["the effective dipole count is comparable in both"][1] == "agrees"
     # strain 0.10 against stress 0.12: z = −0.02/√(2·0.01²) = −1.4, not significant
     number, v = claims["plane strain covers the clamped edges with more cells than plane stress"]
