@@ -17,9 +17,10 @@ import statistics
 
 #: A comparison of ensemble means is significant at |z| >= Z_SIGNIFICANT.
 Z_SIGNIFICANT = 2.0
-#: "The diagonal count decreases rapidly": it ends below DIAGONAL_RATIO of its start, and its
-#: ensemble mean is halfway from the start to the end within the first RAPID of the run's time.
+#: "The diagonal count decreases rapidly": it ends below DIAGONAL_RATIO of its start, and ...
 DIAGONAL_RATIO = 0.5
+#: ... its ensemble mean is halfway from the start to the end within the first RAPID of the
+#: run's time.
 RAPID = 0.1
 #: "No clear preference": vertical and horizontal within SAME_SHARE of their sum.
 SAME_SHARE = 0.1
