@@ -855,14 +855,15 @@ def test_a_run_under_way_is_carried_to_a_new_work_directory_and_continued(tmp_pa
             assert {m: t.extractfile(m).read() for m in t.getnames()} == files
 
     shutil.rmtree(work)
-    runner = base + ["--only", f"{curve_name},{cell}", "--no-report"]
+    runner = base + ["--only", f"{curve_name},{cell}", "--no-report", "--jobs", "2"]
     subprocess.run(runner, check=True, capture_output=True)
     for r, files in runs.items():  # as carried (and exit.txt: the fake curve "ended")
         assert {str(p.relative_to(work / r)): p.read_bytes()
                 for p in (work / r).rglob("*") if p.is_file() and p.name != "exit.txt"} == files
     made = calls.read_text().splitlines()
     assert made[0] == f"resume {work / 'stretch' / curve_name} --quiet"
-    assert made[1].startswith(f"ensemble {paper / (cell + '.toml')} --seeds 1,2,3,4,5,6,7,8 ")
+    assert made[1].startswith(f"ensemble {paper / (cell + '.toml')} --seeds 1,2 ")  # pilot
+    assert made[2].startswith(f"ensemble {paper / (cell + '.toml')} --seeds 1,2,3,4,5,6,7,8 ")
 
     # further along in WORK than the carried copy: kept
     cell_checkpoint = work / cell / "solver.tolerance=1e-06" / "seed-2" / "checkpoint.bin"
@@ -879,3 +880,34 @@ def test_a_run_under_way_is_carried_to_a_new_work_directory_and_continued(tmp_pa
     with tarfile.open(archive / "under_way" / cell / "solver.tolerance=1e-06" / "seed-2.tar.xz"
                       ) as t:
         assert t.extractfile("checkpoint.bin").read() == checkpoint(12)
+
+
+def test_a_pilot_pass_runs_the_first_seeds_of_every_scene_before_the_full_ensembles(tmp_path):
+    """With --jobs 2, the runner first runs seeds 1-2 of each cell scene asked for, in the
+    scenes' order, then each full ensemble over the seeds not archived; a scene whose first
+    two seeds are archived has no pilot. The expected commands are written out here."""
+    paper = SCRIPTS.parent / "configs" / "paper"
+    first, second = "elastic_nh_plane_strain", "hydrogel_gent_ch"  # ELASTIC before HYDROGEL
+    fake, calls = recording_binary(tmp_path)
+    base = [sys.executable, str(SCRIPTS / "reproduce"), *ARCHIVE(tmp_path),
+            "--work", str(tmp_path / "work"), "--bin", str(fake), "--no-report", "--jobs", "2",
+            "--only", f"{second},{first}"]
+    subprocess.run(base, check=True, capture_output=True)
+
+    def ensemble(scene, seeds):
+        return (f"ensemble {paper / (scene + '.toml')} --seeds {seeds} --output "
+                f"{tmp_path / 'work' / scene} --mode converged --quiet "
+                "--set solver.tolerance=1e-06 --jobs 2")
+    assert calls.read_text().splitlines() == [
+        ensemble(first, "1,2"), ensemble(second, "1,2"),
+        ensemble(first, "1,2,3,4,5,6,7,8"), ensemble(second, "1,2,3,4,5,6,7,8")]
+
+    calls.unlink()
+    for k in (1, 2):  # archived as archived_runs finds them
+        d = tmp_path / "archive" / first / f"seed-{k}"
+        d.mkdir(parents=True)
+        (d / "timeseries.csv").write_text("step,t\n0,0\n")
+    subprocess.run(base, check=True, capture_output=True)
+    assert calls.read_text().splitlines() == [
+        ensemble(second, "1,2"), ensemble(first, "3,4,5,6,7,8"),
+        ensemble(second, "1,2,3,4,5,6,7,8")]
