@@ -1,5 +1,12 @@
 //! The final-state picture (`plots/final.png`): the deformed sheet coloured by tr(C̄ − I₃) with
 //! a colour bar, and the cells as red segments.
+//!
+//! Each triangle is coloured by the mean of its three vertex values, on a linear scale from the
+//! least to the largest triangle value. Where every triangle value is positive and they span
+//! [`LOG_FROM_DECADES`] decades or more, the scale is log10 instead, from the least to the largest
+//! value (the colour bar says "log"): on a cell sheet without stretch the point tractions make
+//! tr(C̄ − I₃) some 10⁻⁸–10⁻² (median 5e-5 on the elastic plane-strain sheet at t = 5, its 99th
+//! percentile 2e-3), which a linear scale shows as one colour. Nothing is clipped either way.
 
 use super::style::{
     colour_bar, font_available, map_chart, map_layout, padded_range, plot_err, viridis, ColourBar,
@@ -43,22 +50,22 @@ pub(super) fn draw_final(
     root.fill(&WHITE).map_err(&e)?;
     let (main, bar) = root.split_horizontally(size.0 - bar_w);
 
-    let trc = snap.trc;
-    let (lo, hi) = match trc {
-        Some(v) => padded_range(v.iter().copied(), 0.0),
-        None => (0.0, 1.0),
-    };
-    let color_of = |tri: &[usize; 3]| -> RGBColor {
-        match trc {
-            Some(v) => viridis(((v[tri[0]] + v[tri[1]] + v[tri[2]]) / 3.0 - lo) / (hi - lo)),
-            None => RGBColor(190, 190, 190),
-        }
-    };
+    // the triangle values: the mean of each triangle's vertex values
+    let values: Option<Vec<f64>> = snap.trc.map(|v| {
+        snap.triangles
+            .iter()
+            .map(|t| (v[t[0]] + v[t[1]] + v[t[2]]) / 3.0)
+            .collect()
+    });
+    let scale = values.as_deref().map(Scale::of);
 
     let mut chart = map_chart(&main, (x0..x1, y0..y1), title, text, path)?;
     chart
-        .draw_series(snap.triangles.iter().map(|t| {
-            let c = color_of(t);
+        .draw_series(snap.triangles.iter().enumerate().map(|(k, t)| {
+            let c = match (&values, scale) {
+                (Some(v), Some(s)) => viridis(s.fraction(v[k])),
+                _ => RGBColor(190, 190, 190),
+            };
             Polygon::new(vec![pos[t[0]], pos[t[1]], pos[t[2]]], c.filled())
         }))
         .map_err(&e)?;
@@ -78,25 +85,110 @@ pub(super) fn draw_final(
         }))
         .map_err(&e)?;
 
-    // colour bar
-    if trc.is_some() {
-        let span = hi - lo;
-        let fmt = move |v: &f64| {
-            if span >= 1e-2 && v.abs() < 1e4 {
-                format!("{v:.3}")
-            } else {
-                format!("{v:.2e}")
-            }
+    // colour bar: on a log scale its axis is log10 of the value, labelled with the value
+    if let Some(scale) = scale {
+        let (axis, caption) = match scale {
+            Scale::Linear { lo, hi } => ((lo, hi), "tr(C−I)"),
+            Scale::Log10 { lo, hi } => ((lo.log10(), hi.log10()), "tr(C−I), log"),
+        };
+        let span = axis.1 - axis.0;
+        let fmt = move |v: &f64| match scale {
+            Scale::Log10 { .. } => format!("{:.1e}", 10f64.powf(*v)),
+            Scale::Linear { .. } if span >= 1e-2 && v.abs() < 1e4 => format!("{v:.3}"),
+            Scale::Linear { .. } => format!("{v:.2e}"),
         };
         let bar_style = ColourBar {
-            caption: "tr(C−I)",
+            caption,
             margins: (top_h + 10, bottom_h + 10),
             label_width: 75,
             text,
             map: viridis,
         };
-        colour_bar(&bar, &bar_style, (lo, hi), &fmt, path)?;
+        colour_bar(&bar, &bar_style, axis, &fmt, path)?;
     }
     root.present().map_err(&e)?;
     Ok(())
+}
+
+/// Decades that positive triangle values of tr(C̄ − I₃) must span (largest / least ≥ 10^this)
+/// for the final picture to colour them on a log10 scale.
+pub(super) const LOG_FROM_DECADES: f64 = 2.0;
+
+/// How a triangle value maps onto the colour map's [0, 1].
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Scale {
+    /// (v − lo) / (hi − lo).
+    Linear { lo: f64, hi: f64 },
+    /// (log10 v − log10 lo) / (log10 hi − log10 lo).
+    Log10 { lo: f64, hi: f64 },
+}
+
+impl Scale {
+    /// The scale of a picture's finite values: log10 when all are positive and span at least
+    /// LOG_FROM_DECADES decades, else linear over their range (widened if they are all equal).
+    fn of(values: &[f64]) -> Scale {
+        let finite = || values.iter().copied().filter(|v| v.is_finite());
+        let lo = finite().fold(f64::INFINITY, f64::min);
+        let hi = finite().fold(f64::NEG_INFINITY, f64::max);
+        if lo > 0.0 && hi.is_finite() && (hi / lo).log10() >= LOG_FROM_DECADES {
+            return Scale::Log10 { lo, hi };
+        }
+        let (lo, hi) = padded_range(finite(), 0.0);
+        Scale::Linear { lo, hi }
+    }
+
+    /// Where v lies on the colour map (outside [0, 1] only for values outside the range, which
+    /// `of` never gives; viridis takes the end colours there).
+    fn fraction(&self, v: f64) -> f64 {
+        match *self {
+            Scale::Linear { lo, hi } => (v - lo) / (hi - lo),
+            Scale::Log10 { lo, hi } => (v.log10() - lo.log10()) / (hi.log10() - lo.log10()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() < 1e-12
+    }
+
+    #[test]
+    fn values_spanning_decades_are_coloured_by_their_logarithm() {
+        // 1e-7 .. 1e-3: four decades; 1e-5 is their geometric middle, 1e-6 a quarter up
+        let s = Scale::of(&[1e-3, 3e-6, 1e-7, 2e-4]);
+        assert_eq!(s, Scale::Log10 { lo: 1e-7, hi: 1e-3 });
+        assert!(close(s.fraction(1e-7), 0.0) && close(s.fraction(1e-3), 1.0));
+        assert!(close(s.fraction(1e-5), 0.5) && close(s.fraction(1e-6), 0.25));
+    }
+
+    #[test]
+    fn values_within_two_decades_or_not_all_positive_stay_linear() {
+        // a stretched sheet: 0.1 .. 0.9 (under one decade)
+        let s = Scale::of(&[0.1, 0.5, 0.9]);
+        assert_eq!(s, Scale::Linear { lo: 0.1, hi: 0.9 });
+        assert!(close(s.fraction(0.5), 0.5));
+        // just under two decades: linear; at two: log
+        assert!(matches!(Scale::of(&[1.0, 99.0]), Scale::Linear { .. }));
+        assert!(matches!(Scale::of(&[1.0, 100.0]), Scale::Log10 { .. }));
+        // a zero or a negative value (compression) keeps it linear, whatever the span
+        assert_eq!(
+            Scale::of(&[0.0, 1e-6, 1.0]),
+            Scale::Linear { lo: 0.0, hi: 1.0 }
+        );
+        assert_eq!(
+            Scale::of(&[-1e-8, 1e-2]),
+            Scale::Linear {
+                lo: -1e-8,
+                hi: 1e-2
+            }
+        );
+        // equal values: a widened linear range around them
+        let Scale::Linear { lo, hi } = Scale::of(&[2.0, 2.0]) else {
+            panic!("equal values gave a log scale")
+        };
+        assert!(lo < 2.0 && hi > 2.0 && close(Scale::Linear { lo, hi }.fraction(2.0), 0.5));
+    }
 }

@@ -4,7 +4,8 @@
 //! - [`plot_orientation`]: vertical / horizontal / diagonal counts (top panel) and N_dipole
 //!   (bottom panel) against t, like the paper's Figs 10, 13, 16 (`plots/orientation.png`).
 //! - [`plot_final`]: the deformed sheet, triangles at x + u filled by a colour map (viridis) of
-//!   tr(C̄ − I₃), cells as red segments (`plots/final.png`).
+//!   tr(C̄ − I₃), linear or, where the values span two decades or more, log10; cells as red
+//!   segments (`plots/final.png`).
 //! - [`plot_probe_map`]: the probe map of `abm-fenicsx probe` (`probe.png`, Figs 17–20).
 //! - [`plot_ensemble`]: orientation counts and N_dipole over an ensemble, mean ± sd bands, one
 //!   column per swept combination (`ensemble`'s `plots/ensemble.png`).
@@ -160,6 +161,20 @@ mod tests {
             ..snap
         };
         draw_final(&dir.join("flat.png"), &flat, "", with_font).unwrap();
+        // tr(C − I) over six decades, as about point loads: the log scale
+        let decades: Vec<f64> = trc
+            .iter()
+            .map(|v| 1e-8 * 1e6f64.powf(v.abs() / 1.1))
+            .collect();
+        let loaded = Snapshot {
+            trc: Some(&decades),
+            ..snap
+        };
+        draw_final(&dir.join("final_log.png"), &loaded, "log", with_font).unwrap();
+        assert_eq!(
+            png_size(&dir.join("final_log.png")),
+            png_size(&dir.join("flat.png"))
+        );
         // with ABM_KEEP_PLOTS set, the plots stay in the temp dir (abm_io_plots_<pid>_<k>)
         if std::env::var_os("ABM_KEEP_PLOTS").is_none() {
             let _ = std::fs::remove_dir_all(dir);
