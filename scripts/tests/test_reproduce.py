@@ -329,9 +329,11 @@ def not_started_estimate(script, seeds, only=None):
     return left
 
 
-def test_report_of_a_run_under_way_counts_progress(tmp_path):
+@pytest.mark.parametrize("seeds", [2, 3])
+def test_report_of_a_run_under_way_counts_progress(tmp_path, seeds):
     """Two runs of one ensemble, one finished (3 of 3 steps), one at step 1: the report says
-    1 of 2 finished and estimates the rest from the seconds per step run so far."""
+    1 of K finished (K the seeds planned; with 3, the third not yet started, as after a pilot
+    pass) and estimates the rest from the seconds per step run so far."""
     work = tmp_path / "work"
     d = work / "elastic_nh_plane_stress"
     runs = {1: [0.5, 1.0, 1.5], 2: [2.0]}  # wall seconds of steps 1..k
@@ -349,15 +351,16 @@ def test_report_of_a_run_under_way_counts_progress(tmp_path):
     (work / "reproduce.args").write_text("--jobs 2 --work x\n")
     out = tmp_path / "docs" / "reproduction.md"
     subprocess.run([sys.executable, str(SCRIPTS / "reproduce"), *ARCHIVE(tmp_path),
-                    "--report-only", "--seeds", "2",
+                    "--report-only", "--seeds", str(seeds),
                     "--work", str(work), "--out", str(out)], check=True, capture_output=True)
     text = out.read_text()
-    assert "Cell runs finished: 1 of 14 planned" in text  # 2 seeds × 7 scenes
+    assert f"Cell runs finished: 1 of {7 * seeds} planned" in text  # K seeds × 7 scenes
     assert "Run time summed over the runs so far: 5.0 s" in text
-    # what remains: this ensemble at its pooled rate, (5 s / 4 steps) × 2 steps, and the six
-    # scenes not started at 2 seeds × their steps × the script's table of rates
+    # what remains: this ensemble at its pooled rate (5 s / 4 steps), 2 steps of seed 2 and 3
+    # of each seed not started, and the six scenes not started at K seeds × their steps × the
+    # script's table of rates
     script = load_script()
-    left = 2.5 + not_started_estimate(script, seeds=2)
+    left = 1.25 * (2 + 3 * (seeds - 2)) + not_started_estimate(script, seeds=seeds)
     assert f"need about {script.duration(left)} more" in text
     # elapsed, the runs 2 at a time (reproduce.args), and on a cluster the longest run: of the
     # scenes not started, the largest steps × rate of the table (every one is above this
@@ -367,7 +370,7 @@ def test_report_of_a_run_under_way_counts_progress(tmp_path):
     assert f"bounds it at about {script.duration(longest)}" in text
     assert script.runs_jobs("--work w --jobs=3") == 3
     assert script.runs_jobs("--work w") == (os.cpu_count() or 1)
-    assert "| `elastic_nh_plane_stress` | 1 of 2 | 0 | 1–3 of 3 |" in text
+    assert f"| `elastic_nh_plane_stress` | 1 of {seeds} | 0 | 1–3 of 3 |" in text
     # the median s/step over runs: run 1 1.0, run 2 2.0 → 1.5
     assert f"| {statistics.median([3.0 / 3, 2.0 / 1]):.3f} |" in text
 
