@@ -520,21 +520,27 @@ while True:  # busy: the limits count CPU seconds
 
 
 def test_cpu_seconds_count_what_a_process_ran_not_what_it_waited():
-    """A child that sleeps 1.5 s has used almost no CPU; one that spins for 1.5 s of wall time
-    has used at least a third of it, even on a loaded 2-core machine; a process that has gone
-    gives None."""
+    """A child that has slept 1.5 s has used almost no CPU; one that spun until its own clock
+    (time.process_time, CLOCK_PROCESS_CPUTIME_ID) said 0.6 s, and then says so, has used
+    0.6 s and little more, however loaded the machine (the parent waits for its word, not for
+    a wall time); a process that has gone gives None."""
     script = load_script()
     import time
-    for body, lo, hi in (("import time; time.sleep(3)", 0.0, 0.3),
-                         ("import time\nt = time.time()\nwhile time.time() - t < 3: pass",
-                          0.5, 1.6)):
-        p = subprocess.Popen([sys.executable, "-c", body])
-        time.sleep(1.5)
-        cpu = script.cpu_seconds(p.pid)
-        p.kill()
-        p.wait()
-        assert lo <= cpu <= hi, (body, cpu)
-    assert script.cpu_seconds(p.pid) is None
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    time.sleep(1.5)
+    slept = script.cpu_seconds(sleeper.pid)
+    sleeper.kill()
+    sleeper.wait()
+    assert 0.0 <= slept <= 0.3, slept
+    assert script.cpu_seconds(sleeper.pid) is None
+    spin = ("import time\nwhile time.process_time() < 0.6: pass\n"
+            "print('spun', flush=True)\ntime.sleep(30)")
+    spinner = subprocess.Popen([sys.executable, "-c", spin], stdout=subprocess.PIPE, text=True)
+    assert spinner.stdout.readline().strip() == "spun"
+    spun = script.cpu_seconds(spinner.pid)
+    spinner.kill()
+    spinner.wait()
+    assert 0.58 <= spun <= 0.8, spun  # /proc counts in clock ticks (10 ms)
 
 
 def test_last_cells_reads_the_last_line_from_the_end(tmp_path):
