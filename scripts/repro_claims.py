@@ -157,8 +157,9 @@ def cell_claims(ens, edge_shares, chains=None, splits=None):
         v, h = stat(final(s2), "vertical"), stat(final(s2), "horizontal")
         d, z = z_of(v, h)
         claims.append(("13 right", "plane strain: no clear preference for one orientation",
-                       f"vertical − horizontal = {d:.1f} (z = {z:.1f}); agrees within "
-                       f"{SAME_SHARE:.0%} of vertical + horizontal",
+                       f"vertical − horizontal = {d:.1f} (z = {z:.1f}), "
+                       f"{abs(d) / (v[0] + h[0]):.0%} of vertical + horizontal; agrees within "
+                       f"{SAME_SHARE:.0%} of it",
                        "agrees" if abs(d) < SAME_SHARE * (v[0] + h[0]) else "disagrees"))
     if s in ens and s2 in ens:
         d, z = z_of(stat(final(s), "vertical"), stat(final(s2), "vertical"))

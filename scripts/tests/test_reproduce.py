@@ -239,7 +239,8 @@ def test_cell_claims_judge_z_as_computed_by_hand():
     assert f"z = {50 / math.sqrt(50):.1f}" in number and v == "agrees"
     number, v = claims["more vertical cells in plane stress than in plane strain"]
     assert f"z = {4 / math.sqrt(61):.1f}" in number and v == "not shown"
-    assert claims["plane strain: no clear preference for one orientation"][1] == "agrees"
+    number, v = claims["plane strain: no clear preference for one orientation"]
+    assert f"{6 / (196 + 190):.0%} of vertical + horizontal" in number and v == "agrees"
     assert claims["elastic_nh_plane_strain: the number of diagonal cells decreases rapidly"][1] == "disagrees"
     assert claims["elastic_nh_plane_stress: the number of diagonal cells decreases rapidly"][1] == "agrees"
     # 250 to 100 diagonal cells, halfway (175) at t = 0.1 of 5: rapid; at t = 2.5: not
