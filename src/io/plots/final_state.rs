@@ -50,21 +50,23 @@ pub(super) fn draw_final(
     root.fill(&WHITE).map_err(&e)?;
     let (main, bar) = root.split_horizontally(size.0 - bar_w);
 
-    // the triangle values: the mean of each triangle's vertex values
-    let values: Option<Vec<f64>> = snap.trc.map(|v| {
-        snap.triangles
+    // the triangle values (the mean of each triangle's vertex values) and their scale
+    let coloured: Option<(Vec<f64>, Scale)> = snap.trc.map(|v| {
+        let values: Vec<f64> = snap
+            .triangles
             .iter()
             .map(|t| (v[t[0]] + v[t[1]] + v[t[2]]) / 3.0)
-            .collect()
+            .collect();
+        let scale = Scale::of(&values);
+        (values, scale)
     });
-    let scale = values.as_deref().map(Scale::of);
 
     let mut chart = map_chart(&main, (x0..x1, y0..y1), title, text, path)?;
     chart
         .draw_series(snap.triangles.iter().enumerate().map(|(k, t)| {
-            let c = match (&values, scale) {
-                (Some(v), Some(s)) => viridis(s.fraction(v[k])),
-                _ => RGBColor(190, 190, 190),
+            let c = match &coloured {
+                Some((values, scale)) => viridis(scale.fraction(values[k])),
+                None => RGBColor(190, 190, 190),
             };
             Polygon::new(vec![pos[t[0]], pos[t[1]], pos[t[2]]], c.filled())
         }))
@@ -86,7 +88,7 @@ pub(super) fn draw_final(
         .map_err(&e)?;
 
     // colour bar: on a log scale its axis is log10 of the value, labelled with the value
-    if let Some(scale) = scale {
+    if let Some((_, scale)) = coloured {
         let (axis, caption) = match scale {
             Scale::Linear { lo, hi } => ((lo, hi), "tr(C−I)"),
             Scale::Log10 { lo, hi } => ((lo.log10(), hi.log10()), "tr(C−I), log"),
@@ -112,7 +114,7 @@ pub(super) fn draw_final(
 
 /// Decades that positive triangle values of tr(C̄ − I₃) must span (largest / least ≥ 10^this)
 /// for the final picture to colour them on a log10 scale.
-pub(super) const LOG_FROM_DECADES: f64 = 2.0;
+const LOG_FROM_DECADES: f64 = 2.0;
 
 /// How a triangle value maps onto the colour map's [0, 1].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -127,14 +129,13 @@ impl Scale {
     /// The scale of a picture's finite values: log10 when all are positive and span at least
     /// LOG_FROM_DECADES decades, else linear over their range (widened if they are all equal).
     fn of(values: &[f64]) -> Scale {
-        let finite = || values.iter().copied().filter(|v| v.is_finite());
-        let lo = finite().fold(f64::INFINITY, f64::min);
-        let hi = finite().fold(f64::NEG_INFINITY, f64::max);
-        if lo > 0.0 && hi.is_finite() && (hi / lo).log10() >= LOG_FROM_DECADES {
-            return Scale::Log10 { lo, hi };
+        // the exact range (padded_range widens only equal values, which span no decade)
+        let (lo, hi) = padded_range(values.iter().copied(), 0.0);
+        if lo > 0.0 && (hi / lo).log10() >= LOG_FROM_DECADES {
+            Scale::Log10 { lo, hi }
+        } else {
+            Scale::Linear { lo, hi }
         }
-        let (lo, hi) = padded_range(finite(), 0.0);
-        Scale::Linear { lo, hi }
     }
 
     /// Where v lies on the colour map (outside [0, 1] only for values outside the range, which
