@@ -156,11 +156,11 @@ def cell_claims(ens, edge_shares, chains=None, splits=None):
     if s2 in ens:
         v, h = stat(final(s2), "vertical"), stat(final(s2), "horizontal")
         d, z = z_of(v, h)
+        share = abs(d) / (v[0] + h[0])
         claims.append(("13 right", "plane strain: no clear preference for one orientation",
-                       f"vertical − horizontal = {d:.1f} (z = {z:.1f}), "
-                       f"{abs(d) / (v[0] + h[0]):.0%} of vertical + horizontal; agrees within "
-                       f"{SAME_SHARE:.0%} of it",
-                       "agrees" if abs(d) < SAME_SHARE * (v[0] + h[0]) else "disagrees"))
+                       f"vertical − horizontal = {d:.1f} (z = {z:.1f}), {share:.0%} of "
+                       f"vertical + horizontal; agrees within {SAME_SHARE:.0%} of it",
+                       "agrees" if share < SAME_SHARE else "disagrees"))
     if s in ens and s2 in ens:
         d, z = z_of(stat(final(s), "vertical"), stat(final(s2), "vertical"))
         claims.append(("13", "more vertical cells in plane stress than in plane strain",
