@@ -1,4 +1,4 @@
-//! The `abm-fenicsx` command line (INTERFACE.md): `run`, `resume`, `ensemble`, `crosscheck`,
+//! The `abm-fenicsx` command line (INTERFACE.md): `run`, `resume`, `plot`, `ensemble`, `crosscheck`,
 //! `replay`, `precision`, `probe`. It
 //! parses the arguments, calls [`abm_fenicsx::app`] and the coupled loop, draws the progress
 //! bar and prints the one-line results; errors end in one line on stderr and a non-zero exit
@@ -264,6 +264,18 @@ fn resume(dir: &Path, steps: Option<usize>, start: bool, quiet: bool) -> Result<
     report(&scene, end?, Some(at.step))
 }
 
+fn plot(dir: &Path) -> Result<Outcome> {
+    let p = abm_fenicsx::app::plot::plot_dir(dir)?;
+    let files: Vec<String> = p.files.iter().map(|f| f.display().to_string()).collect();
+    println!(
+        "{}: drawn at step {}: {}",
+        p.scene,
+        p.step,
+        files.join(", ")
+    );
+    Ok(Outcome::Done)
+}
+
 fn replay(mut scene: Scene, default_output: bool, trajectory: &Path) -> Result<Outcome> {
     if default_output {
         scene.output_dir = scene.output_dir.join("replay");
@@ -363,6 +375,7 @@ fn cell_scene(scene: Scene, path: &Path, command: &str) -> Result<Scene> {
 fn parallel_refusal(command: &Command) -> Option<&'static str> {
     let name = match command {
         Command::Run { .. } | Command::Resume { .. } => return None,
+        Command::Plot { .. } => "plot",
         Command::Ensemble(_) => "ensemble",
         Command::Probe { .. } => "probe",
         Command::Replay { .. } => "replay",
@@ -437,6 +450,7 @@ fn main() -> ExitCode {
             start,
             quiet,
         } => resume(&dir, steps, start, quiet),
+        Command::Plot { dir } => plot(&dir),
         Command::Ensemble(args) => cli::ensemble::ensemble(args),
         Command::Probe {
             scene,

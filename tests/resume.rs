@@ -24,7 +24,7 @@ use abm_fenicsx::app::sink::OutputSink;
 use abm_fenicsx::backend::native::Native;
 use abm_fenicsx::backend::Backend;
 use abm_fenicsx::config::{Dynamics, Kinematics, Law, Scene, SolventCfg};
-use abm_fenicsx::coupling::{self, CouplingError, ResumePoint, StepRecord, StepSink};
+use abm_fenicsx::coupling::{self, ResumePoint};
 use abm_fenicsx::io::{read_timeseries, read_trajectory, Checkpoint, TimeseriesRow};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -32,26 +32,12 @@ use std::sync::atomic::AtomicBool;
 mod common;
 use common::decision_key;
 use common::fake::FakeBackend;
+use common::killed::Killed;
 
 fn tmp(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("abm-fenicsx-resume-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
-}
-
-/// Forwards rows to the output directory until `kill_after`, then fails like a killed run.
-struct Killed<'a> {
-    inner: &'a mut OutputSink,
-    kill_after: usize,
-}
-
-impl StepSink for Killed<'_> {
-    fn record(&mut self, rec: &StepRecord, b: &dyn Backend) -> Result<(), CouplingError> {
-        if rec.step > self.kill_after {
-            return Err(CouplingError::Sink("killed".into()));
-        }
-        self.inner.record(rec, b)
-    }
 }
 
 /// The whole run into `dir`.

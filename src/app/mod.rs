@@ -5,6 +5,7 @@
 //! - [`sink`]: the run's output directory as a [`crate::coupling::StepSink`];
 //! - [`scene`]: a command's scene file loaded, validated and checked against the memory there is;
 //! - [`resume`]: the scene and resume point of an output directory, checked (`resume DIR`);
+//! - [`plot`]: a run's plots drawn again from its checkpoint and timeseries (`plot DIR`);
 //! - [`replay`]: following a recorded trajectory file and writing `replay.csv`;
 //! - [`probe`]: the single- and two-cell probes (`probe`), on both cores where they are
 //!   independent;
@@ -17,6 +18,7 @@
 #[cfg(feature = "fenicsx")]
 pub mod crosscheck;
 pub mod ensemble;
+pub mod plot;
 pub mod precision;
 pub mod probe;
 pub mod replay;

@@ -165,29 +165,12 @@ impl OutputSink {
         t: f64,
         cells: &[(usize, usize, u8)],
         f: &VertexFields,
-        final_plot: bool,
-    ) -> Result<(), SinkError> {
+    ) -> Result<(), IoError> {
         let segments = lattice_segments(self.scene.mesh.n, cells);
-        let snap = Snapshot {
-            step,
-            t,
-            n: self.scene.mesh.n,
-            points: None,
-            triangles: &self.triangles,
-            u: &f.u,
-            c: f.c.as_deref(),
-            eta: f.eta.as_deref(),
-            p: f.p.as_deref(),
-            trc: Some(&f.trc),
-            segments: &segments,
-        };
+        let snap = snapshot_of(self.scene.mesh.n, &self.triangles, &segments, step, t, f);
         if self.last_snapshot != Some(step) {
             self.fields.write(&snap)?;
             self.last_snapshot = Some(step);
-        }
-        if final_plot && !cells.is_empty() {
-            let title = format!("{}: step {step}, t = {t}", self.scene.name);
-            plot_final(self.dir.plot_path("final.png"), &snap, &title)?;
         }
         Ok(())
     }
@@ -196,19 +179,82 @@ impl OutputSink {
     /// (not after a failed file under mpirun: the other ranks are no longer in step).
     pub fn finish(&mut self, backend: &mut dyn Backend) -> Result<(), SinkError> {
         let in_step = !(self.files_failed && World::current().parallel());
+        let mut last = None;
         if let Some((step, t, state, cells)) = self.last_state.take().filter(|_| in_step) {
             backend.restore(&state)?;
             let f = backend.vertex_fields()?;
-            self.snapshot(step, t, &cells, &f, true)?;
+            self.snapshot(step, t, &cells, &f)?;
+            last = Some((step, t, cells, f));
         }
-        if self.scene.cells.count == 0 {
-            let curve = Series::stress_strain(self.scene.name.clone(), &self.rows);
-            plot_stress_strain(self.dir.plot_path("stress_strain.png"), &[curve])?;
-        } else {
-            plot_orientation(self.dir.plot_path("orientation.png"), &self.rows)?;
-        }
+        let last = last.as_ref().map(|(step, t, cells, fields)| FinalState {
+            step: *step,
+            t: *t,
+            cells,
+            fields,
+        });
+        draw_plots(&self.dir, &self.scene, &self.triangles, &self.rows, last)?;
         Ok(())
     }
+}
+
+/// The last recorded state of a run, as the final picture draws it.
+pub struct FinalState<'a> {
+    pub step: usize,
+    pub t: f64,
+    pub cells: &'a [(usize, usize, u8)],
+    /// The backend's vertex fields at that state.
+    pub fields: &'a VertexFields,
+}
+
+/// The snapshot of `f` on the reference mesh of `n` (its `triangles`) with the cells' lattice
+/// `segments`.
+fn snapshot_of<'a>(
+    n: usize,
+    triangles: &'a [[usize; 3]],
+    segments: &'a [([f64; 2], [f64; 2])],
+    step: usize,
+    t: f64,
+    f: &'a VertexFields,
+) -> Snapshot<'a> {
+    Snapshot {
+        step,
+        t,
+        n,
+        points: None,
+        triangles,
+        u: &f.u,
+        c: f.c.as_deref(),
+        eta: f.eta.as_deref(),
+        p: f.p.as_deref(),
+        trc: Some(&f.trc),
+        segments,
+    }
+}
+
+/// The plots of an output directory (INTERFACE.md, "Output directory"): with cells,
+/// `final.png` of the `last` state (none without one, or without cells at it) and
+/// `orientation.png` of the `rows`; without cells (a stretching curve), `stress_strain.png`.
+/// `triangles`: the scene's mesh (`Mesh::unit_square(scene.mesh.n)`).
+pub fn draw_plots(
+    dir: &OutputDir,
+    scene: &Scene,
+    triangles: &[[usize; 3]],
+    rows: &[TimeseriesRow],
+    last: Option<FinalState>,
+) -> Result<(), IoError> {
+    if let Some(s) = last.filter(|s| !s.cells.is_empty()) {
+        let segments = lattice_segments(scene.mesh.n, s.cells);
+        let snap = snapshot_of(scene.mesh.n, triangles, &segments, s.step, s.t, s.fields);
+        let title = format!("{}: step {}, t = {}", scene.name, s.step, s.t);
+        plot_final(dir.plot_path("final.png"), &snap, &title)?;
+    }
+    if scene.cells.count == 0 {
+        let curve = Series::stress_strain(scene.name.clone(), rows);
+        plot_stress_strain(dir.plot_path("stress_strain.png"), &[curve])?;
+    } else {
+        plot_orientation(dir.plot_path("orientation.png"), rows)?;
+    }
+    Ok(())
 }
 
 impl StepSink for OutputSink {
@@ -275,8 +321,7 @@ impl OutputSink {
             }
         }
         if let Some(f) = fields {
-            self.snapshot(rec.step, rec.t, &cells, f, false)
-                .map_err(out)?;
+            self.snapshot(rec.step, rec.t, &cells, f).map_err(out)?;
         }
         let ck = Checkpoint {
             step: rec.step,

@@ -66,6 +66,12 @@ pub(crate) enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Draw a run's plots/ again with this build: the final picture from its checkpoint's state,
+    /// the curves from its timeseries.csv; nothing else in the directory changes.
+    Plot {
+        /// The output directory of the run (holds scene.toml, checkpoint.bin, timeseries.csv).
+        dir: PathBuf,
+    },
     /// Every combination of seeds and swept scene keys as ordinary runs, J at a time, then their
     /// statistics over seeds (ensemble.csv, plots/ensemble.png); or a Slurm job array for them.
     Ensemble(EnsembleArgs),

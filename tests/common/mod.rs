@@ -5,6 +5,7 @@
 
 pub mod fake;
 pub mod fuzz;
+pub mod killed;
 pub mod scene_file;
 pub mod variants;
 
