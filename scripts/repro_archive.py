@@ -16,7 +16,9 @@ Layout of ARCHIVE (default docs/reproduction/runs/):
                                  plots/final.png and the field snapshots of the evolution figure
     <cell scene>/ensemble.toml   once seeds 1..K have all ended: the plan over them (relative
                                  run directories), with ensemble.csv and plots/ensemble.png
-                                 from `abm-fenicsx ensemble --aggregate`
+                                 from `abm-fenicsx ensemble --aggregate` (run again by every
+                                 report; ensemble.csv, rebuilt from the seeds' timeseries, is
+                                 not in git: .gitignore)
     stretch/<scene>/             scene.toml, timeseries.csv, exit.txt, elapsed.txt,
                                  provenance.txt, and fields/step_*.vtu: the snapshots the report
                                  read (Figs 7 and 9 and their claims)
