@@ -42,6 +42,21 @@ def recording_binary(tmp_path, then=""):
     return fake, calls
 
 
+def aggregation_output(tmp_path, seeds_at_start, png):
+    """What a stand-in `ensemble --aggregate` copies into the directory it is given (the real
+    aggregation is tested in src/app/ensemble/aggregate.rs): tmp_path/made with an
+    ensemble.csv of a 3-step ensemble (`seeds_at_start` seeds at step 0, 2 at step 3: vertical
+    200 ± 5 against horizontal 150 ± 5) and plots/ensemble.png holding `png`."""
+    made = tmp_path / "made"
+    (made / "plots").mkdir(parents=True)
+    (made / "ensemble.csv").write_text(
+        "combination,step,n,t_mean,vertical_mean,vertical_se,horizontal_mean,horizontal_se,"
+        f"diagonal_mean,diagonal_se\n,0,{seeds_at_start},0,120,5,130,5,250,5\n"
+        ",3,2,0.003,200,5,150,5,100,4\n")
+    (made / "plots" / "ensemble.png").write_bytes(png)
+    return made
+
+
 def load_script():
     """scripts/reproduce as a module (it has no .py suffix)."""
     loader = importlib.machinery.SourceFileLoader("reproduce", str(SCRIPTS / "reproduce"))
@@ -611,12 +626,7 @@ def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
     (d / "ensemble.toml").write_text("\n".join(plan) + "\n")
     # the aggregation (tested in src/app/ensemble/aggregate.rs) as a stand-in that records its
     # arguments and writes this ensemble.csv and plot into the directory it is given
-    made = tmp_path / "made"
-    (made / "plots").mkdir(parents=True)
-    (made / "ensemble.csv").write_text(
-        "combination,step,n,t_mean,vertical_mean,vertical_se,horizontal_mean,horizontal_se,"
-        "diagonal_mean,diagonal_se\n,0,3,0,120,5,130,5,250,5\n,3,2,0.003,200,5,150,5,100,4\n")
-    (made / "plots" / "ensemble.png").write_bytes(b"png")
+    made = aggregation_output(tmp_path, seeds_at_start=3, png=b"png")
     # the last attempt decides: an error before a later Ctrl-C is not a failure
     assert rr.run_failure(d / "seed-2") == cause
     prog = rr.ensemble_progress(d)
@@ -921,3 +931,64 @@ def test_a_pilot_pass_runs_the_first_seeds_of_every_scene_before_the_full_ensemb
     assert calls.read_text().splitlines() == [
         ensemble(second, "1,2"), ensemble(first, "3,4,5,6,7,8"),
         ensemble(second, "1,2,3,4,5,6,7,8")]
+
+
+def test_scenes_under_way_get_an_early_look_over_their_finished_seeds(tmp_path):
+    """hydrogel_nh_ac: seeds 1 and 2 of 3 at their last step, seed 3 at step 1 (under way);
+    hydrogel_gent_ac: only seed 1 at its last step. The report aggregates hydrogel_nh_ac over
+    seeds 1 and 2 alone (a plan over links to their archived runs, in a scratch directory),
+    shows its plot, and judges its claims by the usual rules (vertical 200 ± 5 against
+    horizontal 150 ± 5 at the last step: z = 7.1) in a table of its own that the count of
+    verdicts leaves out; hydrogel_gent_ac, with one seed, gets no early look."""
+    import json
+    work = tmp_path / "work"
+    header = ("step,t,strain,vertical,horizontal,diagonal,n_dipole,moved,reverted,energy,"
+              "stress,newton_iterations,line_searches,cutbacks,wall_seconds")
+    done = "$ abm-fenicsx resume seed --start --quiet\nx: 3 steps in 1 s\n"
+    for scene, reached in (("hydrogel_nh_ac", (3, 3, 1)), ("hydrogel_gent_ac", (3, 1, 1))):
+        d = work / scene
+        plan = ["scene = \"x\"", "steps = 3", "keys = []"]
+        for seed, steps in enumerate(reached, 1):
+            r = d / f"seed-{seed}"
+            r.mkdir(parents=True)
+            rows = [header] + [f"{k},{k / 1000},0,1,1,1,1,0,0,0,0,1,0,0,{1.0 if k else 0}"
+                               for k in range(steps + 1)]
+            (r / "timeseries.csv").write_text("\n".join(rows) + "\n")
+            (r / "trajectory.jsonl").write_text(
+                json.dumps({"step": steps, "cells": [[0, 0, 1], [5, 5, 1]]}) + "\n")
+            (r / "ensemble.log").write_text(done if steps == 3 else "")
+            (r / "scene.toml").write_text("[run]\nsteps = 3\n")
+            plan += ["[[run]]", "combination = []", f"seed = {seed}", f"dir = \"{r}\""]
+        (d / "ensemble.toml").write_text("\n".join(plan) + "\n")
+    made = aggregation_output(tmp_path, seeds_at_start=2, png=b"early png")
+    seen = tmp_path / "seen"
+    # the stand-in aggregation keeps what it was given: the plan and where its links lead
+    fake, calls = recording_binary(
+        tmp_path, f'mkdir -p {seen} && cp "$3/ensemble.toml" {seen}/ && '
+                  f'for l in "$3"/seed-*; do readlink "$l" >> {seen}/links; done && '
+                  f'cp -r {made}/. "$3"')
+    out = tmp_path / "docs" / "reproduction.md"
+    cmd = [sys.executable, str(SCRIPTS / "reproduce"), *ARCHIVE(tmp_path), "--report-only",
+           "--seeds", "3", "--work", str(work), "--out", str(out), "--bin", str(fake)]
+    subprocess.run(cmd, check=True, capture_output=True)
+    archive = tmp_path / "archive" / "hydrogel_nh_ac"
+    assert [c.split()[:2] for c in calls.read_text().splitlines()] == [
+        ["ensemble", "--aggregate"]], "one aggregation: hydrogel_nh_ac's"
+    plan = (seen / "ensemble.toml").read_text()
+    assert [l for l in plan.splitlines() if l.startswith("dir")] == [
+        'dir = "seed-1"', 'dir = "seed-2"']
+    assert (seen / "links").read_text().splitlines() == [
+        str((archive / f"seed-{k}").resolve()) for k in (1, 2)]
+    text = out.read_text()
+    assert "(`hydrogel_nh_ac`: seeds 1, 2 of 3)" in text
+    row = next(l for l in text.splitlines()
+               if "hydrogel_nh_ac: behaves like the elastic plane-stress sheet" in l)
+    assert row.endswith("| agrees |") and "z = 7.1" in row, row
+    assert "Of 0 claims judged, 0 agree." in text
+    assert "hydrogel_gent_ac: behaves" not in text
+    early = out.parent / "reproduction" / "hydrogel_nh_ac_early.png"
+    assert early.read_bytes() == b"early png"
+    assert not (out.parent / "reproduction" / "hydrogel_gent_ac_early.png").exists()
+    assert "over the 2 seeds at their last step so far (seeds 1, 2 of 3)" in text
+    # nothing of the early look is archived: no plan, no ensemble.csv
+    assert not (archive / "ensemble.toml").exists() and not (archive / "ensemble.csv").exists()
