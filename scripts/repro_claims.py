@@ -273,15 +273,26 @@ def stretched_claims(ens, edge_shares, t_end):
                 zs.append((t, col, *z_of(stat(at_time(ens[g], t), col),
                                          stat(at_time(ens[nh], t), col))))
         worst = max(zs, key=lambda x: abs(x[3]))
+        flips = [flip_time(ens[x]) for x in (nh, g)]
         claims.append(("10", "neo-Hooke and Gent hydrogels evolve the same for t < 0.1",
                        f"Gent − neo-Hooke, vertical and horizontal at t = 0.05 and 0.1: largest "
                        f"|z| = {abs(worst[3]):.1f} ({worst[1]} at t = {worst[0]}); agrees if "
-                       f"every |z| < {Z_SIGNIFICANT:g}",
+                       f"every |z| < {Z_SIGNIFICANT:g}. The mean horizontal count first "
+                       "exceeds the vertical one at t = "
+                       + ", ".join("–" if f is None else f"{f:.3g}" for f in flips)
+                       + " (neo-Hooke, Gent)",
                        "agrees" if abs(worst[3]) < Z_SIGNIFICANT else "disagrees"))
         claims += _more_on_edges(edge_shares, (g, "Gent"), (nh, "neo-Hooke"), "11 e, 12 e",
                                  "cells gather at the clamped top and bottom edges faster on "
                                  "the Gent hydrogel than on the neo-Hookean one")
     return claims
+
+
+def flip_time(rows):
+    """The first t > 0 at which horizontal cells outnumber vertical ones (means over seeds),
+    or None."""
+    return next((r["t_mean"] for r in rows
+                 if r["t_mean"] > 0 and r["horizontal_mean"] > r["vertical_mean"]), None)
 
 
 def _without_edges(splits, stress, strain, ens):

@@ -129,6 +129,11 @@ def verdicts(claims):
     return {what: v for _, what, _, v in claims}
 
 
+def text_of(claims, what):
+    """What we measure for the claim `what`."""
+    return next(number for _, w, number, _ in claims if w == what)
+
+
 def test_stress_at_interpolates_and_stops_at_the_end():
     cv = [(0.0, 0.0), (0.0, 0.0), (0.1, 1.0), (0.2, 3.0)]
     assert rc.stress_at(cv, 0.15) == pytest.approx(2.0)
@@ -458,6 +463,11 @@ def test_stretched_claims_as_computed_by_hand():
     assert v["Gent: horizontal cells decrease for 1 < t < 3"] == "agrees"           # z = -40/√32
     assert v["Gent: chains shorten (N_dipole rises) during 0.5 < t < 1"] == "agrees"  # z = 20/√18
     assert v["neo-Hooke and Gent hydrogels evolve the same for t < 0.1"] == "agrees"
+    same = text_of(rc.cell_claims(ens, shares),
+                   "neo-Hooke and Gent hydrogels evolve the same for t < 0.1")
+    # vertical 400 against horizontal 80 at t = 0.05, 60 against 420 at t = 0.1: both flip at 0.1
+    assert same.endswith("The mean horizontal count first exceeds the vertical one at "
+                         "t = 0.1, 0.1 (neo-Hooke, Gent)"), same
     # z = 0.1/√(2·0.01²) = 7.1
     assert v["cells gather at the clamped top and bottom edges faster on the Gent hydrogel "
              "than on the neo-Hookean one"] == "agrees"
@@ -466,6 +476,11 @@ def test_stretched_claims_as_computed_by_hand():
     v = verdicts(rc.cell_claims(ens, shares))
     assert v["neo-Hooke and Gent hydrogels evolve the same for t < 0.1"] == "disagrees"
     assert v["Gent: chains shorten (N_dipole rises) during 0.5 < t < 1"] == "disagrees"
+    # a flip that has not come by the end
+    late = stretched(400)
+    for r in late:
+        r["horizontal_mean"] = 0.0
+    assert rc.flip_time(late) is None and rc.flip_time(stretched(400)) == 0.1
 
 
 def test_svg_plot_places_points_by_the_axes(tmp_path):
