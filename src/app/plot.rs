@@ -78,15 +78,10 @@ pub fn plot_dir(dir: &Path) -> Result<Plotted, PlotError> {
         fields: &fields,
     };
     let triangles = Mesh::unit_square(scene.mesh.n).triangles;
-    draw_plots(&out, &scene, &triangles, &rows, Some(last))?;
-    let names: &[&str] = if scene.cells.count == 0 {
-        &["stress_strain.png"]
-    } else {
-        &["final.png", "orientation.png"]
-    };
+    let files = draw_plots(&out, &scene, &triangles, &rows, Some(last))?;
     Ok(Plotted {
         scene: scene.name.clone(),
         step: at.step,
-        files: names.iter().map(|n| out.plot_path(n)).collect(),
+        files,
     })
 }

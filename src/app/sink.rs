@@ -27,6 +27,7 @@ use crate::io::{
     read_timeseries, read_trajectory, write_atomically, Checkpoint, FieldsWriter as Fields,
     IoError, OutputDir, TimeseriesRow, TimeseriesWriter, TrajectoryWriter,
 };
+use std::path::PathBuf;
 
 /// Step, time, backend state and cells of the last recorded row.
 type LastState = (usize, f64, Vec<f64>, Vec<(usize, usize, u8)>);
@@ -234,27 +235,34 @@ fn snapshot_of<'a>(
 /// The plots of an output directory (INTERFACE.md, "Output directory"): with cells,
 /// `final.png` of the `last` state (none without one, or without cells at it) and
 /// `orientation.png` of the `rows`; without cells (a stretching curve), `stress_strain.png`.
-/// `triangles`: the scene's mesh (`Mesh::unit_square(scene.mesh.n)`).
+/// `triangles`: the scene's mesh (`Mesh::unit_square(scene.mesh.n)`). Returns the files drawn.
 pub fn draw_plots(
     dir: &OutputDir,
     scene: &Scene,
     triangles: &[[usize; 3]],
     rows: &[TimeseriesRow],
     last: Option<FinalState>,
-) -> Result<(), IoError> {
+) -> Result<Vec<PathBuf>, IoError> {
+    let mut drawn = Vec::new();
     if let Some(s) = last.filter(|s| !s.cells.is_empty()) {
         let segments = lattice_segments(scene.mesh.n, s.cells);
         let snap = snapshot_of(scene.mesh.n, triangles, &segments, s.step, s.t, s.fields);
         let title = format!("{}: step {}, t = {}", scene.name, s.step, s.t);
-        plot_final(dir.plot_path("final.png"), &snap, &title)?;
+        let path = dir.plot_path("final.png");
+        plot_final(&path, &snap, &title)?;
+        drawn.push(path);
     }
     if scene.cells.count == 0 {
         let curve = Series::stress_strain(scene.name.clone(), rows);
-        plot_stress_strain(dir.plot_path("stress_strain.png"), &[curve])?;
+        let path = dir.plot_path("stress_strain.png");
+        plot_stress_strain(&path, &[curve])?;
+        drawn.push(path);
     } else {
-        plot_orientation(dir.plot_path("orientation.png"), rows)?;
+        let path = dir.plot_path("orientation.png");
+        plot_orientation(&path, rows)?;
+        drawn.push(path);
     }
-    Ok(())
+    Ok(drawn)
 }
 
 impl StepSink for OutputSink {
