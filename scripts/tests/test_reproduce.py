@@ -338,15 +338,15 @@ def test_chain_length_by_hand():
     assert rr.chain_length([[4, 4, 3]], 1) == 0.0
 
 
-def not_started_estimate(script, seeds, only=None):
+def not_started_estimate(script, seeds, factor, only=None):
     """Seconds the report should estimate for the six cell scenes after the first (or `only`),
     not started: seeds × the steps of each scene file (read here) × the script's table of
-    rates."""
+    rates × `factor` (how much slower than the table the runs so far ran)."""
     left = 0.0
     for scene in [only] if only else script.CELL_SCENES[1:]:
         text_toml = (SCRIPTS.parent / "configs" / "paper" / f"{scene}.toml").read_text()
         steps = int(next(l.split("=")[1] for l in text_toml.splitlines() if l.startswith("steps")))
-        left += seeds * steps * script.EST_S_PER_STEP[scene]
+        left += seeds * steps * script.EST_S_PER_STEP[scene] * factor
     return left
 
 
@@ -379,15 +379,18 @@ def test_report_of_a_run_under_way_counts_progress(tmp_path, seeds):
     assert "Run time summed over the runs so far: 5.0 s" in text
     # what remains: this ensemble at its pooled rate (5 s / 4 steps), 2 steps of seed 2 and 3
     # of each seed not started, and the six scenes not started at K seeds × their steps × the
-    # script's table of rates
+    # script's table of rates × how much slower than its rate this scene ran (5 s for 4 steps)
     script = load_script()
-    left = 1.25 * (2 + 3 * (seeds - 2)) + not_started_estimate(script, seeds=seeds)
+    factor = 5.0 / (4 * script.EST_S_PER_STEP["elastic_nh_plane_stress"])
+    left = 1.25 * (2 + 3 * (seeds - 2)) + not_started_estimate(script, seeds, factor)
+    assert f"this script) times {factor:.2f}, how much slower than those rates the 2 runs" in text
     assert f"need about {script.duration(left)} more" in text
     # elapsed, the runs 2 at a time (reproduce.args), and on a cluster the longest run: of the
     # scenes not started, the largest steps × rate of the table (every one is above this
     # ensemble's 3 steps × 1.25 s)
     assert f"Run 2 at a time, that is about {script.duration(left / 2)} elapsed" in text
-    longest = max(not_started_estimate(script, seeds=1, only=s) for s in script.CELL_SCENES[1:])
+    longest = max(not_started_estimate(script, 1, factor, only=s)
+                  for s in script.CELL_SCENES[1:])
     assert f"bounds it at about {script.duration(longest)}" in text
     assert script.runs_jobs("--work w --jobs=3") == 3
     assert script.runs_jobs("--work w") == (os.cpu_count() or 1)
@@ -666,8 +669,11 @@ def test_a_failed_run_ends_its_ensemble_and_is_judged_without(tmp_path):
     assert shown.read_bytes() == b"final of seed 1"
     assert "*As Fig. 14 left: the last step of seed-1" in text
     assert "*As Fig. 13 left: the orientation counts" in text
-    # nothing left of this scene: only the six scenes not started, 3 seeds each
-    left = not_started_estimate(script, seeds=3)
+    # nothing left of this scene: only the six scenes not started, 3 seeds each, at the table's
+    # rates × how much slower seeds 1 and 3 ran (3 s for 3 steps each); seed 2's 10-h step
+    # (failed) is left out of that factor
+    factor = 6.0 / (6 * script.EST_S_PER_STEP["elastic_nh_plane_stress"])
+    left = not_started_estimate(script, 3, factor)
     assert f"need about {script.duration(left)} more" in text
 
     # the archive: every ended run with what the report reads of it, the plan over seeds
@@ -737,10 +743,19 @@ def test_what_remains_counts_only_the_runs_left():
     prog = {s: None for s in script.CELL_SCENES}
     prog["elastic_nh_plane_stress"] = {"steps": 10, "runs": runs}
     a = SimpleNamespace(seeds=3, steps=10, mode="published", tolerance=1e-6)
-    remaining, unknown, longest = script.remaining_estimate(a, prog)
+    remaining, unknown, longest, factor = script.remaining_estimate(a, prog)
     assert remaining == pytest.approx(1000.0 / 21)
     assert longest == (pytest.approx(1000.0 / 21), "elastic_nh_plane_stress")
-    assert unknown == script.CELL_SCENES[1:]
+    assert unknown == script.CELL_SCENES[1:] and factor == (1.0, 0)
+    # in the table's mode the scenes not started (3 seeds × the 10 steps of a.steps) are at the
+    # table's rates × 1000 s over the table's seconds for the 19 steps of the two runs that did
+    # not fail
+    a.mode = "converged"
+    remaining, unknown, longest, factor = script.remaining_estimate(a, prog)
+    k = 1000.0 / (19 * script.EST_S_PER_STEP["elastic_nh_plane_stress"])
+    assert factor == (pytest.approx(k), 2) and unknown == []
+    assert remaining == pytest.approx(1000.0 / 21 + 3 * 10 * k * sum(
+        script.EST_S_PER_STEP[s] for s in script.CELL_SCENES[1:]))
 
 
 def test_an_ended_curve_is_archived_with_the_snapshots_the_report_read(tmp_path):
