@@ -227,31 +227,25 @@ fn report(scene: &Scene, end: RunEnd, from: Option<usize>) -> Result<Outcome> {
     }
 }
 
-fn run(scene: Scene, quiet: bool, assembly_threads: usize) -> Result<Outcome> {
+fn run(scene: Scene, quiet: bool) -> Result<Outcome> {
     if scene.singlecell.is_some() {
         return cli::singlecell::singlecell(scene, quiet);
     }
     let bar = progress_bar(scene.run.steps, 0, quiet);
     let stop = stop_flag();
-    let end = run_in_dir(&scene, None, assembly_threads, &mut progress(&bar), &stop);
+    let end = run_in_dir(&scene, None, &mut progress(&bar), &stop);
     bar.finish_and_clear();
     report(&scene, end?, None)
 }
 
-fn resume(
-    dir: &Path,
-    steps: Option<usize>,
-    start: bool,
-    quiet: bool,
-    assembly_threads: usize,
-) -> Result<Outcome> {
+fn resume(dir: &Path, steps: Option<usize>, start: bool, quiet: bool) -> Result<Outcome> {
     if start && !dir.join("checkpoint.bin").exists() {
         let o = Overrides {
             output: Some(dir.to_path_buf()),
             steps,
             ..Overrides::default()
         };
-        return load(&dir.join("scene.toml"), o).and_then(|s| run(s, quiet, assembly_threads));
+        return load(&dir.join("scene.toml"), o).and_then(|s| run(s, quiet));
     }
     let (scene, at) = resume_point(dir, steps)?;
     if at.step == scene.run.steps {
@@ -265,20 +259,9 @@ fn resume(
     }
     let bar = progress_bar(scene.run.steps, at.step, quiet);
     let stop = stop_flag();
-    let end = run_in_dir(
-        &scene,
-        Some(&at),
-        assembly_threads,
-        &mut progress(&bar),
-        &stop,
-    );
+    let end = run_in_dir(&scene, Some(&at), &mut progress(&bar), &stop);
     bar.finish_and_clear();
     report(&scene, end?, Some(at.step))
-}
-
-/// `--assembly-threads`, else the library's default.
-fn threads_of(arg: Option<u8>) -> usize {
-    arg.map_or(abm_fenicsx::app::ASSEMBLY_THREADS, usize::from)
 }
 
 fn plot(dir: &Path) -> Result<Outcome> {
@@ -450,7 +433,6 @@ fn main() -> ExitCode {
             backend,
             steps,
             mode,
-            assembly_threads,
             quiet,
         } => {
             let o = Overrides {
@@ -460,15 +442,14 @@ fn main() -> ExitCode {
                 mode,
                 start: None,
             };
-            load(&scene, o).and_then(|s| run(s, quiet, threads_of(assembly_threads)))
+            load(&scene, o).and_then(|s| run(s, quiet))
         }
         Command::Resume {
             dir,
             steps,
             start,
-            assembly_threads,
             quiet,
-        } => resume(&dir, steps, start, quiet, threads_of(assembly_threads)),
+        } => resume(&dir, steps, start, quiet),
         Command::Plot { dir } => plot(&dir),
         Command::Ensemble(args) => cli::ensemble::ensemble(args),
         Command::Probe {

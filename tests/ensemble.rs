@@ -1,8 +1,7 @@
 //! `abm-fenicsx ensemble`, run as the release binary on a small scene (n = 12, 20 cells):
 //! - a seed's run inside an ensemble is the plain `run` of the same scene and seed: the same
 //!   trajectory file byte for byte and the same timeseries but for the wall time (the expected
-//!   values are that plain run, made here, which assembles on two threads where the ensemble's
-//!   runs, a job per core, assemble on one);
+//!   values are that plain run, made here);
 //! - `ensemble.csv` holds the mean, sample standard deviation and standard error over seeds of
 //!   the runs' own `timeseries.csv`, recomputed here from those files with our own CSV parsing;
 //! - killing the whole ensemble (SIGKILL to its process group) part-way and running the command
@@ -25,14 +24,6 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 const EXE: &str = env!("CARGO_BIN_EXE_abm-fenicsx");
-
-/// The machine's cores, as an argument (`--jobs` of as many runs as cores: one assembly thread
-/// each, as on a cluster's one core per task).
-fn cores() -> String {
-    std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .to_string()
-}
 
 fn tmp(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("abm-fenicsx-ensemble-{tag}-{}", std::process::id()));
@@ -104,8 +95,6 @@ fn runs_are_plain_runs_and_the_statistics_are_theirs() {
         "--output",
         ens.to_str().unwrap(),
         "--quiet",
-        "--jobs",
-        &cores(),
     ]);
     ok(&out);
 
@@ -120,15 +109,6 @@ fn runs_are_plain_runs_and_the_statistics_are_theirs() {
         "--quiet",
     ]));
     let inside = ens.join("cells.traction=4e-3").join("seed-2");
-    // with a job per core the ensemble's runs assemble on one thread, the plain run on two
-    let log = std::fs::read_to_string(inside.join("ensemble.log")).unwrap();
-    assert!(
-        log.lines()
-            .next()
-            .unwrap()
-            .ends_with(" --assembly-threads 1"),
-        "{log}"
-    );
     assert_eq!(
         std::fs::read(inside.join("trajectory.jsonl")).unwrap(),
         std::fs::read(plain.join("trajectory.jsonl")).unwrap()
@@ -380,10 +360,9 @@ fn the_slurm_array_runs_the_local_runners_commands() {
         .join("material.law=gent/seed-5/timeseries.csv")
         .exists());
 
-    // the local runner on the same plan logs the commands it ran: the same, for the same dirs.
-    // As many jobs as cores, as on the cluster's one core per task: one assembly thread a run.
+    // the local runner on the same plan logs the commands it ran: the same, for the same dirs
     let local_dir = d.join("local-ens");
-    ok(&run(&local_dir, &["--jobs", &cores()]));
+    ok(&run(&local_dir, &[]));
     let runs = [
         "material.law=neo-hooke/seed-3",
         "material.law=neo-hooke/seed-5",

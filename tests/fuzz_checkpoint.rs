@@ -15,7 +15,6 @@ mod common;
 
 use abm_fenicsx::app::resume::resume_point;
 use abm_fenicsx::app::run::run_in_dir;
-use abm_fenicsx::app::ASSEMBLY_THREADS;
 use abm_fenicsx::config::Scene;
 use abm_fenicsx::io::Checkpoint;
 use common::fuzz::{binary_fails, one_line_naming, runner, temp_dir};
@@ -34,14 +33,7 @@ fn tiny_run(dir: &Path) -> Vec<u8> {
     scene.cells.count = 6;
     scene.run.steps = 3;
     scene.validate().unwrap();
-    let end = run_in_dir(
-        &scene,
-        None,
-        ASSEMBLY_THREADS,
-        &mut |_| {},
-        &AtomicBool::new(false),
-    )
-    .unwrap();
+    let end = run_in_dir(&scene, None, &mut |_| {}, &AtomicBool::new(false)).unwrap();
     end.result.unwrap();
     std::fs::read(dir.join("checkpoint.bin")).unwrap()
 }

@@ -16,7 +16,6 @@
 use abm_fenicsx::app::plot::{plot_dir, PlotError};
 use abm_fenicsx::app::run::run_in_dir;
 use abm_fenicsx::app::sink::OutputSink;
-use abm_fenicsx::app::ASSEMBLY_THREADS;
 use abm_fenicsx::backend::native::Native;
 use abm_fenicsx::config::{Dynamics, Scene, SolventCfg};
 use abm_fenicsx::coupling;
@@ -49,14 +48,7 @@ fn cell_scene(dir: &Path, steps: usize) -> Scene {
 }
 
 fn run(scene: &Scene) {
-    let end = run_in_dir(
-        scene,
-        None,
-        ASSEMBLY_THREADS,
-        &mut |_| {},
-        &AtomicBool::new(false),
-    )
-    .unwrap();
+    let end = run_in_dir(scene, None, &mut |_| {}, &AtomicBool::new(false)).unwrap();
     end.result.unwrap();
     end.finish.unwrap();
 }

@@ -17,7 +17,6 @@
 //! roundoff of double precision; none from our own earlier runs.
 
 use abm_fenicsx::app::run::{run_in_dir, RunEvent};
-use abm_fenicsx::app::ASSEMBLY_THREADS;
 use abm_fenicsx::backend::native::Native;
 use abm_fenicsx::backend::{FemError, SolveError};
 use abm_fenicsx::config::Scene;
@@ -131,14 +130,7 @@ fn cells_that_lock_the_network_stop_with_the_limit_and_clean_outputs() {
          [solver]\nmode = \"published\"\natol = 1e-10\nrtol = 1e-10\n[output]\nfields_every = 1\ndir = \"{}\"\n",
         out.display()
     ));
-    let end = run_in_dir(
-        &s,
-        None,
-        ASSEMBLY_THREADS,
-        &mut |_| {},
-        &AtomicBool::new(false),
-    )
-    .unwrap();
+    let end = run_in_dir(&s, None, &mut |_| {}, &AtomicBool::new(false)).unwrap();
     let e = end.result.expect_err("locks");
     let msg = e.to_string();
     match &e {
@@ -218,7 +210,6 @@ fn a_change_of_linear_solver_is_reported_when_it_happens() {
     let end = run_in_dir(
         &s,
         None,
-        ASSEMBLY_THREADS,
         &mut |e| {
             events.push(match e {
                 RunEvent::Row(r) => format!("row {}", r.step),

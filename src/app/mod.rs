@@ -44,32 +44,14 @@ pub enum BackendError {
     NativeUnderMpi,
 }
 
-/// Threads a native backend assembles on unless a command says otherwise ([`make_backend_with`]).
-pub const ASSEMBLY_THREADS: usize = 2;
-
 /// The backend the scene asks for (`run.backend`); under `mpirun` with P > 1 only the fenicsx
 /// one ([`crate::backend::mpi`]).
 pub fn make_backend(scene: &Scene) -> Result<Box<dyn Backend>, BackendError> {
-    make_backend_with(scene, ASSEMBLY_THREADS)
-}
-
-/// [`make_backend`] with a native backend assembling on `assembly_threads` threads (1 or 2;
-/// the fenicsx backend has its own, PETSc's and MPI's). Results are the same for both; one is
-/// the faster when every core already runs a solve (an ensemble's runs, docs/performance.md,
-/// "Assembly threads of an ensemble's runs").
-pub fn make_backend_with(
-    scene: &Scene,
-    assembly_threads: usize,
-) -> Result<Box<dyn Backend>, BackendError> {
     if scene.run.backend == BackendKind::Native && World::current().parallel() {
         return Err(BackendError::NativeUnderMpi);
     }
     match scene.run.backend {
-        BackendKind::Native => {
-            let mut b = Native::new(scene);
-            b.set_assembly_threads(assembly_threads);
-            Ok(Box::new(b))
-        }
+        BackendKind::Native => Ok(Box::new(Native::new(scene))),
         #[cfg(feature = "fenicsx")]
         BackendKind::Fenicsx => Ok(Box::new(crate::backend::fenicsx::Fenicsx::new(scene)?)),
         #[cfg(not(feature = "fenicsx"))]

@@ -5,7 +5,7 @@
 //! the other ranks follow its backend calls without writing ([`super::sink`]).
 
 use super::sink::{FollowerSink, OutputSink, SinkError};
-use super::{make_backend_with, BackendError};
+use super::{make_backend, BackendError};
 use crate::backend::mpi::World;
 use crate::backend::Backend;
 use crate::config::Scene;
@@ -90,16 +90,14 @@ impl StepSink for Tee<'_> {
 
 /// Run `scene` into its output directory from the start (`from = None`) or from a resume point
 /// (`resume DIR`: [`super::resume::resume_point`] gives the scene and the point; the directory's
-/// rows are kept up to it), a native backend assembling on `assembly_threads` threads
-/// ([`super::make_backend_with`]).
+/// rows are kept up to it).
 pub fn run_in_dir(
     scene: &Scene,
     from: Option<&ResumePoint>,
-    assembly_threads: usize,
     on_event: &mut dyn FnMut(RunEvent),
     stop: &AtomicBool,
 ) -> Result<RunEnd, StartError> {
-    let mut backend = make_backend_with(scene, assembly_threads)?;
+    let mut backend = make_backend(scene)?;
     let mut out = match from {
         _ if !World::current().is_lead() => Sink::Follower(FollowerSink::new(scene)),
         None => Sink::Files(Box::new(OutputSink::create(scene)?)),

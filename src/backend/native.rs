@@ -81,12 +81,6 @@ impl Native {
         }
     }
 
-    /// Assemble on `threads` threads, 1 or 2 (more is 2; [`Assembler::set_two_threads`]): the
-    /// same results, in a different time.
-    pub fn set_assembly_threads(&mut self, threads: usize) {
-        self.newton.asm.set_two_threads(threads >= 2);
-    }
-
     pub fn asm(&self) -> &Assembler {
         &self.newton.asm
     }

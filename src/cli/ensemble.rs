@@ -7,9 +7,7 @@ use crate::{cell_scene, load, stop_flag, Outcome, Overrides};
 use abm_fenicsx::app::ensemble::aggregate::aggregate_dir;
 use abm_fenicsx::app::ensemble::local::{run_local, RunOutcome};
 use abm_fenicsx::app::ensemble::slurm::slurm_files;
-use abm_fenicsx::app::ensemble::{
-    assembly_threads, default_jobs, executable, parse_seeds, plan, read_plan, Sweep,
-};
+use abm_fenicsx::app::ensemble::{default_jobs, executable, parse_seeds, plan, read_plan, Sweep};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -80,12 +78,10 @@ pub(crate) fn ensemble(a: EnsembleArgs) -> Result<Outcome> {
             available.map_or("?".into(), |g| format!("{g:.1}"))
         ),
     };
-    let threads = assembly_threads(jobs, cores);
     eprintln!(
-        "{} runs in {}, {jobs} at a time ({why}), each assembling on {threads} thread{}",
+        "{} runs in {}, {jobs} at a time ({why})",
         ens.plan.runs.len(),
-        ens.dir.display(),
-        if threads == 1 { "" } else { "s" }
+        ens.dir.display()
     );
     let total = (ens.plan.steps * ens.plan.runs.len()) as u64;
     let bar = if a.quiet || !std::io::stderr().is_terminal() {
@@ -100,29 +96,21 @@ pub(crate) fn ensemble(a: EnsembleArgs) -> Result<Outcome> {
     };
     let stop = stop_flag();
     let mut first = true;
-    let outcomes = run_local(
-        &ens.plan,
-        &exe,
-        jobs,
-        threads,
-        a.retry_failed,
-        &stop,
-        &mut |p| {
-            if first {
-                bar.set_position(p.steps_done as u64);
-                bar.reset_eta(); // steps of earlier invocations are not this one's speed
-                first = false;
-            }
+    let outcomes = run_local(&ens.plan, &exe, jobs, a.retry_failed, &stop, &mut |p| {
+        if first {
             bar.set_position(p.steps_done as u64);
-            bar.set_message(format!(
-                "runs: {} running, {} of {} ended, {} failed",
-                p.runs_running,
-                p.runs_ended,
-                ens.plan.runs.len(),
-                p.runs_failed
-            ));
-        },
-    )?;
+            bar.reset_eta(); // steps of earlier invocations are not this one's speed
+            first = false;
+        }
+        bar.set_position(p.steps_done as u64);
+        bar.set_message(format!(
+            "runs: {} running, {} of {} ended, {} failed",
+            p.runs_running,
+            p.runs_ended,
+            ens.plan.runs.len(),
+            p.runs_failed
+        ));
+    })?;
     bar.finish_and_clear();
     let rows = aggregate_dir(&ens.dir, &ens.plan)?;
     let count = |f: fn(&RunOutcome) -> bool| outcomes.iter().filter(|o| f(o)).count();

@@ -48,10 +48,6 @@ pub(crate) enum Command {
         /// Solver mode [default: the scene's `solver.mode`].
         #[arg(long, value_enum)]
         mode: Option<ModeArg>,
-        /// Threads the native backend of a coupled run assembles on, 1 or 2: the same results; 1 when every core
-        /// already runs a solve (`ensemble` passes it to its runs) [default: 2].
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=2))]
-        assembly_threads: Option<u8>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -66,10 +62,6 @@ pub(crate) enum Command {
         /// Start the run from DIR/scene.toml when DIR has no checkpoint yet (an ensemble's runs).
         #[arg(long)]
         start: bool,
-        /// Threads the native backend of a coupled run assembles on, 1 or 2: the same results; 1 when every core
-        /// already runs a solve (`ensemble` passes it to its runs) [default: 2].
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=2))]
-        assembly_threads: Option<u8>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,

@@ -53,8 +53,8 @@ struct Running {
 }
 
 /// Start the process of run `dir`, its output appended to the run's log.
-fn start(exe: &Path, dir: &Path, assembly_threads: usize) -> Result<Child, EnsembleError> {
-    let args = run_command(exe, dir, assembly_threads);
+fn start(exe: &Path, dir: &Path) -> Result<Child, EnsembleError> {
+    let args = run_command(exe, dir);
     let log_path = dir.join(RUN_LOG);
     let mut log = std::fs::OpenOptions::new()
         .create(true)
@@ -102,15 +102,13 @@ fn interrupt(child: &Child) {
     }
 }
 
-/// Run every unfinished run of `plan` with the program `exe`, `jobs` at a time, each assembling on
-/// `assembly_threads` threads ([`super::assembly_threads`]), calling `on_progress` every
-/// [`POLL`]; a run whose last attempt failed only if `retry_failed`. Returns each run's outcome,
-/// in plan order.
+/// Run every unfinished run of `plan` with the program `exe`, `jobs` at a time, calling
+/// `on_progress` every [`POLL`]; a run whose last attempt failed only if `retry_failed`.
+/// Returns each run's outcome, in plan order.
 pub fn run_local(
     plan: &Plan,
     exe: &Path,
     jobs: usize,
-    assembly_threads: usize,
     retry_failed: bool,
     stop: &AtomicBool,
     on_progress: &mut dyn FnMut(Progress),
@@ -144,7 +142,7 @@ pub fn run_local(
             let Some(i) = pending.next() else { break };
             running.push(Running {
                 index: i,
-                child: start(exe, dirs[i], assembly_threads)?,
+                child: start(exe, dirs[i])?,
             });
         }
         let mut k = 0;

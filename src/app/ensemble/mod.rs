@@ -13,11 +13,9 @@
 //! DIR/slurm/                            `--emit slurm`: the array job, the aggregation job
 //! ```
 //! Without `--set` the runs are `DIR/seed-<s>/`. Every run is started, and continued after an
-//! interruption, by one command, [`run_command`]: `abm-fenicsx resume RUN_DIR --start --quiet
-//! --assembly-threads T`, which starts the run from `RUN_DIR/scene.toml` when it has no
-//! checkpoint yet and resumes it otherwise. The local runner and the Slurm array run exactly that
-//! command. T ([`assembly_threads`]) is 2 only where every run has two cores of its own: with
-//! fewer, the runs' solves already keep the cores busy.
+//! interruption, by one command, [`run_command`]: `abm-fenicsx resume RUN_DIR --start --quiet`,
+//! which starts the run from `RUN_DIR/scene.toml` when it has no checkpoint yet and resumes it
+//! otherwise. The local runner and the Slurm array run exactly that command.
 //!
 //! A swept value is parsed as a TOML value (`1e-3`, `true`, `"gent"`), a bare word as a string
 //! (`gent`), set at its dotted key in the scene (as [`Scene::to_toml`] writes it), and the result
@@ -345,30 +343,15 @@ pub fn read_plan(dir: &Path) -> Result<Plan, EnsembleError> {
     Ok(plan)
 }
 
-/// The command that starts or continues one run, as program arguments (the program first), its
-/// native backend assembling on `assembly_threads` threads.
-pub fn run_command(exe: &Path, run_dir: &Path, assembly_threads: usize) -> Vec<String> {
+/// The command that starts or continues one run, as program arguments (the program first).
+pub fn run_command(exe: &Path, run_dir: &Path) -> Vec<String> {
     vec![
         exe.display().to_string(),
         "resume".into(),
         run_dir.display().to_string(),
         "--start".into(),
         "--quiet".into(),
-        "--assembly-threads".into(),
-        assembly_threads.to_string(),
     ]
-}
-
-/// The assembly threads of each run, `jobs` runs at a time on `cores` cores: 2 when every run has
-/// two cores of its own, else 1. Measured on 2 cores with 2 runs at a time (docs/performance.md,
-/// "Assembly threads of an ensemble's runs"): one thread each was 0–9 % faster (median 6 %) than
-/// two; a run alone was about 12 % faster on two.
-pub fn assembly_threads(jobs: usize, cores: usize) -> usize {
-    if cores >= 2 * jobs.max(1) {
-        2
-    } else {
-        1
-    }
 }
 
 /// [`run_command`] as one shell line (each argument single-quoted where it needs it).
@@ -440,18 +423,6 @@ pub fn default_jobs(scenes: &[Scene]) -> (usize, usize, Option<f64>, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn two_assembly_threads_only_with_two_cores_per_run() {
-        assert_eq!(assembly_threads(2, 2), 1);
-        assert_eq!(assembly_threads(1, 2), 2);
-        assert_eq!(assembly_threads(1, 1), 1);
-        assert_eq!(assembly_threads(3, 8), 2);
-        assert_eq!(assembly_threads(5, 8), 1);
-        assert_eq!(assembly_threads(0, 2), 2);
-        let cmd = run_command(Path::new("abm"), Path::new("d"), 1);
-        assert_eq!(cmd[5..], ["--assembly-threads".to_string(), "1".into()]);
-    }
 
     #[test]
     fn seeds_and_ranges() {

@@ -7,8 +7,7 @@
 //! - `submit.sh`: submits the array, then the aggregation as a job that depends on it
 //!   (`afterany`, so failed runs still get aggregated).
 //!
-//! Resources per task: [`TASK_CORES`] core, so the run assembles on one thread
-//! ([`super::assembly_threads`]); memory [`MEMORY_FACTOR`] × the scene's
+//! Resources per task: one core; memory [`MEMORY_FACTOR`] × the scene's
 //! [`crate::backend::memory_estimate`]; wall time [`TIME_FACTOR`] × steps × an estimate of the
 //! seconds per step. The estimate is [`SECONDS_PER_STEP_N100`] (the `published` mode on the
 //! 2-core machine of `docs/performance.md`: 0.75 s elastic, 2.2–2.7 s hydrogel) scaled with the
@@ -16,13 +15,11 @@
 //! task that reaches its time limit gets SIGTERM, which stops the run after its step as Ctrl-C
 //! does; submitting again continues the unfinished runs from their checkpoints.
 
-use super::{assembly_threads, run_command, shell_line, Ensemble, RUN_LOG};
+use super::{run_command, shell_line, Ensemble, RUN_LOG};
 use crate::backend::memory_estimate;
 use crate::config::Scene;
 use std::path::Path;
 
-/// Cores per task (`--cpus-per-task`).
-pub const TASK_CORES: usize = 1;
 /// Safety factor on the memory estimate.
 pub const MEMORY_FACTOR: f64 = 1.5;
 /// Safety factor on the run-time estimate.
@@ -73,11 +70,7 @@ pub fn slurm_files(ensemble: &Ensemble, exe: &Path) -> Vec<(&'static str, String
     for run in runs {
         tasks.push_str(&format!(
             "  {}\n",
-            sh_quote(&shell_line(&run_command(
-                exe,
-                &run.dir,
-                assembly_threads(1, TASK_CORES)
-            )))
+            sh_quote(&shell_line(&run_command(exe, &run.dir)))
         ));
         dirs.push_str(&format!("  {}\n", sh_quote(&run.dir.display().to_string())));
     }
@@ -90,7 +83,7 @@ pub fn slurm_files(ensemble: &Ensemble, exe: &Path) -> Vec<(&'static str, String
 #SBATCH --job-name={name}-ensemble
 #SBATCH --array=0-{last}
 #SBATCH --ntasks=1
-#SBATCH --cpus-per-task={TASK_CORES}
+#SBATCH --cpus-per-task=1
 #SBATCH --mem={mem_mb:.0}M
 #SBATCH --time={time}
 #SBATCH --output={out}/task-%a.out

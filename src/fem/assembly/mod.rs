@@ -53,9 +53,6 @@ pub struct Assembler {
     /// The element sets of the two assembly threads (lower, upper) and the rest assembled after
     /// them; `None`: one thread.
     thread_split: Option<ElementSplit>,
-    /// The lower and upper sets on two threads (true) or one after the other on the caller's
-    /// (false): the same sums either way.
-    two_threads: bool,
 }
 
 /// Elements of the lower and the upper assembly thread (no node in common) and the rest.
@@ -197,15 +194,7 @@ impl Assembler {
             is_dirichlet,
             zmap,
             thread_split,
-            two_threads: true,
         }
-    }
-
-    /// Assemble on one thread (`false`) or, on meshes with a thread split, two (`true`, the
-    /// default). Only the time changes: the element sets and the order in which every entry
-    /// receives its contributions are the same.
-    pub fn set_two_threads(&mut self, two: bool) {
-        self.two_threads = two;
     }
 
     /// The CSC pattern of the Jacobian.
@@ -252,19 +241,13 @@ impl Assembler {
         let Some((lower, upper, middle)) = self.thread_split.as_ref() else {
             return self.assemble_elements(0..ne, inp, out);
         };
-        if self.two_threads {
-            let (a, b) = std::thread::scope(|scope| {
-                let h =
-                    scope.spawn(move || self.assemble_elements(upper.iter().copied(), inp, out));
-                let a = self.assemble_elements(lower.iter().copied(), inp, out);
-                (a, h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-            });
-            a?;
-            b?;
-        } else {
-            self.assemble_elements(lower.iter().copied(), inp, out)?;
-            self.assemble_elements(upper.iter().copied(), inp, out)?;
-        }
+        let (a, b) = std::thread::scope(|scope| {
+            let h = scope.spawn(move || self.assemble_elements(upper.iter().copied(), inp, out));
+            let a = self.assemble_elements(lower.iter().copied(), inp, out);
+            (a, h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+        });
+        a?;
+        b?;
         self.assemble_elements(middle.iter().copied(), inp, out)
     }
 
@@ -337,8 +320,7 @@ mod tests {
     /// The two assembly threads get element sets without a common dof, and the threaded
     /// assembly equals a serial pass over all elements (to roundoff: only the order of the
     /// sums differs), for the largest element (hydrogel, plane strain) at n = 8, on the
-    /// structured mesh and on the same triangles as a general mesh. The same split on one
-    /// thread (`set_two_threads(false)`) gives the threaded sums bit for bit.
+    /// structured mesh and on the same triangles as a general mesh.
     #[test]
     fn threaded_assembly_matches_serial() {
         let n = 8;
@@ -389,12 +371,6 @@ mod tests {
             };
             assert!(close(&r1, &r2) && close(&v1, &v2));
             assert!(r1.iter().any(|v| *v != 0.0) && v1.iter().any(|v| *v != 0.0));
-            let mut one = a.clone();
-            one.set_two_threads(false);
-            let (mut r3, mut v3) = (vec![0.0; a.dofs.ndof], vec![0.0; a.nnz()]);
-            one.assemble(&inp, &mut r3, Some(&mut v3)).unwrap();
-            let bits = |p: &[f64]| p.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-            assert!(bits(&r3) == bits(&r1) && bits(&v3) == bits(&v1));
         }
     }
 
