@@ -99,9 +99,10 @@ fn thread_split(mesh: &Mesh) -> Option<ElementSplit> {
     }
 }
 
-/// Threads for assembly (fixed, so that sums are the same on every machine). No separate
-/// measurement: it was measured together with the reuse of R, J and factorizations (commit
-/// 1b5c48f, docs/performance.md, "Assembly: one pass for R and J, on two threads").
+/// Threads for assembly (fixed, so that sums are the same on every machine). A run alone is
+/// about 1.13 times faster on two than on one; two runs on two cores are no faster on one
+/// (docs/performance.md, "Assembly: one pass for R and J, on two threads" and "Measured and
+/// dropped").
 pub(crate) const ASSEMBLY_THREADS: usize = 2;
 
 /// Meshes of fewer squares per side are assembled on one thread.
