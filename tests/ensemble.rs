@@ -17,7 +17,10 @@
 //! - a run that fails numerically (traction 5 on this sheet: the solver's own diagnosis, no
 //!   expected value of ours) does not stop the next one, the summary names it with its cause
 //!   and the command exits non-zero; the same command again does not start it (its log keeps
-//!   one attempt) and says so, and `--retry-failed` does (a second attempt, the same cause).
+//!   one attempt) and says so, and `--retry-failed` does (a second attempt, the same cause);
+//! - `--status DIR` lists each run as its files have it: not started before any run, the failed
+//!   run after the step of its last row with the summary's cause, the killed ensemble's runs at
+//!   the step of their checkpoints (read here from each checkpoint's header line).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -227,6 +230,43 @@ fn a_killed_ensemble_run_again_gives_the_uninterrupted_statistics() {
     assert!(
         partial < 26,
         "the ensemble was killed after it had finished"
+    );
+    // --status: each run as its checkpoint's header line (parsed here) has it
+    let status = abm(&["ensemble", "--status", killed.to_str().unwrap()]);
+    ok(&status);
+    let text = String::from_utf8_lossy(&status.stdout).to_string();
+    let mut tally = [0usize; 3];
+    for seed in 1..=4 {
+        let ck = std::fs::read(killed.join(format!("seed-{seed}")).join("checkpoint.bin"));
+        let step = ck.ok().map(|b| {
+            let head = String::from_utf8_lossy(&b[..b.iter().position(|&c| c == b'\n').unwrap()])
+                .to_string();
+            let at = head.find("\"step\":").unwrap() + 7;
+            head[at..]
+                .split(',')
+                .next()
+                .unwrap()
+                .parse::<usize>()
+                .unwrap()
+        });
+        let (line, k) = match step {
+            Some(24) => ("finished (24 steps)".to_string(), 0),
+            Some(s) => (format!("at step {s} of 24 (stopped, or running now)"), 1),
+            None => ("not started".to_string(), 2),
+        };
+        tally[k] += 1;
+        assert!(text.contains(&format!("seed-{seed}: {line}\n")), "{text}");
+    }
+    assert!(tally[1] >= 1, "no run was part-way: {text}");
+    assert!(
+        text.contains(&format!(
+            "4 runs in {}: {} finished, {} at a step before the last, {} not started, 0 failed",
+            killed.display(),
+            tally[0],
+            tally[1],
+            tally[2]
+        )),
+        "{text}"
     );
     // seed 1 as if begun by another build: planned again, it keeps the line naming that build
     // (and, resumed, adds one naming this one)
@@ -462,6 +502,21 @@ fn a_failed_run_does_not_stop_the_others_and_is_not_run_again() {
             .filter(|l| l.starts_with("$ "))
             .count()
     };
+    let status = || {
+        let o = abm(&["ensemble", "--status", dir.to_str().unwrap()]);
+        ok(&o);
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    // planned (the Slurm scripts written), nothing run: both runs not started
+    ok(&run(&["--emit", "slurm"]));
+    assert_eq!(
+        status(),
+        format!(
+            "cells.traction=5/seed-1: not started\ncells.traction=1e-3/seed-1: not started\n\
+             2 runs in {}: 0 finished, 0 at a step before the last, 2 not started, 0 failed\n",
+            dir.display()
+        )
+    );
     let first = run(&[]);
     assert!(!first.status.success());
     let err = String::from_utf8_lossy(&first.stderr);
@@ -475,6 +530,23 @@ fn a_failed_run_does_not_stop_the_others_and_is_not_run_again() {
         .find(|l| l.starts_with(&line))
         .unwrap()
         .to_string();
+    // --status: the failed run after the step of its last good row (here none: it fails in
+    // the initial solve), with the summary's cause
+    let good_rows = timeseries_but_wall(&bad.join("timeseries.csv")).len();
+    let when = match good_rows {
+        0 => "before its first checkpoint".to_string(),
+        k => format!("after step {} of 3", k - 1),
+    };
+    let why = cause.splitn(3, ": ").nth(2).unwrap();
+    assert_eq!(
+        status(),
+        format!(
+            "cells.traction=5/seed-1: failed {when}: {why}\n\
+             cells.traction=1e-3/seed-1: finished (3 steps)\n\
+             2 runs in {}: 1 finished, 0 at a step before the last, 0 not started, 1 failed\n",
+            dir.display()
+        )
+    );
 
     let again = run(&[]);
     assert!(!again.status.success());

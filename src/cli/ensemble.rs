@@ -7,6 +7,7 @@ use crate::{cell_scene, load, stop_flag, Outcome, Overrides};
 use abm_fenicsx::app::ensemble::aggregate::aggregate_dir;
 use abm_fenicsx::app::ensemble::local::{run_local, RunOutcome};
 use abm_fenicsx::app::ensemble::slurm::slurm_files;
+use abm_fenicsx::app::ensemble::status::{counts, describe, standings};
 use abm_fenicsx::app::ensemble::{default_jobs, executable, parse_seeds, plan, read_plan, Sweep};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -25,12 +26,33 @@ fn aggregate_only(dir: &Path) -> Result<Outcome> {
     Ok(Outcome::Done)
 }
 
+/// `ensemble --status DIR`: a line per run (its directory relative to DIR), then the counts.
+fn status_only(dir: &Path) -> Result<Outcome> {
+    let plan = read_plan(dir)?;
+    let all = standings(&plan);
+    for (run, s) in plan.runs.iter().zip(&all) {
+        let name = run.dir.strip_prefix(dir).unwrap_or(&run.dir);
+        println!("{}: {}", name.display(), describe(s, plan.steps));
+    }
+    let (finished, at_step, not_started, failed) = counts(&all);
+    println!(
+        "{} runs in {}: {finished} finished, {at_step} at a step before the last, \
+         {not_started} not started, {failed} failed",
+        all.len(),
+        dir.display()
+    );
+    Ok(Outcome::Done)
+}
+
 pub(crate) fn ensemble(a: EnsembleArgs) -> Result<Outcome> {
     if let Some(dir) = &a.aggregate {
         return aggregate_only(dir);
     }
+    if let Some(dir) = &a.status {
+        return status_only(dir);
+    }
     let Some(path) = a.scene else {
-        bail!("ensemble needs a scene file (or --aggregate DIR)")
+        bail!("ensemble needs a scene file (or --aggregate DIR, --status DIR)")
     };
     let o = Overrides {
         steps: a.steps,

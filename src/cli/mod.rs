@@ -190,8 +190,8 @@ impl ModeArg {
 /// The arguments of `ensemble`.
 #[derive(Args)]
 pub(crate) struct EnsembleArgs {
-    /// The scene file (not with --aggregate).
-    #[arg(required_unless_present = "aggregate")]
+    /// The scene file (not with --aggregate or --status).
+    #[arg(required_unless_present_any = ["aggregate", "status"])]
     pub(crate) scene: Option<PathBuf>,
     /// Seeds, numbers and ranges: 1-16, 1,3,5-8 [default: the scene's `run.seed`].
     #[arg(long)]
@@ -224,6 +224,10 @@ pub(crate) struct EnsembleArgs {
     /// Only aggregate the runs of the ensemble directory DIR (e.g. after a Slurm array job).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "seeds", "sets", "steps", "mode", "backend", "jobs", "output", "emit", "retry_failed"])]
     pub(crate) aggregate: Option<PathBuf>,
+    /// Only list where each run of the ensemble directory DIR stands (finished, at a step,
+    /// not started, failed with its cause); nothing is run.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "seeds", "sets", "steps", "mode", "backend", "jobs", "output", "emit", "retry_failed", "aggregate"])]
+    pub(crate) status: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     pub(crate) quiet: bool,

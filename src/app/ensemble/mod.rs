@@ -1,6 +1,7 @@
 //! `abm-fenicsx ensemble`: every combination of seeds and swept scene keys as an ordinary run in
 //! a directory of its own, run J at a time as separate processes ([`local`]) or emitted as a
-//! Slurm job array ([`slurm`]), and the runs aggregated over seeds ([`aggregate`]).
+//! Slurm job array ([`slurm`]), and the runs aggregated over seeds ([`aggregate`]); where each
+//! run stands, from its files alone ([`status`]).
 //!
 //! Layout of an ensemble directory `DIR`:
 //! ```text
@@ -25,6 +26,7 @@
 pub mod aggregate;
 pub mod local;
 pub mod slurm;
+pub mod status;
 
 use super::scene::{available_memory, check_memory, MemoryShortfall};
 use crate::backend::memory_estimate;
