@@ -20,7 +20,8 @@
 //!   one attempt) and says so, and `--retry-failed` does (a second attempt, the same cause);
 //! - `--status DIR` lists each run as its files have it: not started before any run, the failed
 //!   run after the step of its last row with the summary's cause, the killed ensemble's runs at
-//!   the step of their checkpoints (read here from each checkpoint's header line).
+//!   the step of their checkpoints (read here from each checkpoint's header line); read in part
+//!   (`| head -1`) it ends with status 0 and nothing on stderr.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -562,5 +563,34 @@ fn a_failed_run_does_not_stop_the_others_and_is_not_run_again() {
     assert!(!retry.status.success());
     assert!(String::from_utf8_lossy(&retry.stderr).contains(&cause));
     assert_eq!(attempts(), 2);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn status_read_in_part_ends_quietly() {
+    // a plan of 20000 runs never started (its listing is larger than a pipe's buffer), read
+    // one line and the pipe closed, as `| head -1` does: the command ends with status 0 and
+    // nothing on stderr
+    use std::io::{BufRead, BufReader};
+    let d = tmp("status-pipe");
+    let mut plan = String::from("scene = \"x\"\nsteps = 3\nkeys = []\n");
+    for k in 0..20000 {
+        plan += &format!("[[run]]\ncombination = []\nseed = {k}\ndir = \"seed-{k}\"\n");
+    }
+    std::fs::write(d.join("ensemble.toml"), plan).unwrap();
+    let mut child = Command::new(EXE)
+        .args(["ensemble", "--status", d.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert_eq!(first, "seed-0: not started\n");
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{:?}", out.status);
+    assert_eq!(String::from_utf8_lossy(&out.stderr), "");
     let _ = std::fs::remove_dir_all(&d);
 }

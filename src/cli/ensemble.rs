@@ -11,7 +11,7 @@ use abm_fenicsx::app::ensemble::status::{counts, describe, standings};
 use abm_fenicsx::app::ensemble::{default_jobs, executable, parse_seeds, plan, read_plan, Sweep};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::Path;
 
 /// `ensemble --aggregate DIR`.
@@ -27,20 +27,33 @@ fn aggregate_only(dir: &Path) -> Result<Outcome> {
 }
 
 /// `ensemble --status DIR`: a line per run (its directory relative to DIR), then the counts.
+/// A reader that stops early (`| head`) ends the listing, not the command with an error.
 fn status_only(dir: &Path) -> Result<Outcome> {
     let plan = read_plan(dir)?;
     let all = standings(&plan);
-    for (run, s) in plan.runs.iter().zip(&all) {
-        let name = run.dir.strip_prefix(dir).unwrap_or(&run.dir);
-        println!("{}: {}", name.display(), describe(s, plan.steps));
-    }
+    let mut lines: Vec<String> = plan
+        .runs
+        .iter()
+        .zip(&all)
+        .map(|(run, s)| {
+            let name = run.dir.strip_prefix(dir).unwrap_or(&run.dir);
+            format!("{}: {}", name.display(), describe(s, plan.steps))
+        })
+        .collect();
     let (finished, at_step, not_started, failed) = counts(&all);
-    println!(
+    lines.push(format!(
         "{} runs in {}: {finished} finished, {at_step} at a step before the last, \
          {not_started} not started, {failed} failed",
         all.len(),
         dir.display()
-    );
+    ));
+    let mut out = std::io::stdout().lock();
+    for line in lines {
+        match writeln!(out, "{line}") {
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => break,
+            r => r.context("stdout")?,
+        }
+    }
     Ok(Outcome::Done)
 }
 
