@@ -31,18 +31,17 @@ pub fn standings(plan: &Plan) -> Vec<Standing> {
 
 /// Where the run in `dir`, to make `steps` steps, stands.
 pub fn standing(dir: &Path, steps: usize) -> Standing {
-    let state = run_state(dir, steps);
-    if state == RunState::Finished {
-        return Standing::Finished;
-    }
-    let step = match state {
-        RunState::Partial(k) => Some(k),
-        _ => None,
-    };
-    match (last_attempt_error(dir), state) {
-        (Some(cause), _) => Standing::Failed { step, cause },
-        (None, RunState::Partial(k)) => Standing::AtStep(k),
-        (None, _) => Standing::NotStarted,
+    match run_state(dir, steps) {
+        RunState::Finished => Standing::Finished,
+        state => match (last_attempt_error(dir), state) {
+            (Some(cause), RunState::Partial(k)) => Standing::Failed {
+                step: Some(k),
+                cause,
+            },
+            (Some(cause), _) => Standing::Failed { step: None, cause },
+            (None, RunState::Partial(k)) => Standing::AtStep(k),
+            (None, _) => Standing::NotStarted,
+        },
     }
 }
 
