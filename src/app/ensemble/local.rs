@@ -9,9 +9,8 @@
 //! Each run's stdout and stderr go to `RUN_DIR/ensemble.log`, whose first line of every attempt
 //! is `$ ` and the command (the same text a Slurm task runs).
 
-use super::{
-    run_command, run_state, shell_line, steps_done, EnsembleError, Plan, RunState, RUN_LOG,
-};
+use super::status::{standing, Standing};
+use super::{run_command, shell_line, steps_done, EnsembleError, Plan, RUN_LOG};
 use crate::io::IoError;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -116,14 +115,12 @@ pub fn run_local(
     let dirs: Vec<&PathBuf> = plan.runs.iter().map(|r| &r.dir).collect();
     let mut outcome: Vec<Option<RunOutcome>> = dirs
         .iter()
-        .map(|d| {
-            if run_state(d, plan.steps) == RunState::Finished {
-                Some(RunOutcome::AlreadyDone)
-            } else if retry_failed {
-                None
-            } else {
-                last_attempt_error(d).map(RunOutcome::FailedBefore)
+        .map(|d| match standing(d, plan.steps) {
+            Standing::Finished => Some(RunOutcome::AlreadyDone),
+            Standing::Failed { cause, .. } if !retry_failed => {
+                Some(RunOutcome::FailedBefore(cause))
             }
+            _ => None,
         })
         .collect();
     let pending: Vec<usize> = (0..dirs.len()).filter(|&i| outcome[i].is_none()).collect();
