@@ -35,6 +35,7 @@ const EXIT_INTERRUPTED: u8 = 130;
 /// How long a rank > 0 that failed waits for rank 0 to end the job (module doc).
 const FOLLOWER_ERROR_WAIT: std::time::Duration = std::time::Duration::from_secs(120);
 
+#[macro_use]
 mod cli;
 use cli::{BackendArg, Cli, Command, ModeArg, StartArg};
 
@@ -135,7 +136,7 @@ fn progress(bar: &ProgressBar) -> impl FnMut(RunEvent) + '_ {
         let rec = match event {
             RunEvent::Row(rec) => rec,
             // printed when they happen, above the bar (also when the bar is hidden)
-            RunEvent::Note(note) => return bar.suspend(|| eprintln!("note: {note}")),
+            RunEvent::Note(note) => return bar.suspend(|| warn!("note: {note}")),
         };
         proposed += rec.proposed;
         moved += rec.moved;
@@ -202,15 +203,15 @@ fn summary_line(scene: &Scene, s: &RunSummary, from: Option<usize>) -> String {
 /// The notes, the summary line or the error of a run that started.
 fn report(scene: &Scene, end: RunEnd, from: Option<usize>) -> Result<Outcome> {
     for note in &end.notes {
-        eprintln!("note: {note}");
+        warn!("note: {note}");
     }
     let dir = scene.output_dir.display();
     match end.result {
         Ok(s) => {
             end.finish?;
-            println!("{}", summary_line(scene, &s, from));
+            say!("{}", summary_line(scene, &s, from))?;
             if s.stopped {
-                eprintln!(
+                warn!(
                     "stopped after step {}: continue with `abm-fenicsx resume {dir}`",
                     s.steps
                 );
@@ -220,7 +221,7 @@ fn report(scene: &Scene, end: RunEnd, from: Option<usize>) -> Result<Outcome> {
         }
         Err(e) => {
             if let Err(f) = end.finish {
-                eprintln!("note: could not finish the outputs: {f}");
+                warn!("note: could not finish the outputs: {f}");
             }
             bail!("{e} (outputs up to the last good step are in {dir})")
         }
@@ -249,12 +250,12 @@ fn resume(dir: &Path, steps: Option<usize>, start: bool, quiet: bool) -> Result<
     }
     let (scene, at) = resume_point(dir, steps)?;
     if at.step == scene.run.steps {
-        println!(
+        say!(
             "{}: the run in {} is complete at step {}; `--steps N` extends it",
             scene.name,
             dir.display(),
             at.step
-        );
+        )?;
         return Ok(Outcome::Done);
     }
     let bar = progress_bar(scene.run.steps, at.step, quiet);
@@ -267,12 +268,12 @@ fn resume(dir: &Path, steps: Option<usize>, start: bool, quiet: bool) -> Result<
 fn plot(dir: &Path) -> Result<Outcome> {
     let p = abm_fenicsx::app::plot::plot_dir(dir)?;
     let files: Vec<String> = p.files.iter().map(|f| f.display().to_string()).collect();
-    println!(
+    say!(
         "{}: drawn at step {}: {}",
         p.scene,
         p.step,
         files.join(", ")
-    );
+    )?;
     Ok(Outcome::Done)
 }
 
@@ -282,7 +283,7 @@ fn replay(mut scene: Scene, default_output: bool, trajectory: &Path) -> Result<O
     }
     let stop = stop_flag();
     let report = replay_file(&scene, trajectory, &stop)?;
-    println!("{}", report.summary_line());
+    say!("{}", report.summary_line())?;
     Ok(if report.differ() > 0 {
         Outcome::Disagrees
     } else if report.stopped {
@@ -306,12 +307,12 @@ fn crosscheck(scene: Scene, output: Option<PathBuf>, tolerance: Option<f64>) -> 
         use abm_fenicsx::app::crosscheck::singlecell::SingleCellCrosscheckError;
         let report = match crosscheck_singlecell(&scene, tolerance, &stop_flag()) {
             Err(SingleCellCrosscheckError::Stopped) => {
-                eprintln!("crosscheck stopped by Ctrl-C during the native run; nothing compared");
+                warn!("crosscheck stopped by Ctrl-C during the native run; nothing compared");
                 return Ok(Outcome::Interrupted);
             }
             r => r?,
         };
-        println!("{}", report.summary_line());
+        say!("{}", report.summary_line())?;
         if !report.passed {
             bail!("crosscheck: the backends disagree beyond tolerance");
         }
@@ -319,9 +320,9 @@ fn crosscheck(scene: Scene, output: Option<PathBuf>, tolerance: Option<f64>) -> 
     }
     let report = crosscheck(&scene, scene.run.steps, tolerance, output.as_deref())?;
     for s in &report.steps {
-        println!("{}", step_line(s));
+        say!("{}", step_line(s))?;
     }
-    println!("{}", report.summary_line());
+    say!("{}", report.summary_line())?;
     if !report.passed {
         bail!("crosscheck: the backends disagree beyond tolerance");
     }
@@ -398,7 +399,7 @@ fn fail(e: &anyhow::Error, world: World, stderr: Option<std::fs::File>) -> ExitC
     use std::io::Write;
     let line = format!("{e}").replace('\n', " ");
     if world.is_lead() {
-        eprintln!("error: {line}");
+        warn!("error: {line}");
         return ExitCode::FAILURE;
     }
     if !mpi::mpi_started() {

@@ -14,6 +14,11 @@
 //!   interpreter, which is pinned to the Python the crate was built against; a PYTHONHOME the
 //!   user sets wins (and, pointing at that prefix, shows that it hides dolfinx).
 //!
+//! - a reader who has gone (stdout and stderr closed pipes, as `abm-fenicsx run … 2>&1 | head`
+//!   leaves them when `head` ends) ends the printing, not the command: the run finishes its
+//!   outputs and exits 0, the failing run exits 1, neither panics (Rust's `println!` does, with
+//!   status 101).
+//!
 //! Expected values come from the model: with J_m = 2 a plane-stress Gent strip cannot reach a
 //! strain of 1 (tr(C̄ − I) ≥ J_m near the clamped corners well before), and from INTERFACE.md.
 
@@ -43,13 +48,8 @@ fn tmp(tag: &str) -> std::path::PathBuf {
     d
 }
 
-#[test]
-fn gent_limit_ends_the_run_with_a_clear_message_and_outputs_intact() {
-    let d = tmp("gent");
-    let scene = d.join("gent.toml");
-    std::fs::write(
-        &scene,
-        r#"
+/// A Gent sheet stretched past its network limit (J_m = 2 cannot reach a strain of 1.2).
+const GENT_PAST_ITS_LIMIT: &str = r#"
 [run]
 steps = 12
 dt = 0.1
@@ -71,9 +71,13 @@ rtol = 1e-12
 max_iterations = 25
 [output]
 fields_every = 100
-"#,
-    )
-    .unwrap();
+"#;
+
+#[test]
+fn gent_limit_ends_the_run_with_a_clear_message_and_outputs_intact() {
+    let d = tmp("gent");
+    let scene = d.join("gent.toml");
+    std::fs::write(&scene, GENT_PAST_ITS_LIMIT).unwrap();
     let out = d.join("out");
     let o = run_scene(&scene, &out, &["--quiet"]).output().unwrap();
     assert!(!o.status.success(), "the run should fail");
@@ -396,4 +400,42 @@ fn every_option_of_every_command_explains_itself() {
         }
         assert!(seen >= 3, "`{cmd} -h` lists {seen} items:\n{help}");
     }
+}
+
+/// `CMD` with its stdout and stderr pipes closed by the reader before it writes a line.
+fn with_reader_gone(mut cmd: Command) -> std::process::ExitStatus {
+    let mut child = cmd
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    child.wait().unwrap()
+}
+
+#[test]
+fn a_reader_who_has_gone_ends_the_printing_not_the_command() {
+    let d = tmp("gone");
+    let scene = d.join("cells.toml");
+    std::fs::write(
+        &scene,
+        "[run]\nsteps = 3\n[mesh]\nn = 8\n[cells]\ncount = 10\n[output]\nfields_every = 100\n",
+    )
+    .unwrap();
+    let out = d.join("out");
+    let status = with_reader_gone(run_scene(&scene, &out, &["--quiet"]));
+    assert_eq!(status.code(), Some(0), "{status:?}");
+    let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    assert_eq!(ts.lines().count(), 1 + 4, "header and steps 0..=3: {ts}");
+    // a command that prints its one line and does nothing else
+    let mut resume = bin();
+    resume.args(["resume", out.to_str().unwrap(), "--quiet"]);
+    assert_eq!(with_reader_gone(resume).code(), Some(0));
+    // a run that fails: its notes and error line go nowhere, its status still says it failed
+    let gent = d.join("gent.toml");
+    std::fs::write(&gent, GENT_PAST_ITS_LIMIT).unwrap();
+    let status = with_reader_gone(run_scene(&gent, &d.join("gent-out"), &["--quiet"]));
+    assert_eq!(status.code(), Some(1), "{status:?}");
+    let _ = std::fs::remove_dir_all(&d);
 }

@@ -11,18 +11,18 @@ use abm_fenicsx::app::ensemble::status::{counts, describe, standings};
 use abm_fenicsx::app::ensemble::{default_jobs, executable, parse_seeds, plan, read_plan, Sweep};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::Path;
 
 /// `ensemble --aggregate DIR`.
 fn aggregate_only(dir: &Path) -> Result<Outcome> {
     let plan = read_plan(dir)?;
     let rows = aggregate_dir(dir, &plan)?;
-    println!(
+    say!(
         "{} runs aggregated: {rows} rows in {}",
         plan.runs.len(),
         dir.join("ensemble.csv").display()
-    );
+    )?;
     Ok(Outcome::Done)
 }
 
@@ -47,12 +47,8 @@ fn status_only(dir: &Path) -> Result<Outcome> {
         all.len(),
         dir.display()
     ));
-    let mut out = std::io::stdout().lock();
     for line in lines {
-        match writeln!(out, "{line}") {
-            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => break,
-            r => r.context("stdout")?,
-        }
+        say!("{line}")?;
     }
     Ok(Outcome::Done)
 }
@@ -94,14 +90,14 @@ pub(crate) fn ensemble(a: EnsembleArgs) -> Result<Outcome> {
             let p = slurm.join(name);
             std::fs::write(&p, text).with_context(|| p.display().to_string())?;
         }
-        println!(
+        say!(
             "{} runs as a Slurm job array in {}: submit with `bash {}`; the aggregation runs after \
              it (or `abm-fenicsx ensemble --aggregate {}`)",
             ens.plan.runs.len(),
             slurm.join("ensemble.sbatch").display(),
             slurm.join("submit.sh").display(),
             ens.dir.display()
-        );
+        )?;
         return Ok(Outcome::Done);
     }
     let (auto, cores, available, per_run) = default_jobs(&ens.scenes);
@@ -113,7 +109,7 @@ pub(crate) fn ensemble(a: EnsembleArgs) -> Result<Outcome> {
             available.map_or("?".into(), |g| format!("{g:.1}"))
         ),
     };
-    eprintln!(
+    warn!(
         "{} runs in {}, {jobs} at a time ({why})",
         ens.plan.runs.len(),
         ens.dir.display()
@@ -168,7 +164,7 @@ pub(crate) fn ensemble(a: EnsembleArgs) -> Result<Outcome> {
             failed.len()
         ),
     };
-    println!(
+    say!(
         "{}: {} runs: {} done, {} already done before, {failed_text}, {} stopped; \
          ensemble.csv ({rows} rows) and plots/ensemble.png in {}",
         base.name,
@@ -177,15 +173,15 @@ pub(crate) fn ensemble(a: EnsembleArgs) -> Result<Outcome> {
         count(|o| *o == RunOutcome::AlreadyDone),
         count(|o| *o == RunOutcome::Stopped),
         ens.dir.display()
-    );
+    )?;
     for (run, cause, when) in &failed {
-        eprintln!("failed{when}: {}: {cause}", run.dir.display());
+        warn!("failed{when}: {}: {cause}", run.dir.display());
     }
     if before > 0 {
-        eprintln!("runs that failed before are run again with --retry-failed");
+        warn!("runs that failed before are run again with --retry-failed");
     }
     if stop.load(std::sync::atomic::Ordering::Relaxed) {
-        eprintln!("stopped: run the same command again to continue the unfinished runs");
+        warn!("stopped: run the same command again to continue the unfinished runs");
         return Ok(Outcome::Interrupted);
     }
     if !failed.is_empty() {

@@ -1,7 +1,10 @@
 //! The command line's grammar (INTERFACE.md, README "Command line"): the subcommands, their
 //! arguments and help lines, parsed by clap; `main.rs` carries them out; the longer
-//! commands have a module each: [`ensemble`], [`precision`], [`probe`], [`singlecell`].
+//! commands have a module each: [`ensemble`], [`precision`], [`probe`], [`singlecell`]; their
+//! lines are written by [`out`].
 
+#[macro_use]
+pub(crate) mod out;
 pub(crate) mod ensemble;
 pub(crate) mod precision;
 pub(crate) mod probe;

@@ -105,26 +105,26 @@ pub(crate) fn precision(mut scene: Scene, a: PrecisionArgs) -> Result<Outcome> {
     bar.finish_and_clear();
     let results = results?;
     write_outputs(&dir, &results)?;
-    print!("{}", precision_csv(&results));
+    say!("{}", precision_csv(&results).trim_end_matches('\n'))?;
     use abm_fenicsx::app::precision::{fastest_meeting_rule, meets_rule, RULE_AGREEMENT, RULE_Z};
     let rule = format!(
         "decision agreement >= {RULE_AGREEMENT}, every ensemble statistic within {RULE_Z} standard errors of published"
     );
     match fastest_meeting_rule(&results) {
-        Some(i) => println!(
+        Some(i) => say!(
             "fastest variant meeting the rule ({rule}): {} at {:.3} s per step",
             results[i].label,
             results[i].seconds_quantiles()[0]
-        ),
-        None if meets_rule(&results).iter().all(Option::is_none) => println!(
+        )?,
+        None if meets_rule(&results).iter().all(Option::is_none) => say!(
             "the rule ({rule}) cannot be judged: it needs a published variant and at least 2 seeds"
-        ),
-        None => println!("no variant meets the rule ({rule})"),
+        )?,
+        None => say!("no variant meets the rule ({rule})")?,
     }
-    println!(
+    say!(
         "precision.csv and precision.png in {} (finished pieces in {}: the same command again reads them)",
         dir.display(),
         dir.join("parts").display()
-    );
+    )?;
     Ok(Outcome::Done)
 }

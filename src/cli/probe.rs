@@ -56,7 +56,7 @@ pub(crate) fn probe(scene: Scene, threads: Option<usize>, quiet: bool) -> Result
     bar.finish_and_clear();
     let end = end?;
     for note in &end.notes {
-        eprintln!("note: {note}");
+        warn!("note: {note}");
     }
     write_probe_outputs(&scene, &end.values)?;
     let per = end.probe_seconds / end.values.len().max(1) as f64;
@@ -73,7 +73,7 @@ pub(crate) fn probe(scene: Scene, threads: Option<usize>, quiet: bool) -> Result
     } else {
         ""
     };
-    println!(
+    say!(
         "{}: {} of {} probes in {:.1} s on {} thread(s){how} ({base}{:.4} s per probe); probe.csv and probe.png in {}",
         scene.name,
         end.values.len(),
@@ -82,9 +82,9 @@ pub(crate) fn probe(scene: Scene, threads: Option<usize>, quiet: bool) -> Result
         end.threads,
         per,
         scene.output_dir.display()
-    );
+    )?;
     if end.stopped {
-        eprintln!("stopped by Ctrl-C: probe.csv holds the probes done");
+        warn!("stopped by Ctrl-C: probe.csv holds the probes done");
         return Ok(Outcome::Interrupted);
     }
     Ok(Outcome::Done)

@@ -25,7 +25,7 @@ pub(crate) fn singlecell(scene: Scene, quiet: bool) -> Result<Outcome> {
         .iter()
         .map(|l| format!("{}/{}", l.marked_cells, l.vertices))
         .collect();
-    println!(
+    say!(
         "{}: {} load steps in {:.1} s on a mesh of {} vertices ({} dofs; marked cells/vertices per level: [{}]); singlecell.csv, profile.csv, fields/ and plots/ in {}",
         scene.name,
         end.steps_done,
@@ -34,9 +34,9 @@ pub(crate) fn singlecell(scene: Scene, quiet: bool) -> Result<Outcome> {
         end.dofs,
         levels.join(", "),
         scene.output_dir.display()
-    );
+    )?;
     if end.stopped {
-        eprintln!("stopped by Ctrl-C after step {}", end.steps_done);
+        warn!("stopped by Ctrl-C after step {}", end.steps_done);
         return Ok(Outcome::Interrupted);
     }
     Ok(Outcome::Done)
