@@ -100,8 +100,9 @@ fn stop_flag() -> Arc<AtomicBool> {
         return stop;
     }
     let s = stop.clone();
-    // Ctrl-C: finish the current step, then stop with all outputs consistent. A second Ctrl-C
-    // after the flag is set is ignored (the step in flight is always completed).
+    // Ctrl-C: finish the current step (or give it up at its next cutback, if it is being
+    // recovered), then stop with all outputs consistent. A second Ctrl-C after the flag is set
+    // is ignored.
     let _ = ctrlc::set_handler(move || s.store(true, Ordering::Relaxed));
     term_as_interrupt();
     stop

@@ -2,7 +2,8 @@
 //! protocol itself, using the deterministic fake backend of `tests/common/fake.rs`: number and
 //! order of backend solves (one initial solve, `substeps` tentative steps, a final solve only when
 //! something was reverted), rows 0..=steps delivered to the sink, typed solve errors naming the
-//! step with all earlier rows delivered, the stop flag, the load-free ramp (strain column as in the
+//! step with all earlier rows delivered, the stop flag (after a step, and during a recovery), the
+//! load-free ramp (strain column as in the
 //! published `tests/data/stretch_*/stress_strain.csv`: step 1 strain 0, step 2 0.01
 //! with dt = 0.01), and replay of our own recording (every decision agrees or ties, u identical).
 
@@ -118,6 +119,40 @@ fn stop_flag_ends_after_the_step() {
     assert!(sum.stopped);
     assert_eq!(sum.steps, 3);
     assert_eq!(sink.rows, 4);
+}
+
+#[test]
+fn a_stop_during_a_recovery_ends_the_run_after_the_step_before() {
+    // The 8th solve fails. Unstopped, its step is cut in halves that pass and the run goes to
+    // its end; with the flag set by that failure (a Ctrl-C during it), the run gives the step
+    // up before its first cut: stopped after the step before, no solve after the failed one.
+    let mut stretching = Scene::default();
+    stretching.run.steps = 20;
+    stretching.run.dt = 0.01;
+    stretching.stretch.strain_max = 0.5;
+    stretching.stretch.ramp_time = 0.2;
+    stretching.cells.count = 0;
+    stretching.mesh.n = 12;
+    for sc in [cell_scene(12, 50, 20), stretching] {
+        let mut b = FakeBackend::new(12);
+        b.fail_at_call = Some(8);
+        let mut sink = VecSink::default();
+        let sum = run(&sc, &mut b, &mut sink, &AtomicBool::new(false)).unwrap();
+        assert!(!sum.stopped && sum.steps == 20);
+        let failed = sink.rows.iter().position(|r| r.cutbacks > 0).unwrap();
+        assert!(failed >= 2, "the failure is in step {failed}");
+
+        let flag = std::sync::Arc::new(AtomicBool::new(false));
+        let mut b = FakeBackend::new(12);
+        b.fail_at_call = Some(8);
+        b.on_failure = Some(flag.clone());
+        let mut sink = VecSink::default();
+        let sum = run(&sc, &mut b, &mut sink, &flag).unwrap();
+        assert!(sum.stopped);
+        assert_eq!(sum.steps, failed - 1);
+        assert_eq!(sink.rows.len(), failed, "rows 0..step {}", failed - 1);
+        assert_eq!(b.step_calls, 8, "no solve after the failed one");
+    }
 }
 
 #[test]

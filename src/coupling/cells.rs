@@ -5,6 +5,7 @@
 //! - step k+1 at t_k = kτ, ε = ε(t_k): [`super::step::abm_step`] with our acceptance rule, the
 //!   row recorded on q_{k+1}, then the predictor (step 5).
 
+use super::recovery::unless_stopped;
 use super::step::{abm_step, at, initial_solve, predictor, CellParams, OurRule, Solved};
 use super::{CouplingError, RunSummary, StepRecord, StepSink};
 use crate::abm::{DefMap, Population, PyRandom};
@@ -115,7 +116,20 @@ pub(crate) fn cells_loop(
     for k in from..scene.run.steps {
         let started = Instant::now();
         let step = k + 1;
-        let out = abm_step(&p, backend, &mut pop, &mut rng, &mut def_k, k, &mut OurRule)?;
+        let step_done = abm_step(
+            &p,
+            backend,
+            &mut pop,
+            &mut rng,
+            &mut def_k,
+            k,
+            &mut OurRule,
+            stop,
+        );
+        let Some(out) = unless_stopped(step_done)? else {
+            summary.stopped = true;
+            break;
+        };
         let head = Head {
             step,
             t: p.ramp.time(step),

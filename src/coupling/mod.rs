@@ -13,7 +13,8 @@
 //!
 //! Every finished row goes to a [`StepSink`] before the next step starts, so on an error (a
 //! [`CouplingError::Solve`] naming the step, the strain and the cause) every earlier row has been
-//! delivered. A stop flag (Ctrl-C) is checked after each step.
+//! delivered. A stop flag (Ctrl-C) is checked after each step, and before each cut of a
+//! recovery (`recovery.rs`).
 
 mod cells;
 pub mod linear_probe;
@@ -68,6 +69,11 @@ pub enum CouplingError {
     Checkpoint { step: usize, source: ResumeMismatch },
     #[error("recorded trajectory, step {step}: {source}")]
     Recording { step: usize, source: RecordingError },
+    /// The stop flag was set while step `step` was being recovered (`recovery.rs`): the
+    /// loops end the run after the step before, as a stop after a step does; only a caller
+    /// that is no loop sees this.
+    #[error("stopped during the recovery of step {step}")]
+    Stopped { step: usize },
     /// The [`StepSink`] could not take a row (an output file could not be written).
     #[error("output: {0}")]
     Sink(Box<dyn std::error::Error + Send + Sync>),

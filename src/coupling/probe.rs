@@ -25,7 +25,7 @@
 //! A failed solve is cut back like a run's (`coupling::recovery`): from the base state (or the
 //! previous probe's state) with its loads to the probe's loads.
 
-use super::recovery::{origin, solve_recovering, Increment};
+use super::recovery::{origin, solve_recovering, unless_stopped, Increment};
 use super::stretch::stretch_loop;
 use super::{CouplingError, Ramp, StepRecord, StepSink};
 use crate::abm::{point_loads, Cell, Lattice, Orientation};
@@ -257,8 +257,19 @@ pub fn run_probes(
             ProbeStart::Base => Some(base.state.as_slice()),
             ProbeStart::Previous => origin.as_deref(),
         };
-        let solved = solve_recovering(backend, Start::New, &inc, origin, plan.max_cutbacks, step)
-            .map_err(fail)?;
+        let solved = solve_recovering(
+            backend,
+            Start::New,
+            &inc,
+            origin,
+            plan.max_cutbacks,
+            step,
+            stop,
+        );
+        // the probes done so far are the result, as after a stop between probes
+        let Some(solved) = unless_stopped(solved).map_err(fail)? else {
+            break;
+        };
         let [_, loads] = inc.loads;
         previous = loads;
         let u = backend.vertex_u().map_err(err)?;

@@ -12,6 +12,12 @@
 //! discretization of that step (two implicit Euler steps of τ/2 instead of one of τ); an
 //! elastic equilibrium does not depend on it.
 //!
+//! The stop flag (Ctrl-C, SIGTERM) is read before every cut: once it is set, the step being
+//! recovered is given up with [`super::CouplingError::Stopped`] and the run ends after its last
+//! completed step, as it does when the flag is read after a step. A deep recovery can take far
+//! longer than a step (minutes on a 100 × 100 plane-strain sheet), and a run must stop without
+//! it; a resume does that step again from its start. The backend's own retry is not interrupted.
+//!
 //! When the deepest cut still fails, the run stops with [`super::CouplingError::Unrecovered`]:
 //! the cause, and whether the model reached a limit of its energy (the failure is a domain
 //! error, or the last solved state is within [`NEAR_LIMIT`] of det F = 0, of the Gent lock
@@ -21,6 +27,7 @@ use super::step::{at, solve, Solved};
 
 use super::CouplingError;
 use crate::backend::{Backend, Extremes, SolveError, Start, VertexLoad};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// A state is *near a limit* of the model when det F < NEAR_LIMIT, (I₁ − 3)/J_m > 1 − NEAR_LIMIT
 /// or φ is within NEAR_LIMIT of 0 or 1 somewhere (a stop there is the model's, not the solver's).
@@ -77,10 +84,12 @@ pub(crate) fn origin(
     backend.save().map(Some)
 }
 
-/// A solve that failed for good: the deepest cause and the cutbacks tried.
+/// A solve that failed for good: the deepest cause and the cutbacks tried, or (`stopped`) the
+/// stop flag was set before a cut.
 struct Failure {
     source: SolveError,
     depth: usize,
+    stopped: bool,
 }
 
 fn recoverable(e: &SolveError) -> bool {
@@ -95,7 +104,7 @@ fn recoverable(e: &SolveError) -> bool {
 /// cut into halves on failure down to `max_cutbacks` levels. `origin` is the state the
 /// increment starts from with its predictor (for `Repeat` and `Correct`, the start of the
 /// last `New` solve). On success the backend holds the solved state; on failure a solved
-/// earlier state.
+/// earlier state, or after [`CouplingError::Stopped`] (`stop` set before a cut) any state.
 pub(crate) fn solve_recovering(
     backend: &mut dyn Backend,
     start: Start,
@@ -103,12 +112,17 @@ pub(crate) fn solve_recovering(
     origin: Option<&[f64]>,
     max_cutbacks: usize,
     step: usize,
+    stop: &AtomicBool,
 ) -> Result<Solved, CouplingError> {
     let strain = inc.top[1];
     let Some(origin) = origin.filter(|_| max_cutbacks > 0) else {
         return solve(backend, start, inc.substeps, strain, inc.dt, step);
     };
-    cut(backend, start, inc, origin, 0, max_cutbacks).map_err(|f| {
+    let limits = Limits { max_cutbacks, stop };
+    cut(backend, start, inc, origin, 0, &limits).map_err(|f| {
+        if f.stopped {
+            return CouplingError::Stopped { step };
+        }
         let extremes = backend.extremes().ok().flatten();
         let model = match &f.source {
             SolveError::Fem(e) if e.is_domain() => true,
@@ -128,6 +142,15 @@ pub(crate) fn solve_recovering(
     })
 }
 
+/// The result of a solve or step that a stop during its recovery may have given up: `None`
+/// after [`CouplingError::Stopped`], for the loops to end the run after the step before.
+pub(crate) fn unless_stopped<T>(r: Result<T, CouplingError>) -> Result<Option<T>, CouplingError> {
+    match r {
+        Err(CouplingError::Stopped { .. }) => Ok(None),
+        r => r.map(Some),
+    }
+}
+
 /// Whether a state is near a limit of the model ([`NEAR_LIMIT`]).
 pub fn near_limit(e: &Extremes) -> bool {
     e.det_f.value < NEAR_LIMIT
@@ -136,26 +159,45 @@ pub fn near_limit(e: &Extremes) -> bool {
             .is_some_and(|[lo, hi]| lo.value < NEAR_LIMIT || hi.value > 1.0 - NEAR_LIMIT)
 }
 
+/// How deep a recovery may cut, and the flag that gives it up.
+struct Limits<'a> {
+    max_cutbacks: usize,
+    stop: &'a AtomicBool,
+}
+
 fn cut(
     backend: &mut dyn Backend,
     start: Start,
     inc: &Increment,
     origin: &[f64],
     depth: usize,
-    max_cutbacks: usize,
+    limits: &Limits,
 ) -> Result<Solved, Failure> {
-    let fail = |depth| move |source| Failure { source, depth };
+    let fail = |depth| {
+        move |source| Failure {
+            source,
+            depth,
+            stopped: false,
+        }
+    };
     let source = match solve_plain(backend, start, inc) {
         Ok(s) => return Ok(s),
         Err(e) => e,
     };
-    if depth >= max_cutbacks || !recoverable(&source) {
+    if depth >= limits.max_cutbacks || !recoverable(&source) {
         // Back to the solved state the increment starts from (the backend holds the guess),
         // whose extremes the message reports.
         if depth > 0 && inc.predicted != 0.0 {
             backend.add_predictor(-inc.predicted).map_err(fail(depth))?;
         }
-        return Err(Failure { source, depth });
+        return Err(fail(depth)(source));
+    }
+    if limits.stop.load(Ordering::Relaxed) {
+        return Err(Failure {
+            source,
+            depth,
+            stopped: true,
+        });
     }
     let [first, second] = inc.halves();
     backend.restore(origin).map_err(fail(depth))?;
@@ -166,7 +208,7 @@ fn cut(
     }
     backend.set_loads(&first.loads[1]).map_err(fail(depth))?;
     let o1 = backend.save().map_err(fail(depth))?;
-    let a = cut(backend, Start::New, &first, &o1, depth + 1, max_cutbacks)?;
+    let a = cut(backend, Start::New, &first, &o1, depth + 1, limits)?;
     if second.predicted != 0.0 {
         backend
             .add_predictor(second.predicted)
@@ -174,7 +216,7 @@ fn cut(
     }
     backend.set_loads(&second.loads[1]).map_err(fail(depth))?;
     let o2 = backend.save().map_err(fail(depth))?;
-    let b = cut(backend, Start::New, &second, &o2, depth + 1, max_cutbacks)?;
+    let b = cut(backend, Start::New, &second, &o2, depth + 1, limits)?;
     Ok(Solved {
         iterations: a.iterations + b.iterations,
         damped: a.damped + b.damped,
@@ -226,6 +268,14 @@ mod tests {
         inner: Native,
         fail_above: f64,
         calls: usize,
+    }
+
+    fn refusing(inner: Native, fail_above: f64) -> Refusing {
+        Refusing {
+            inner,
+            fail_above,
+            calls: 0,
+        }
     }
 
     impl Backend for Refusing {
@@ -319,12 +369,9 @@ mod tests {
         let s = scene(true);
         let (inner, inc) = start(&s);
         let origin = inner.save().unwrap();
-        let mut cut_b = Refusing {
-            inner,
-            fail_above: 0.006,
-            calls: 0,
-        };
-        let solved = solve_recovering(&mut cut_b, Start::New, &inc, Some(&origin), 3, 1).unwrap();
+        let mut cut_b = refusing(inner, 0.006);
+        let solved =
+            solve_recovering(&mut cut_b, Start::New, &inc, Some(&origin), 3, 1, &go()).unwrap();
         assert_eq!((solved.cutbacks, solved.depth), (1, 1));
         assert_eq!(cut_b.calls, 3, "the full step, then two halves");
         // By hand: half the predictor back, a step of τ/2 to the middle, the other half, a step
@@ -347,12 +394,9 @@ mod tests {
         let s = scene(false);
         let (inner, inc) = start(&s);
         let origin = inner.save().unwrap();
-        let mut cut_b = Refusing {
-            inner,
-            fail_above: 0.003,
-            calls: 0,
-        };
-        let solved = solve_recovering(&mut cut_b, Start::New, &inc, Some(&origin), 3, 1).unwrap();
+        let mut cut_b = refusing(inner, 0.003);
+        let solved =
+            solve_recovering(&mut cut_b, Start::New, &inc, Some(&origin), 3, 1, &go()).unwrap();
         // τ = 0.01 and 0.005 fail, 0.0025 passes: two levels, 1 + 2 halvings
         assert_eq!((solved.cutbacks, solved.depth), (3, 2));
         let (mut full, _) = start(&s);
@@ -366,12 +410,8 @@ mod tests {
         let s = scene(false);
         let (inner, inc) = start(&s);
         let origin = inner.save().unwrap();
-        let mut b = Refusing {
-            inner,
-            fail_above: 0.0,
-            calls: 0,
-        };
-        let e = solve_recovering(&mut b, Start::New, &inc, Some(&origin), 2, 7).unwrap_err();
+        let mut b = refusing(inner, 0.0);
+        let e = solve_recovering(&mut b, Start::New, &inc, Some(&origin), 2, 7, &go()).unwrap_err();
         match e {
             CouplingError::Unrecovered {
                 step: 7,
@@ -390,12 +430,44 @@ mod tests {
             Some(&origin),
             2,
             7,
+            &go(),
         ));
         assert!(
             msg.contains("after 2 cutbacks: the solver gave up"),
             "{msg}"
         );
         assert!(!msg.contains('\n'));
+    }
+
+    #[test]
+    fn a_stop_during_the_recovery_gives_the_step_up_before_the_next_cut() {
+        // fails at every τ: unstopped, the recovery tries the full step and one half per
+        // level down to its 8th (9 solves, tests above); stopped when the first solve fails, it
+        // makes no cut: one solve, then CouplingError::Stopped naming the step
+        let s = scene(false);
+        let (inner, inc) = start(&s);
+        let origin = inner.save().unwrap();
+        let mut b = refusing(inner, 0.0);
+        let e = solve_recovering(&mut b, Start::New, &inc, Some(&origin), 8, 5, &go()).unwrap_err();
+        assert!(
+            matches!(e, CouplingError::Unrecovered { cutbacks: 8, .. }),
+            "{e}"
+        );
+        assert_eq!(b.calls, 9);
+        b.calls = 0;
+        let stop = AtomicBool::new(true);
+        let e = solve_recovering(&mut b, Start::New, &inc, Some(&origin), 8, 5, &stop).unwrap_err();
+        assert!(matches!(e, CouplingError::Stopped { step: 5 }), "{e}");
+        assert_eq!(b.calls, 1);
+        // a step that needs no recovery is not given up: the flag is read after it
+        let (inner, inc) = start(&s);
+        let mut b = refusing(inner, 1.0);
+        assert!(solve_recovering(&mut b, Start::New, &inc, Some(&origin), 8, 5, &stop).is_ok());
+    }
+
+    /// A stop flag that is never set.
+    fn go() -> AtomicBool {
+        AtomicBool::new(false)
     }
 
     fn e_text(r: &Result<Solved, CouplingError>) -> String {

@@ -2,6 +2,7 @@
 //! recorded step is run with [`super::step::abm_step`], our decisions compared with the recorded
 //! ones, and the recorded outcome applied.
 
+use super::recovery::unless_stopped;
 use super::step::{abm_step, at, initial_solve, predictor, Acceptance, CellParams};
 use super::{check_mesh, CouplingError};
 use crate::abm::{
@@ -179,7 +180,7 @@ pub fn replay(
                 ..ReplayStep::default()
             },
         };
-        let out = abm_step(
+        let step_done = abm_step(
             &p,
             backend,
             &mut pop,
@@ -187,7 +188,12 @@ pub fn replay(
             &mut def_k,
             k,
             &mut acceptance,
-        )?;
+            stop,
+        );
+        let Some(out) = unless_stopped(step_done)? else {
+            report.stopped = true;
+            break;
+        };
         let mut row = acceptance.row;
         row.max_du = max_du(&out.u, reference(step));
         report.steps.push(row);

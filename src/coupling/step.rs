@@ -19,6 +19,7 @@ use super::{CouplingError, Ramp};
 use crate::abm::{accept_with, point_loads, propose, Decision, DefMap, Move, Population, PyRandom};
 use crate::backend::{Backend, SolveError, Start};
 use crate::config::{Scene, SolverMode};
+use std::sync::atomic::AtomicBool;
 
 /// The constants of a cell run's steps.
 #[derive(Debug, Clone, Copy)]
@@ -160,6 +161,7 @@ pub(crate) fn initial_solve(
         substeps: 1,
     };
     let origin = origin(backend, p.max_cutbacks).map_err(&err)?;
+    // the initial solve is not given up on a stop: without row 0 there is nothing to resume
     let solved = solve_recovering(
         backend,
         Start::New,
@@ -167,12 +169,16 @@ pub(crate) fn initial_solve(
         origin.as_deref(),
         p.max_cutbacks,
         0,
+        &AtomicBool::new(false),
     )?;
     Ok((solved, backend.vertex_u().map_err(&err)?))
 }
 
 /// Step k+1 of MODEL.md §6 from q_k (the backend's state, the predictor of step k applied):
-/// `pop` and `def_k` become the cells and def after the step, the backend holds q_{k+1}.
+/// `pop` and `def_k` become the cells and def after the step, the backend holds q_{k+1}. A
+/// stop during a recovery ends it with [`CouplingError::Stopped`] (`pop`, `rng` and the backend
+/// then part-way through the step).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn abm_step(
     p: &CellParams,
     backend: &mut dyn Backend,
@@ -181,6 +187,7 @@ pub(crate) fn abm_step(
     def_k: &mut DefMap,
     k: usize,
     acceptance: &mut dyn Acceptance,
+    stop: &AtomicBool,
 ) -> Result<StepOutcome, CouplingError> {
     let step = k + 1;
     let strain = p.ramp.strain(p.ramp.time(k));
@@ -205,7 +212,7 @@ pub(crate) fn abm_step(
     };
     backend.set_loads(&inc.loads[1]).map_err(&err)?;
     let o = origin.as_deref();
-    let mut solved = solve_recovering(backend, Start::New, &inc, o, p.max_cutbacks, step)?;
+    let mut solved = solve_recovering(backend, Start::New, &inc, o, p.max_cutbacks, step, stop)?;
     let u_star = backend.vertex_u().map_err(&err)?;
     let reverted = accept_with(pop, &moves, &u_star, def_k, |i, d| acceptance.revert(i, d))?;
     let u = if reverted > 0 {
@@ -218,7 +225,7 @@ pub(crate) fn abm_step(
             }
             _ => p.final_start,
         };
-        solved += solve_recovering(backend, start, &inc, o, p.max_cutbacks, step)?;
+        solved += solve_recovering(backend, start, &inc, o, p.max_cutbacks, step, stop)?;
         backend.vertex_u().map_err(&err)?
     } else {
         u_star

@@ -4,7 +4,7 @@
 //! `stress_strain.csv`: step 1 has t = 0, strain 0), then the predictor if t_{k−1} < t_ramp.
 //! Row 0 is the reset state.
 
-use super::recovery::{origin, solve_recovering, Increment};
+use super::recovery::{origin, solve_recovering, unless_stopped, Increment};
 use super::step::{at, predictor, substeps, Solved};
 use super::{CouplingError, Ramp, RunSummary, StepRecord, StepSink};
 use crate::abm::OrientationCounts;
@@ -83,7 +83,11 @@ pub(crate) fn stretch_loop(
         let max_cutbacks = scene.solver.max_cutbacks;
         let origin = origin(backend, max_cutbacks).map_err(at(step, strain))?;
         let o = origin.as_deref();
-        let solved = solve_recovering(backend, Start::New, &inc, o, max_cutbacks, step)?;
+        let solved = solve_recovering(backend, Start::New, &inc, o, max_cutbacks, step, stop);
+        let Some(solved) = unless_stopped(solved)? else {
+            summary.stopped = true;
+            break;
+        };
         let rec = record(backend, step, t, strain, solved, started)?;
         summary.add(&rec);
         sink.record(&rec, backend)?;

@@ -3,7 +3,8 @@
 //! Each `step(top, dt)` relaxes u halfway towards a target field: the nodal loads smoothed over
 //! the 3×3 vertex neighbourhood (scaled by `gain`) plus the affine stretch (0, top·y); the rows
 //! j = 0 and j = n are clamped exactly to (0, 0) and (0, top) like Dirichlet rows. It counts its
-//! calls and can be told to fail at a given `step` call.
+//! calls and can be told to fail at a given `step` call (and then to set a flag, as a Ctrl-C
+//! during the recovery of that step would).
 
 use abm_fenicsx::backend::{
     Backend, FemError, SolveError, Start, StepReport, VertexFields, VertexLoad,
@@ -16,6 +17,8 @@ pub struct FakeBackend {
     pub gain: f64,
     pub step_calls: usize,
     pub fail_at_call: Option<usize>,
+    /// Set when the call of `fail_at_call` fails.
+    pub on_failure: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     pub predictors: Vec<f64>,
     pub tops: Vec<f64>,
     /// The start of the last `Start::New` solve.
@@ -33,6 +36,7 @@ impl FakeBackend {
             gain: 10.0,
             step_calls: 0,
             fail_at_call: None,
+            on_failure: None,
             predictors: Vec::new(),
             tops: Vec::new(),
             solve_start: vec![[0.0; 2]; (n + 1) * (n + 1)],
@@ -113,6 +117,9 @@ impl Backend for FakeBackend {
             Start::Repeat | Start::Correct => self.u.clone_from(&self.solve_start),
         }
         if self.fail_at_call == Some(self.step_calls) {
+            if let Some(flag) = &self.on_failure {
+                flag.store(true, std::sync::atomic::Ordering::Relaxed);
+            }
             return Err(SolveError::Fem(FemError::NotConverged {
                 iterations: 3,
                 residual: 1.0,
