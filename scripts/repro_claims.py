@@ -530,13 +530,13 @@ def _fig7_larger_strains(field_at, gent, nh):
     return c
 
 
-def stretch_claims(curves, field_at):
-    """Claims of Figs 6-9 from the load-free stretching runs.
+#: The Allen–Cahn C₀ = 1 stretching scenes (neo-Hooke, Gent) of Figs 8 bottom and 9.
+AC_C1 = ("stretch_nh_plane_stress_ac_c1", "stretch_gent_plane_stress_ac_c1")
 
-    curves: scene -> [(strain, stress)]; field_at(scene, eps, tol): the field snapshot of the
-    scene nearest strain eps if within tol, else None; a
-    dict with points, triangles, c, trC, u (see solvent_uptake and waist), "strain", "c_bar"
-    and "jm" (J_m of a Gent scene, else None)."""
+
+def curve_claims(curves):
+    """The claims of Figs 6 and 8, read from the stress-strain curves alone (scene ->
+    [(strain, stress)]), in a fixed order."""
     c = []
     g_ps, g_pe = "stretch_gent_plane_stress_elastic", "stretch_gent_plane_strain_elastic"
     n_ps, n_pe = "stretch_nh_plane_stress_elastic", "stretch_nh_plane_strain_elastic"
@@ -575,7 +575,7 @@ def stretch_claims(curves, field_at):
                           "softer (C₀ = 0.01 < 1 < 100)"))
         c.append(_closer(curves, list(reversed(ac)), el, None, "8 bottom", f"{name} "
                          "Allen–Cahn: the larger k, the closer to the elastic sheet"))
-    nh, gent = "stretch_nh_plane_stress_ac_c1", "stretch_gent_plane_stress_ac_c1"
+    nh, gent = AC_C1
     v02, why = _need(curves, [nh, n_ps, gent, g_ps], 0.2)
     v09, why9 = _need(curves, [gent, g_ps], EPS_LARGE)
     what = ("Allen–Cahn C₀ = 1 against elastic: the neo-Hooke hydrogel deviates at all "
@@ -602,6 +602,40 @@ def stretch_claims(curves, field_at):
                      + ", ".join(f"{d:+.2g}" for _, _, d in prof) + " in σ_eng (largest "
                      f"|Δσ_eng| up to ε = 0.6: {max(small):.2g})")
         c.append(("8 bottom", what, text, "agrees" if ok else "disagrees"))
+    return c
+
+
+def with_published(ours, theirs):
+    """Each claim of ours with, where the published code's curves hold every curve it reads
+    as far as it reads them (their verdict is not "not run" or "not run far enough"), what they
+    give: the same rule on the same scenes at
+    the published τ = 0.01 (tests/data), so that a disagreement can be told apart from a
+    difference between the two codes."""
+    if theirs is None:
+        return ours
+    out = []
+    would = {"agrees": "would agree", "disagrees": "would disagree"}
+    for (fig, what, m, v), (_, _, pm, pv) in zip(ours, theirs):
+        if pv not in ("not run", "not run far enough"):
+            m = (f"{m}. The published code's curves (τ = 0.01, `tests/data`): {pm} "
+                 f"({would.get(pv, pv)})")
+        out.append((fig, what, m, v))
+    return out
+
+
+def stretch_claims(curves, field_at, published=None):
+    """Claims of Figs 6-9 from the load-free stretching runs.
+
+    curves: scene -> [(strain, stress)]; field_at(scene, eps, tol): the field snapshot of the
+    scene nearest strain eps if within tol, else None; a
+    dict with points, triangles, c, trC, u (see solvent_uptake and waist), "strain", "c_bar"
+    and "jm" (J_m of a Gent scene, else None); published: scene -> [(strain, stress)] of the
+    published code's curves (tests/data), whose reading of each curve claim is added to ours
+    (`with_published`)."""
+    c = with_published(curve_claims(curves),
+                       curve_claims(published) if published is not None else None)
+    g_ps, n_ps = "stretch_gent_plane_stress_elastic", "stretch_nh_plane_stress_elastic"
+    nh, gent = AC_C1
     # Fig. 7: where the elastic sheets deform
     for s, who in ((g_ps, "Gent"), (n_ps, "neo-Hooke")):
         what = (f"elastic {who}, plane stress, ε = 0.2: the largest deformation gradients are "

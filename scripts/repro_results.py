@@ -281,15 +281,24 @@ FIGURES = [
 ]
 
 
-def against_published(curves):
-    """Our curves against the published code's (tests/data/<scene>/stress_strain.csv, the
-    same scene at τ = 0.01): the largest relative difference of σ_eng at its rows."""
-    md = []
+def published_curves():
+    """The published code's stretching curves: scene -> [(strain, stress)], from
+    tests/data/<scene>/stress_strain.csv (the scene at τ = 0.01; tests/data/README.md)."""
+    out = {}
     for d in sorted((ROOT / "tests" / "data").glob("stretch_*")):
-        s, ref = d.name, d / "stress_strain.csv"
-        if s not in curves or not ref.exists():
+        ref = d / "stress_strain.csv"
+        if ref.exists():
+            out[d.name] = [(float(r["strain"]), float(r["stress"])) for r in read_csv(ref)]
+    return out
+
+
+def against_published(curves):
+    """Our curves against the published code's (`published_curves`): the largest relative
+    difference of σ_eng at its rows."""
+    md = []
+    for s, rows in published_curves().items():
+        if s not in curves:
             continue
-        rows = [(float(r["strain"]), float(r["stress"])) for r in read_csv(ref)]
         pts = [(e, sig, rc.stress_at(curves[s], e)) for e, sig in rows if e >= 0.05]
         pts = [(e, sig, ours) for e, sig, ours in pts if ours is not None]
         if not pts:

@@ -307,6 +307,10 @@ fn the_reference_scenes_match_their_paper_configs_except_for_the_shortening() {
     for name in [
         "stretch_gent_plane_stress_elastic",
         "stretch_gent_plane_stress_ac_c1",
+        "stretch_gent_plane_stress_ac_c0p01",
+        "stretch_gent_plane_strain_ch_c0p01",
+        "stretch_gent_plane_strain_ch_c1",
+        "stretch_gent_plane_strain_ch_c100",
     ] {
         let (_, paper) = load(name);
         let mut r = common::scene_file::load_scene(

@@ -10,11 +10,15 @@
 //! - energy and stress: |ours − ref| ≤ 1e-5 · max(|ref|, 1e-3) (relative 1e-5, and an absolute
 //!   floor of 1e-8 for the zero-strain rows whose value is 0 or tiny) at every step both reach.
 //!
-//! The published runs end early (elastic: last row step 89, AC: step 92) where the published
-//! Newton failed to converge in 10 iterations. Ours runs to [`PAST`] steps beyond the last
-//! reference row: with the recovery (README, "Recovery") it must get there, or stop after the
-//! last reference row with the model-limit message (`CouplingError::Unrecovered` with
-//! `model`); how far the whole curve goes is tests/stability.rs's and docs/stability.md's.
+//! The published runs end early (plane-stress elastic: last row step 89, Allen–Cahn C₀ = 1:
+//! step 92; plane-strain Cahn–Hilliard C₀ = 0.01: step 74; the others in tests/data/README.md)
+//! where the published Newton failed to converge in 10 iterations. On the plane-stress curves
+//! ours runs to [`PAST`] steps beyond the last reference row: with the recovery (README,
+//! "Recovery") it must get there, or stop after the last reference row with the model-limit
+//! message (`CouplingError::Unrecovered` with `model`). On the plane-strain curves it runs to
+//! the last reference row only: past it (ε = 0.74 for C₀ = 0.01) our recovery ran for more than
+//! 17 min without ending (2026-12-24). How far the whole curve goes is tests/stability.rs's and
+//! docs/stability.md's.
 
 use abm_fenicsx::backend::native::Native;
 use abm_fenicsx::coupling::{run, CouplingError, StepRecord, VecSink};
@@ -52,7 +56,9 @@ fn read_stress_strain(path: &Path) -> Vec<RefRow> {
         .collect()
 }
 
-fn check_folder(dir: &Path) {
+/// Compare the native run of `dir`'s scene with its published curve, running `past` load steps
+/// beyond the curve's last row.
+fn check_folder(dir: &Path, past: usize) {
     let name = dir.file_name().unwrap().to_string_lossy().into_owned();
     let mut scene = common::scene_file::load_published_scene(&dir.join("scene.toml"));
     assert_eq!(
@@ -61,7 +67,7 @@ fn check_folder(dir: &Path) {
     );
     let reference = read_stress_strain(&dir.join("stress_strain.csv"));
     let last_ref = reference.last().expect("rows").step;
-    scene.run.steps = scene.run.steps.min(last_ref + PAST);
+    scene.run.steps = scene.run.steps.min(last_ref + past);
 
     let t0 = Instant::now();
     let mut backend = Native::new(&scene);
@@ -171,7 +177,7 @@ fn folders() -> Vec<PathBuf> {
         .expect("reference folder")
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
-            p.is_dir()
+            p.join("scene.toml").is_file()
                 && p.file_name()
                     .is_some_and(|n| n.to_string_lossy().starts_with("stretch_"))
         })
@@ -189,6 +195,10 @@ fn every_reference_folder_has_a_test() {
     assert_eq!(
         names,
         [
+            "stretch_gent_plane_strain_ch_c0p01",
+            "stretch_gent_plane_strain_ch_c1",
+            "stretch_gent_plane_strain_ch_c100",
+            "stretch_gent_plane_stress_ac_c0p01",
             "stretch_gent_plane_stress_ac_c1",
             "stretch_gent_plane_stress_elastic"
         ],
@@ -198,10 +208,48 @@ fn every_reference_folder_has_a_test() {
 
 #[test]
 fn stretch_gent_plane_stress_elastic() {
-    check_folder(&Path::new(REFERENCE).join("stretch_gent_plane_stress_elastic"));
+    check_folder(
+        &Path::new(REFERENCE).join("stretch_gent_plane_stress_elastic"),
+        PAST,
+    );
 }
 
 #[test]
 fn stretch_gent_plane_stress_ac_c1() {
-    check_folder(&Path::new(REFERENCE).join("stretch_gent_plane_stress_ac_c1"));
+    check_folder(
+        &Path::new(REFERENCE).join("stretch_gent_plane_stress_ac_c1"),
+        PAST,
+    );
+}
+
+#[test]
+fn stretch_gent_plane_strain_ch_c0p01() {
+    check_folder(
+        &Path::new(REFERENCE).join("stretch_gent_plane_strain_ch_c0p01"),
+        0,
+    );
+}
+
+#[test]
+fn stretch_gent_plane_strain_ch_c1() {
+    check_folder(
+        &Path::new(REFERENCE).join("stretch_gent_plane_strain_ch_c1"),
+        0,
+    );
+}
+
+#[test]
+fn stretch_gent_plane_stress_ac_c0p01() {
+    check_folder(
+        &Path::new(REFERENCE).join("stretch_gent_plane_stress_ac_c0p01"),
+        PAST,
+    );
+}
+
+#[test]
+fn stretch_gent_plane_strain_ch_c100() {
+    check_folder(
+        &Path::new(REFERENCE).join("stretch_gent_plane_strain_ch_c100"),
+        0,
+    );
 }

@@ -206,6 +206,39 @@ def test_stretch_claims_disagree_where_the_curves_say_otherwise():
              "clamped top and bottom"] == "disagrees"
 
 
+def test_the_published_curves_reading_is_added_where_it_has_every_curve():
+    # ours: the neo-Hooke Allen–Cahn curves in the paper's order (agrees); the published
+    # code's: the same scenes with C₀ = 0.01 and 1 within 0.5 % of each other (not shown), and
+    # no neo-Hooke elastic curve (the claims that need one get no addition)
+    c = paper_like()
+    ks = ["c0p01", "c1", "c100"]
+    pub = {f"stretch_nh_plane_stress_ac_{k}": c[f"stretch_nh_plane_stress_ac_{k}"] for k in ks}
+    pub["stretch_nh_plane_stress_ac_c0p01"] = [
+        (e, 0.996 * s) for e, s in pub["stretch_nh_plane_stress_ac_c1"]]
+    order = "neo-Hooke Allen–Cahn: smaller k, softer (C₀ = 0.01 < 1 < 100)"
+    closer = "neo-Hooke Allen–Cahn: the larger k, the closer to the elastic sheet"
+    alone = rc.stretch_claims(c, field_at({}))
+    both = rc.stretch_claims(c, field_at({}), pub)
+    assert verdicts(both) == verdicts(alone)
+    assert verdicts(both)[order] == "agrees"
+    text = text_of(both, order)
+    assert text.startswith(text_of(alone, order) + ". The published code's curves (τ = 0.01, ")
+    theirs = text.split("The published code's curves")[1]
+    assert "(steps of +0.4 %, " in theirs and text.endswith("(not shown)")
+    assert text_of(both, closer) == text_of(alone, closer)
+    # an ordering is read at the largest strain all the published curves reach (here 0.2),
+    # not at ours; one that disagrees says so
+    short = {k: [(e, x) for e, x in v if e < 0.3] for k, v in pub.items()}
+    theirs = text_of(rc.stretch_claims(c, field_at({}), short), order).split("`tests/data`)")[1]
+    assert theirs.startswith(": σ_eng at ε = 0.2: ")
+    swapped = dict(pub, stretch_nh_plane_stress_ac_c0p01=pub["stretch_nh_plane_stress_ac_c100"],
+                   stretch_nh_plane_stress_ac_c100=pub["stretch_nh_plane_stress_ac_c0p01"])
+    assert text_of(rc.stretch_claims(c, field_at({}), swapped), order).endswith("(would disagree)")
+    # claims that read fields only are never changed
+    assert [m for _, w, m, _ in both if w.startswith("elastic Gent, plane stress, ε = 0.2")] == [
+        m for _, w, m, _ in alone if w.startswith("elastic Gent, plane stress, ε = 0.2")]
+
+
 def test_fig7_at_larger_strains_by_hand():
     c = paper_like()
     at = lambda f: verdicts(rc.stretch_claims(c, field_at(f)))
