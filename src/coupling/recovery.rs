@@ -84,12 +84,22 @@ pub(crate) fn origin(
     backend.save().map(Some)
 }
 
-/// A solve that failed for good: the deepest cause and the cutbacks tried, or (`stopped`) the
-/// stop flag was set before a cut.
+/// A solve that failed for good: the deepest cause and the cutbacks tried.
 struct Failure {
     source: SolveError,
     depth: usize,
-    stopped: bool,
+}
+
+/// How a recovery ended without a solution: it failed, or the stop flag was set before a cut.
+enum Ended {
+    Failed(Failure),
+    Stopped,
+}
+
+impl From<Failure> for Ended {
+    fn from(f: Failure) -> Self {
+        Ended::Failed(f)
+    }
 }
 
 fn recoverable(e: &SolveError) -> bool {
@@ -119,10 +129,11 @@ pub(crate) fn solve_recovering(
         return solve(backend, start, inc.substeps, strain, inc.dt, step);
     };
     let limits = Limits { max_cutbacks, stop };
-    cut(backend, start, inc, origin, 0, &limits).map_err(|f| {
-        if f.stopped {
-            return CouplingError::Stopped { step };
-        }
+    cut(backend, start, inc, origin, 0, &limits).map_err(|ended| {
+        let f = match ended {
+            Ended::Stopped => return CouplingError::Stopped { step },
+            Ended::Failed(f) => f,
+        };
         let extremes = backend.extremes().ok().flatten();
         let model = match &f.source {
             SolveError::Fem(e) if e.is_domain() => true,
@@ -172,14 +183,8 @@ fn cut(
     origin: &[f64],
     depth: usize,
     limits: &Limits,
-) -> Result<Solved, Failure> {
-    let fail = |depth| {
-        move |source| Failure {
-            source,
-            depth,
-            stopped: false,
-        }
-    };
+) -> Result<Solved, Ended> {
+    let fail = |depth| move |source| Failure { source, depth };
     let source = match solve_plain(backend, start, inc) {
         Ok(s) => return Ok(s),
         Err(e) => e,
@@ -190,14 +195,10 @@ fn cut(
         if depth > 0 && inc.predicted != 0.0 {
             backend.add_predictor(-inc.predicted).map_err(fail(depth))?;
         }
-        return Err(fail(depth)(source));
+        return Err(Failure { source, depth }.into());
     }
     if limits.stop.load(Ordering::Relaxed) {
-        return Err(Failure {
-            source,
-            depth,
-            stopped: true,
-        });
+        return Err(Ended::Stopped);
     }
     let [first, second] = inc.halves();
     backend.restore(origin).map_err(fail(depth))?;
