@@ -292,11 +292,11 @@ def published_curves():
     return out
 
 
-def against_published(curves):
-    """Our curves against the published code's (`published_curves`): the largest relative
-    difference of σ_eng at its rows."""
+def against_published(curves, published):
+    """Our curves against the published code's (`published`, from `published_curves`): the
+    largest relative difference of σ_eng at its rows."""
     md = []
-    for s, rows in published_curves().items():
+    for s, rows in published.items():
         if s not in curves:
             continue
         pts = [(e, sig, rc.stress_at(curves[s], e)) for e, sig in rows if e >= 0.05]
