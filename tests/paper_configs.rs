@@ -308,6 +308,7 @@ fn the_reference_scenes_match_their_paper_configs_except_for_the_shortening() {
         "stretch_gent_plane_stress_elastic",
         "stretch_gent_plane_stress_ac_c1",
         "stretch_gent_plane_stress_ac_c0p01",
+        "stretch_gent_plane_stress_ac_c100",
         "stretch_gent_plane_strain_ch_c0p01",
         "stretch_gent_plane_strain_ch_c1",
         "stretch_gent_plane_strain_ch_c100",

@@ -200,6 +200,7 @@ fn every_reference_folder_has_a_test() {
             "stretch_gent_plane_strain_ch_c100",
             "stretch_gent_plane_stress_ac_c0p01",
             "stretch_gent_plane_stress_ac_c1",
+            "stretch_gent_plane_stress_ac_c100",
             "stretch_gent_plane_stress_elastic"
         ],
         "a new stretch_* reference folder needs its own #[test] below"
@@ -251,5 +252,13 @@ fn stretch_gent_plane_strain_ch_c100() {
     check_folder(
         &Path::new(REFERENCE).join("stretch_gent_plane_strain_ch_c100"),
         0,
+    );
+}
+
+#[test]
+fn stretch_gent_plane_stress_ac_c100() {
+    check_folder(
+        &Path::new(REFERENCE).join("stretch_gent_plane_stress_ac_c100"),
+        PAST,
     );
 }
