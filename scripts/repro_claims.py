@@ -610,15 +610,21 @@ def with_published(ours, theirs):
     as far as it reads them (their verdict is not "not run" or "not run far enough"), what they
     give: the same rule on the same scenes at
     the published τ = 0.01 (tests/data), so that a disagreement can be told apart from a
-    difference between the two codes."""
+    difference between the two codes: where our verdict is not "agrees", a published verdict
+    that is the same says the result is not a difference between the codes, and one that
+    differs from ours (either way) says that it is one, of the codes or of their τ."""
     if theirs is None:
         return ours
     out = []
     would = {"agrees": "would agree", "disagrees": "would disagree"}
     for (fig, what, m, v), (_, _, pm, pv) in zip(ours, theirs):
         if pv not in ("not run", "not run far enough"):
-            m = (f"{m}. The published code's curves (τ = 0.01, `tests/data`): {pm} "
-                 f"({would.get(pv, pv)})")
+            said = would.get(pv, pv)
+            if pv != v:
+                said += ", unlike ours: a difference between the two codes or their τ"
+            elif v != "agrees":
+                said += ", as ours: not a difference between the two codes"
+            m = f"{m}. The published code's curves (τ = 0.01, `tests/data`): {pm} ({said})"
         out.append((fig, what, m, v))
     return out
 

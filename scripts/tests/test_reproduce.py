@@ -224,7 +224,8 @@ def test_the_published_curves_reading_is_added_where_it_has_every_curve():
     text = text_of(both, order)
     assert text.startswith(text_of(alone, order) + ". The published code's curves (τ = 0.01, ")
     theirs = text.split("The published code's curves")[1]
-    assert "(steps of +0.4 %, " in theirs and text.endswith("(not shown)")
+    assert "(steps of +0.4 %, " in theirs
+    assert text.endswith("(not shown, unlike ours: a difference between the two codes or their τ)")
     assert text_of(both, closer) == text_of(alone, closer)
     # an ordering is read at the largest strain all the published curves reach (here 0.2),
     # not at ours; one that disagrees says so
@@ -233,7 +234,16 @@ def test_the_published_curves_reading_is_added_where_it_has_every_curve():
     assert theirs.startswith(": σ_eng at ε = 0.2: ")
     swapped = dict(pub, stretch_nh_plane_stress_ac_c0p01=pub["stretch_nh_plane_stress_ac_c100"],
                    stretch_nh_plane_stress_ac_c100=pub["stretch_nh_plane_stress_ac_c0p01"])
-    assert text_of(rc.stretch_claims(c, field_at({}), swapped), order).endswith("(would disagree)")
+    assert text_of(rc.stretch_claims(c, field_at({}), swapped), order).endswith(
+        "(would disagree, unlike ours: a difference between the two codes or their τ)")
+    # a verdict other than "agrees" that the published curves share is not the codes'
+    # difference; one both agree on gets no remark
+    flat = {f"stretch_nh_plane_stress_ac_{k}": pub["stretch_nh_plane_stress_ac_c1"] for k in ks}
+    same = rc.stretch_claims(dict(c, **flat), field_at({}), flat)
+    assert verdicts(same)[order] == "not shown"
+    assert text_of(same, order).endswith(
+        "(not shown, as ours: not a difference between the two codes)")
+    assert text_of(rc.stretch_claims(c, field_at({}), c), order).endswith("(would agree)")
     # claims that read fields only are never changed
     assert [m for _, w, m, _ in both if w.startswith("elastic Gent, plane stress, ε = 0.2")] == [
         m for _, w, m, _ in alone if w.startswith("elastic Gent, plane stress, ε = 0.2")]
