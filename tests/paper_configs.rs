@@ -326,7 +326,7 @@ fn the_reference_scenes_match_their_paper_configs_except_for_the_shortening() {
         assert_eq!(r, paper, "{name}");
     }
     // The published seed-30 cell runs: 20 steps of the elastic plane-stress and plane-strain
-    // scenes and of the Gent Allen-Cahn hydrogel.
+    // scenes and of every hydrogel cell scene.
     for (scene, name) in [
         (
             "elastic_nh_plane_stress",
@@ -337,6 +337,10 @@ fn the_reference_scenes_match_their_paper_configs_except_for_the_shortening() {
             "abm_elastic_nh_plane_strain_seed30",
         ),
         ("hydrogel_gent_ac", "abm_hydrogel_gent_ac_seed30"),
+        ("hydrogel_gent_ch", "abm_hydrogel_gent_ch_seed30"),
+        ("hydrogel_nh_ac", "abm_hydrogel_nh_ac_seed30"),
+        ("stretched_gent_ac", "abm_stretched_gent_ac_seed30"),
+        ("stretched_nh_ac", "abm_stretched_nh_ac_seed30"),
     ] {
         let (_, paper) = load(scene);
         let mut r = common::scene_file::load_scene(
