@@ -17,8 +17,8 @@
 //!   authors' legacy FEniCS code, see `tests/data/README.md`) reproduced through
 //!   `Fenicsx` + `coupling::run` (E and σ_eng within 1e-5 relative).
 //! - `published_recordings_on_fenicsx`: the published code's 20-step recordings of the elastic
-//!   seed-30 run in plane stress and in plane strain (`tests/data/README.md`; the Gent
-//!   Allen–Cahn hydrogel's opt-in, `FENICSX_TEST_ONLY=hydrogel_recording`) replayed on the
+//!   seed-30 run in plane stress and in plane strain (`tests/data/README.md`; the five
+//!   hydrogel ones opt-in, `FENICSX_TEST_ONLY=hydrogel_recording`) replayed on the
 //!   fenicsx backend in `published` mode: our seeding is their step 0, no acceptance decision
 //!   differs (ties allowed), and max |Δu| ≤ 1e-9 at the steps their vertex_u.csv holds.
 //! - `replay_native_recording_with_fenicsx`: a 200-step native run (n = 40, 60 cells, elastic
@@ -424,12 +424,23 @@ fn published_recordings_on_fenicsx(failures: &mut Vec<String>) {
     );
 }
 
-/// Opt-in (`FENICSX_TEST_ONLY=hydrogel_recording`; 280 s on a 2-core machine, which CI's time
-/// does not afford beside the native replay of `tests/reference_abm_hydrogel.rs`): the
-/// published hydrogel recording (`tests/data/abm_hydrogel_gent_ac_seed30`) replayed on the
-/// fenicsx backend, as [`published_recordings_on_fenicsx`].
+/// Opt-in (`FENICSX_TEST_ONLY=hydrogel_recording`; about 5 min per recording on a 2-core
+/// machine, which CI's time does not afford beside the native replays of
+/// `tests/reference_abm_hydrogel.rs`): the published hydrogel recordings
+/// (`tests/data/abm_{hydrogel_gent_ac, hydrogel_gent_ch, hydrogel_nh_ac, stretched_gent_ac,
+/// stretched_nh_ac}_seed30`) replayed on the fenicsx backend, as
+/// [`published_recordings_on_fenicsx`].
 fn hydrogel_recording_on_fenicsx(failures: &mut Vec<String>) {
-    replay_recordings_on_fenicsx(&["abm_hydrogel_gent_ac_seed30"], failures);
+    replay_recordings_on_fenicsx(
+        &[
+            "abm_hydrogel_gent_ac_seed30",
+            "abm_hydrogel_gent_ch_seed30",
+            "abm_hydrogel_nh_ac_seed30",
+            "abm_stretched_gent_ac_seed30",
+            "abm_stretched_nh_ac_seed30",
+        ],
+        failures,
+    );
 }
 
 fn replay_recordings_on_fenicsx(names: &[&str], failures: &mut Vec<String>) {
