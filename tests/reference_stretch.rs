@@ -56,10 +56,10 @@ fn read_stress_strain(path: &Path) -> Vec<RefRow> {
         .collect()
 }
 
-/// Compare the native run of `dir`'s scene with its published curve, running `past` load steps
-/// beyond the curve's last row.
-fn check_folder(dir: &Path, past: usize) {
-    let name = dir.file_name().unwrap().to_string_lossy().into_owned();
+/// Compare the native run of the scene of `tests/data/<name>` with its published curve,
+/// running `past` load steps beyond the curve's last row.
+fn check_folder(name: &str, past: usize) {
+    let dir = Path::new(REFERENCE).join(name);
     let mut scene = common::scene_file::load_published_scene(&dir.join("scene.toml"));
     assert_eq!(
         scene.cells.count, 0,
@@ -209,56 +209,35 @@ fn every_reference_folder_has_a_test() {
 
 #[test]
 fn stretch_gent_plane_stress_elastic() {
-    check_folder(
-        &Path::new(REFERENCE).join("stretch_gent_plane_stress_elastic"),
-        PAST,
-    );
+    check_folder("stretch_gent_plane_stress_elastic", PAST);
 }
 
 #[test]
 fn stretch_gent_plane_stress_ac_c1() {
-    check_folder(
-        &Path::new(REFERENCE).join("stretch_gent_plane_stress_ac_c1"),
-        PAST,
-    );
+    check_folder("stretch_gent_plane_stress_ac_c1", PAST);
 }
 
 #[test]
 fn stretch_gent_plane_strain_ch_c0p01() {
-    check_folder(
-        &Path::new(REFERENCE).join("stretch_gent_plane_strain_ch_c0p01"),
-        0,
-    );
+    check_folder("stretch_gent_plane_strain_ch_c0p01", 0);
 }
 
 #[test]
 fn stretch_gent_plane_strain_ch_c1() {
-    check_folder(
-        &Path::new(REFERENCE).join("stretch_gent_plane_strain_ch_c1"),
-        0,
-    );
+    check_folder("stretch_gent_plane_strain_ch_c1", 0);
 }
 
 #[test]
 fn stretch_gent_plane_stress_ac_c0p01() {
-    check_folder(
-        &Path::new(REFERENCE).join("stretch_gent_plane_stress_ac_c0p01"),
-        PAST,
-    );
+    check_folder("stretch_gent_plane_stress_ac_c0p01", PAST);
 }
 
 #[test]
 fn stretch_gent_plane_strain_ch_c100() {
-    check_folder(
-        &Path::new(REFERENCE).join("stretch_gent_plane_strain_ch_c100"),
-        0,
-    );
+    check_folder("stretch_gent_plane_strain_ch_c100", 0);
 }
 
 #[test]
 fn stretch_gent_plane_stress_ac_c100() {
-    check_folder(
-        &Path::new(REFERENCE).join("stretch_gent_plane_stress_ac_c100"),
-        PAST,
-    );
+    check_folder("stretch_gent_plane_stress_ac_c100", PAST);
 }
