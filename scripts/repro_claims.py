@@ -615,9 +615,14 @@ def with_published(ours, theirs):
     differs from ours (either way) says that it is one, of the codes or of their τ."""
     if theirs is None:
         return ours
+    # paired by figure and claim text, which name a claim in both lists
+    by_claim = {(fig, what): (pm, pv) for fig, what, pm, pv in theirs}
+    if len(by_claim) != len(theirs):
+        raise ValueError("two published claims have the same figure and text")
     out = []
     would = {"agrees": "would agree", "disagrees": "would disagree"}
-    for (fig, what, m, v), (_, _, pm, pv) in zip(ours, theirs):
+    for fig, what, m, v in ours:
+        pm, pv = by_claim.get((fig, what), (None, "not run"))
         if pv not in ("not run", "not run far enough"):
             said = would.get(pv, pv)
             if pv != v:

@@ -249,6 +249,18 @@ def test_the_published_curves_reading_is_added_where_it_has_every_curve():
         m for _, w, m, _ in alone if w.startswith("elastic Gent, plane stress, ε = 0.2")]
 
 
+def test_the_published_reading_is_paired_by_claim_not_by_position():
+    ours = [("8", "A", "ours A", "agrees"), ("8", "B", "ours B", "not shown")]
+    theirs = [("8", "B", "theirs B", "not shown"), ("8", "C", "theirs C", "agrees")]
+    got = dict((w, m) for _, w, m, _ in rc.with_published(ours, theirs))
+    # A has no published reading; B gets B's, though it is first in their list
+    assert got["A"] == "ours A"
+    assert got["B"] == ("ours B. The published code's curves (τ = 0.01, `tests/data`): theirs B "
+                        "(not shown, as ours: not a difference between the two codes)")
+    with pytest.raises(ValueError):
+        rc.with_published(ours, theirs + [("8", "B", "again", "agrees")])
+
+
 def test_fig7_at_larger_strains_by_hand():
     c = paper_like()
     at = lambda f: verdicts(rc.stretch_claims(c, field_at(f)))

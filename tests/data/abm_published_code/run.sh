@@ -14,16 +14,19 @@
 # JSON with n_steps = 20 (and NEWTON_SOLVER = "umfpack" where it has none), on legacy FEniCS
 # from Debian 12 (the versions listed in ../probe_published_code/run.sh).
 set -euo pipefail
-json=$1
-out=$(cd "$(dirname "$0")/../$2" && pwd)
-here=$(cd "$(dirname "$0")" && pwd)
-work=${WORK:-/tmp/pub_abm_$2}
-mkdir -p "$work" && cd "$work"
-git -C "${MIRROR:?a clone of andreerhardt/hydrogel_abm}" archive \
-    1b877234c48847aa800a91f2fb0f8d3488b6d453 abm_hydrogel | tar -x
-patch -p1 < "$here/published.patch"
-cd abm_hydrogel
-/usr/bin/python3 - "$json" <<'PY'
+# The body is one function, which bash reads whole before it runs it: editing this file while
+# it runs (bash reads a script as it goes) does not change the run.
+main() {
+    json=$1
+    out=$(cd "$(dirname "$0")/../$2" && pwd)
+    here=$(cd "$(dirname "$0")" && pwd)
+    work=${WORK:-/tmp/pub_abm_$2}
+    mkdir -p "$work" && cd "$work"
+    git -C "${MIRROR:?a clone of andreerhardt/hydrogel_abm}" archive \
+        1b877234c48847aa800a91f2fb0f8d3488b6d453 abm_hydrogel | tar -x
+    patch -p1 < "$here/published.patch"
+    cd abm_hydrogel
+    /usr/bin/python3 - "$json" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
 d["n_steps"] = 20
@@ -33,7 +36,9 @@ d.setdefault("NEWTON_SOLVER", "umfpack")
 d["output_folder"] = "out20/"
 json.dump(d, open("run20.json", "w"), indent=2)
 PY
-mkdir -p out20
-/usr/bin/time -f "wall %e s, CPU %U s user %S s system" \
-    /usr/bin/python3 main_ABM_Allen_Cahn_Hilliard.py run20.json > "$out/published.log" 2>&1
-cp out20/trajectory.jsonl out20/vertex_u.csv "$out/"
+    mkdir -p out20
+    /usr/bin/time -f "wall %e s, CPU %U s user %S s system" \
+        /usr/bin/python3 main_ABM_Allen_Cahn_Hilliard.py run20.json > "$out/published.log" 2>&1
+    cp out20/trajectory.jsonl out20/vertex_u.csv "$out/"
+}
+main "$@"; exit
