@@ -46,6 +46,14 @@ def wall(rows):
     return sum(float(r["wall_seconds"] or 0) for r in rows)
 
 
+def step_walls(run_dir):
+    """The wall_seconds of each step of a run's timeseries.csv, row 0 (the initial solve) left
+    out; [] if it has none."""
+    p = run_dir / "timeseries.csv"
+    rows = read_timeseries(p) if p.exists() else []
+    return [float(r["wall_seconds"] or 0) for r in rows if int(r["step"]) > 0]
+
+
 def run_progress(run_dir):
     """(last step in timeseries.csv, summed wall seconds over its rows), (0, 0) if none."""
     p = run_dir / "timeseries.csv"

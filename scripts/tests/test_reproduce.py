@@ -450,8 +450,10 @@ def test_report_of_a_run_under_way_counts_progress(tmp_path, seeds):
     assert script.runs_jobs("--work w --jobs=3") == 3
     assert script.runs_jobs("--work w") == (os.cpu_count() or 1)
     assert f"| `elastic_nh_plane_stress` | 1 of {seeds} | 0 | 1–3 of 3 |" in text
-    # the median s/step over runs: run 1 1.0, run 2 2.0 → 1.5
-    assert f"| {statistics.median([3.0 / 3, 2.0 / 1]):.3f} |" in text
+    # run time / steps, median over the runs: run 1 1.0, run 2 2.0 → 1.5; the median step of
+    # 0.5, 1.0, 1.5, 2.0: 1.25, the pooled rate, so no second estimate at the median step
+    assert f"| {statistics.median([3.0 / 3, 2.0 / 1]):.3f} s | 1.250 s | 5.0 s |" in text
+    assert "At the median step" not in text
 
 
 def test_emitted_curve_array_runs_what_the_local_runner_runs(tmp_path):
@@ -811,6 +813,31 @@ def test_what_remains_counts_only_the_runs_left():
     assert factor == (pytest.approx(k), 2) and unknown == []
     assert remaining == pytest.approx(1000.0 / 21 + 3 * 10 * k * sum(
         script.EST_S_PER_STEP[s] for s in script.CELL_SCENES[1:]))
+
+
+def test_what_remains_at_the_median_step_leaves_out_row_0_and_failed_runs(tmp_path):
+    """Two runs at step 4 of 6 and one failed at step 2, each with a row 0 of 100 s: the pooled
+    rate is (116 + 120 + 200) s / 10 steps; the median step is that of the 8 steps of the two
+    runs that did not fail, 1, 2, 2, 11 and 2, 2, 3, 13 s: 2 s (with row 0, or with the failed
+    run's two 50 s steps, it would be 2.5)."""
+    from types import SimpleNamespace
+    script = load_script()
+    head = "step,t,wall_seconds\n"
+    runs = []
+    for name, walls, fail in (("a", [100, 1, 2, 2, 11], None), ("b", [100, 2, 2, 3, 13], None),
+                              ("c", [100, 50, 50], "solve failed")):
+        d = tmp_path / name
+        d.mkdir()
+        (d / "timeseries.csv").write_text(
+            head + "".join(f"{k},{k / 1000},{x}\n" for k, x in enumerate(walls)))
+        runs.append(rr.Run(d, len(walls) - 1, float(sum(walls)), fail))
+    p = {"steps": 6, "runs": runs}
+    assert script.median_step(p) == 2.0
+    prog = {s: None for s in script.CELL_SCENES}
+    prog["elastic_nh_plane_stress"] = p
+    a = SimpleNamespace(seeds=3, steps=6, mode="published", tolerance=1e-6)
+    assert script.remaining_estimate(a, prog)[0] == pytest.approx(4 * 436 / 10)
+    assert script.remaining_estimate(a, prog, at_median=True)[0] == pytest.approx(4 * 2.0)
 
 
 def test_an_ended_curve_is_archived_with_the_snapshots_the_report_read(tmp_path):
