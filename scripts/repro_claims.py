@@ -276,7 +276,9 @@ def stretched_claims(ens, edge_shares, t_end):
         flips = [flip_time(ens[x]) for x in (nh, g)]
         claims.append(("10", "neo-Hooke and Gent hydrogels evolve the same for t < 0.1",
                        f"Gent − neo-Hooke, vertical and horizontal at t = 0.05 and 0.1: largest "
-                       f"|z| = {abs(worst[3]):.1f} ({worst[1]} at t = {worst[0]}); agrees if "
+                       f"|z| = {abs(worst[3]):.1f} ({worst[1]} at t = {worst[0]}: Gent "
+                       f"{stat(at_time(ens[g], worst[0]), worst[1])[0]:.1f}, neo-Hooke "
+                       f"{stat(at_time(ens[nh], worst[0]), worst[1])[0]:.1f}); agrees if "
                        f"every |z| < {Z_SIGNIFICANT:g}. The mean horizontal count first "
                        "exceeds the vertical one at t = "
                        + ", ".join("–" if f is None else f"{f:.3g}" for f in flips)

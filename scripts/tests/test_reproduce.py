@@ -535,6 +535,9 @@ def test_stretched_claims_as_computed_by_hand():
     ens["stretched_gent_ac"] = stretched(440, n_dip_05=330)
     v = verdicts(rc.cell_claims(ens, shares))
     assert v["neo-Hooke and Gent hydrogels evolve the same for t < 0.1"] == "disagrees"
+    same = text_of(rc.cell_claims(ens, shares),
+                   "neo-Hooke and Gent hydrogels evolve the same for t < 0.1")
+    assert "(vertical at t = 0.05: Gent 440.0, neo-Hooke 400.0)" in same, same
     assert v["Gent: chains shorten (N_dipole rises) during 0.5 < t < 1"] == "disagrees"
     # a flip that has not come by the end
     late = stretched(400)
