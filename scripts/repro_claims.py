@@ -274,6 +274,14 @@ def stretched_claims(ens, edge_shares, t_end):
                                          stat(at_time(ens[nh], t), col))))
         worst = max(zs, key=lambda x: abs(x[3]))
         flips = [flip_time(ens[x]) for x in (nh, g)]
+        # the paper's reason for the claim is "the same linear material behavior": the sheets'
+        # stress at the same strain says whether the two hydrogels have it
+        at01 = [at_time(ens[x], 0.1) for x in (g, nh)]
+        stress = ""
+        if all("stress_mean" in r for r in at01):
+            sg, sn = (stat(r, "stress")[0] for r in at01)
+            stress = (f". The sheet's σ_eng at t = 0.1: Gent {sg:.3g}, neo-Hooke {sn:.3g} "
+                      f"({100 * (sg - sn) / sn:+.0f} %)")
         claims.append(("10", "neo-Hooke and Gent hydrogels evolve the same for t < 0.1",
                        f"Gent − neo-Hooke, vertical and horizontal at t = 0.05 and 0.1: largest "
                        f"|z| = {abs(worst[3]):.1f} ({worst[1]} at t = {worst[0]}: Gent "
@@ -282,7 +290,7 @@ def stretched_claims(ens, edge_shares, t_end):
                        f"every |z| < {Z_SIGNIFICANT:g}. The mean horizontal count first "
                        "exceeds the vertical one at t = "
                        + ", ".join("–" if f is None else f"{f:.3g}" for f in flips)
-                       + " (neo-Hooke, Gent)",
+                       + " (neo-Hooke, Gent)" + stress,
                        "agrees" if abs(worst[3]) < Z_SIGNIFICANT else "disagrees"))
         claims += _more_on_edges(edge_shares, (g, "Gent"), (nh, "neo-Hooke"), "11 e, 12 e",
                                  "cells gather at the clamped top and bottom edges faster on "

@@ -538,6 +538,14 @@ def test_stretched_claims_as_computed_by_hand():
     same = text_of(rc.cell_claims(ens, shares),
                    "neo-Hooke and Gent hydrogels evolve the same for t < 0.1")
     assert "(vertical at t = 0.05: Gent 440.0, neo-Hooke 400.0)" in same, same
+    # with the sheets' stress at t = 0.1 in the rows: (0.26 − 0.2) / 0.2 = +30 %
+    for scene, sigma in (("stretched_gent_ac", 0.26), ("stretched_nh_ac", 0.2)):
+        row = next(r for r in ens[scene] if r["t_mean"] == 0.1)
+        row["stress_mean"], row["stress_se"] = sigma, 0.001
+    same = text_of(rc.cell_claims(ens, shares),
+                   "neo-Hooke and Gent hydrogels evolve the same for t < 0.1")
+    assert same.endswith("(neo-Hooke, Gent). The sheet's σ_eng at t = 0.1: Gent 0.26, "
+                         "neo-Hooke 0.2 (+30 %)"), same
     assert v["Gent: chains shorten (N_dipole rises) during 0.5 < t < 1"] == "disagrees"
     # a flip that has not come by the end
     late = stretched(400)
