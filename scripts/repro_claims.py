@@ -267,31 +267,25 @@ def stretched_claims(ens, edge_shares, t_end):
                            "0.5 < t < 1", f"N_dipole(1) − N_dipole(0.5) = {d:.1f} (z = {z:.1f})",
                            verdict_cmp(z)))
     if nh in ens and g in ens and min(t_end[nh], t_end[g]) >= 0.1:
-        zs = []
+        zs = []  # (t, column, Gent mean, neo-Hooke mean, z)
         for t in (0.05, 0.1):
             for col in ("vertical", "horizontal"):
-                zs.append((t, col, *z_of(stat(at_time(ens[g], t), col),
-                                         stat(at_time(ens[nh], t), col))))
-        worst = max(zs, key=lambda x: abs(x[3]))
+                a, b = stat(at_time(ens[g], t), col), stat(at_time(ens[nh], t), col)
+                zs.append((t, col, a[0], b[0], z_of(a, b)[1]))
+        t_w, col_w, g_w, nh_w, z_w = max(zs, key=lambda x: abs(x[4]))
         flips = [flip_time(ens[x]) for x in (nh, g)]
         # the paper's reason for the claim is "the same linear material behavior": the sheets'
         # stress at the same strain says whether the two hydrogels have it
-        at01 = [at_time(ens[x], 0.1) for x in (g, nh)]
-        stress = ""
-        if all("stress_mean" in r for r in at01):
-            sg, sn = (stat(r, "stress")[0] for r in at01)
-            stress = (f". The sheet's σ_eng at t = 0.1: Gent {sg:.3g}, neo-Hooke {sn:.3g} "
-                      f"({100 * (sg - sn) / sn:+.0f} %)")
+        sg, sn = (stat(at_time(ens[x], 0.1), "stress")[0] for x in (g, nh))
         claims.append(("10", "neo-Hooke and Gent hydrogels evolve the same for t < 0.1",
                        f"Gent − neo-Hooke, vertical and horizontal at t = 0.05 and 0.1: largest "
-                       f"|z| = {abs(worst[3]):.1f} ({worst[1]} at t = {worst[0]}: Gent "
-                       f"{stat(at_time(ens[g], worst[0]), worst[1])[0]:.1f}, neo-Hooke "
-                       f"{stat(at_time(ens[nh], worst[0]), worst[1])[0]:.1f}); agrees if "
-                       f"every |z| < {Z_SIGNIFICANT:g}. The mean horizontal count first "
-                       "exceeds the vertical one at t = "
+                       f"|z| = {abs(z_w):.1f} ({col_w} at t = {t_w}: Gent {g_w:.1f}, neo-Hooke "
+                       f"{nh_w:.1f}); agrees if every |z| < {Z_SIGNIFICANT:g}. The mean "
+                       "horizontal count first exceeds the vertical one at t = "
                        + ", ".join("–" if f is None else f"{f:.3g}" for f in flips)
-                       + " (neo-Hooke, Gent)" + stress,
-                       "agrees" if abs(worst[3]) < Z_SIGNIFICANT else "disagrees"))
+                       + f" (neo-Hooke, Gent). The sheet's σ_eng at t = 0.1: Gent {sg:.3g}, "
+                       f"neo-Hooke {sn:.3g} ({100 * (sg - sn) / sn:+.0f} %)",
+                       "agrees" if abs(z_w) < Z_SIGNIFICANT else "disagrees"))
         claims += _more_on_edges(edge_shares, (g, "Gent"), (nh, "neo-Hooke"), "11 e, 12 e",
                                  "cells gather at the clamped top and bottom edges faster on "
                                  "the Gent hydrogel than on the neo-Hookean one")

@@ -503,11 +503,11 @@ def timed_rows(table):
     return rows
 
 
-def stretched(v05, n_dip_05=300.0, h3=300.0):
-    c = lambda v, h, d, nd: {"vertical": (v, 4), "horizontal": (h, 4), "diagonal": (d, 2),
-                             "n_dipole": (nd, 3)}
+def stretched(v05, n_dip_05=300.0, h3=300.0, stress_01=0.2):
+    c = lambda v, h, d, nd, s=0.0: {"vertical": (v, 4), "horizontal": (h, 4),
+                                    "diagonal": (d, 2), "n_dipole": (nd, 3), "stress": (s, 0.001)}
     return timed_rows({0.0: c(150, 150, 200, 450), 0.05: c(v05, 500 - v05 - 20, 20, 400),
-                       0.1: c(60, 420, 20, 380), 0.5: c(60, 420, 20, n_dip_05),
+                       0.1: c(60, 420, 20, 380, stress_01), 0.5: c(60, 420, 20, n_dip_05),
                        1.0: c(60, 420, 20, 320), 3.0: c(60, h3, 20, 300)})
 
 
@@ -526,24 +526,19 @@ def test_stretched_claims_as_computed_by_hand():
     same = text_of(rc.cell_claims(ens, shares),
                    "neo-Hooke and Gent hydrogels evolve the same for t < 0.1")
     # vertical 400 against horizontal 80 at t = 0.05, 60 against 420 at t = 0.1: both flip at 0.1
-    assert same.endswith("The mean horizontal count first exceeds the vertical one at "
-                         "t = 0.1, 0.1 (neo-Hooke, Gent)"), same
+    assert ("The mean horizontal count first exceeds the vertical one at t = 0.1, 0.1 "
+            "(neo-Hooke, Gent)." in same), same
     # z = 0.1/√(2·0.01²) = 7.1
     assert v["cells gather at the clamped top and bottom edges faster on the Gent hydrogel "
              "than on the neo-Hookean one"] == "agrees"
     # Gent 40 vertical cells more at t = 0.05: z = 40/√32 = 7.1, no longer the same
-    ens["stretched_gent_ac"] = stretched(440, n_dip_05=330)
+    # the Gent sheet's stress at t = 0.1 0.26 against 0.2: (0.26 − 0.2) / 0.2 = +30 %
+    ens["stretched_gent_ac"] = stretched(440, n_dip_05=330, stress_01=0.26)
     v = verdicts(rc.cell_claims(ens, shares))
     assert v["neo-Hooke and Gent hydrogels evolve the same for t < 0.1"] == "disagrees"
     same = text_of(rc.cell_claims(ens, shares),
                    "neo-Hooke and Gent hydrogels evolve the same for t < 0.1")
-    assert "(vertical at t = 0.05: Gent 440.0, neo-Hooke 400.0)" in same, same
-    # with the sheets' stress at t = 0.1 in the rows: (0.26 − 0.2) / 0.2 = +30 %
-    for scene, sigma in (("stretched_gent_ac", 0.26), ("stretched_nh_ac", 0.2)):
-        row = next(r for r in ens[scene] if r["t_mean"] == 0.1)
-        row["stress_mean"], row["stress_se"] = sigma, 0.001
-    same = text_of(rc.cell_claims(ens, shares),
-                   "neo-Hooke and Gent hydrogels evolve the same for t < 0.1")
+    assert "largest |z| = 7.1 (vertical at t = 0.05: Gent 440.0, neo-Hooke 400.0)" in same, same
     assert same.endswith("(neo-Hooke, Gent). The sheet's σ_eng at t = 0.1: Gent 0.26, "
                          "neo-Hooke 0.2 (+30 %)"), same
     assert v["Gent: chains shorten (N_dipole rises) during 0.5 < t < 1"] == "disagrees"
