@@ -267,16 +267,17 @@ def stretched_claims(ens, edge_shares, t_end):
                            "0.5 < t < 1", f"N_dipole(1) − N_dipole(0.5) = {d:.1f} (z = {z:.1f})",
                            verdict_cmp(z)))
     if nh in ens and g in ens and min(t_end[nh], t_end[g]) >= 0.1:
+        rows = {t: (at_time(ens[g], t), at_time(ens[nh], t)) for t in (0.05, 0.1)}  # Gent, NH
         zs = []  # (t, column, Gent mean, neo-Hooke mean, z)
-        for t in (0.05, 0.1):
+        for t, (rg, rn) in rows.items():
             for col in ("vertical", "horizontal"):
-                a, b = stat(at_time(ens[g], t), col), stat(at_time(ens[nh], t), col)
+                a, b = stat(rg, col), stat(rn, col)
                 zs.append((t, col, a[0], b[0], z_of(a, b)[1]))
         t_w, col_w, g_w, nh_w, z_w = max(zs, key=lambda x: abs(x[4]))
         flips = [flip_time(ens[x]) for x in (nh, g)]
         # the paper's reason for the claim is "the same linear material behavior": the sheets'
         # stress at the same strain says whether the two hydrogels have it
-        sg, sn = (stat(at_time(ens[x], 0.1), "stress")[0] for x in (g, nh))
+        sg, sn = (stat(r, "stress")[0] for r in rows[0.1])
         claims.append(("10", "neo-Hooke and Gent hydrogels evolve the same for t < 0.1",
                        f"Gent − neo-Hooke, vertical and horizontal at t = 0.05 and 0.1: largest "
                        f"|z| = {abs(z_w):.1f} ({col_w} at t = {t_w}: Gent {g_w:.1f}, neo-Hooke "
