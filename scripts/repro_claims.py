@@ -278,6 +278,7 @@ def stretched_claims(ens, edge_shares, t_end):
         # the paper's reason for the claim is "the same linear material behavior": the sheets'
         # stress at the same strain says whether the two hydrogels have it
         sg, sn = (stat(r, "stress")[0] for r in rows[0.1])
+        rel = f"{100 * (sg - sn) / sn:+.0f} %" if sn != 0 else "no relative figure: neo-Hooke 0"
         claims.append(("10", "neo-Hooke and Gent hydrogels evolve the same for t < 0.1",
                        f"Gent − neo-Hooke, vertical and horizontal at t = 0.05 and 0.1: largest "
                        f"|z| = {abs(z_w):.1f} ({col_w} at t = {t_w}: Gent {g_w:.1f}, neo-Hooke "
@@ -285,7 +286,7 @@ def stretched_claims(ens, edge_shares, t_end):
                        "horizontal count first exceeds the vertical one at t = "
                        + ", ".join("–" if f is None else f"{f:.3g}" for f in flips)
                        + f" (neo-Hooke, Gent). The sheet's σ_eng at t = 0.1: Gent {sg:.3g}, "
-                       f"neo-Hooke {sn:.3g} ({100 * (sg - sn) / sn:+.0f} %)",
+                       f"neo-Hooke {sn:.3g} ({rel})",
                        "agrees" if abs(z_w) < Z_SIGNIFICANT else "disagrees"))
         claims += _more_on_edges(edge_shares, (g, "Gent"), (nh, "neo-Hooke"), "11 e, 12 e",
                                  "cells gather at the clamped top and bottom edges faster on "

@@ -542,6 +542,11 @@ def test_stretched_claims_as_computed_by_hand():
     assert same.endswith("(neo-Hooke, Gent). The sheet's σ_eng at t = 0.1: Gent 0.26, "
                          "neo-Hooke 0.2 (+30 %)"), same
     assert v["Gent: chains shorten (N_dipole rises) during 0.5 < t < 1"] == "disagrees"
+    # a neo-Hookean sheet with no stress at t = 0.1 gives no relative figure (not a division by 0)
+    ens["stretched_nh_ac"] = stretched(400, stress_01=0.0)
+    same = text_of(rc.cell_claims(ens, shares),
+                   "neo-Hooke and Gent hydrogels evolve the same for t < 0.1")
+    assert same.endswith("Gent 0.26, neo-Hooke 0 (no relative figure: neo-Hooke 0)"), same
     # a flip that has not come by the end
     late = stretched(400)
     for r in late:
@@ -880,6 +885,9 @@ def test_an_ended_curve_is_archived_with_the_snapshots_the_report_read(tmp_path)
     first = [l for l in out.read_text().splitlines() if l.startswith("| 7 |")]
     # judged (not "not run" for want of a snapshot); the verdicts themselves are tested above
     assert len(first) == 4 and all("**agrees**" in l or "**disagrees**" in l for l in first)
+    # the run time names its parts: 60 s in each curve's elapsed.txt, no cell runs
+    assert ("Run time summed over the runs so far: 2 min (the stretching curves 2 min, the cell "
+            "runs 0.0 s)." in out.read_text())
     for s in sheets:
         kept = tmp_path / "archive" / "stretch" / s
         assert sorted(p.name for p in (kept / "fields").iterdir()) == [
