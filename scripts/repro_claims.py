@@ -88,6 +88,13 @@ def at_time(rows, t):
     return min(rows, key=lambda r: abs(r["t_mean"] - t))
 
 
+def apart(*values):
+    """How far apart non-negative values (counts) are: (largest − smallest) / largest; 0 when
+    all are 0."""
+    top = max(values)
+    return (top - min(values)) / top if top > 0 else 0.0
+
+
 def fmt(ms, digits=1):
     m, se = ms
     if se is None or (isinstance(se, float) and math.isnan(se)):
@@ -166,11 +173,11 @@ def cell_claims(ens, edge_shares, chains=None, splits=None):
         claims.append(("13", "more vertical cells in plane stress than in plane strain",
                        f"vertical count, stress − strain = {d:.1f} (z = {z:.1f})", verdict_cmp(z)))
         a_, b_ = stat(final(s), "n_dipole"), stat(final(s2), "n_dipole")
-        apart = abs(a_[0] - b_[0]) / max(a_[0], b_[0])
+        r = apart(a_[0], b_[0])
         claims.append(("13", "the effective dipole count is comparable in both",
-                       f"N_dipole {fmt(a_)} (stress) and {fmt(b_)} (strain), {100 * apart:.0f} % "
+                       f"N_dipole {fmt(a_)} (stress) and {fmt(b_)} (strain), {100 * r:.0f} % "
                        f"apart; agrees within {COMPARABLE:.0%}",
-                       "agrees" if apart < COMPARABLE else "disagrees"))
+                       "agrees" if r < COMPARABLE else "disagrees"))
         claims += _more_on_edges(edge_shares, (s2, "strain"), (s, "stress"), "14",
                                  "plane strain covers the clamped edges with more cells than "
                                  "plane stress")
@@ -198,7 +205,7 @@ def cell_claims(ens, edge_shares, chains=None, splits=None):
     if len(hyd) == 3:
         for col in ("vertical", "horizontal"):
             vals = {h: stat(final(h), col)[0] for h in hyd}
-            spread = (max(vals.values()) - min(vals.values())) / max(vals.values())
+            spread = apart(*vals.values())
             claims.append(("16", f"under plane stress the three hydrogels behave quite "
                            f"similarly ({col} count)", ", ".join(f"{h} {v:.1f}" for h, v in
                                                                vals.items())
@@ -208,7 +215,7 @@ def cell_claims(ens, edge_shares, chains=None, splits=None):
     if h in ens and e in ens:
         for col in ("vertical", "horizontal"):
             a_, b_ = stat(final(h), col)[0], stat(final(e), col)[0]
-            r = abs(a_ - b_) / max(a_, b_)
+            r = apart(a_, b_)
             claims.append(("15, 16 right", f"Gent Cahn–Hilliard hydrogel comparable to the "
                            f"elastic sheet ({col} count)", f"{a_:.1f} against {b_:.1f}, "
                            f"{100 * r:.0f} % apart; agrees within {COMPARABLE:.0%}",
@@ -278,7 +285,7 @@ def stretched_claims(ens, edge_shares, t_end):
         # the paper's reason for the claim is "the same linear material behavior": the sheets'
         # stress at the same strain says whether the two hydrogels have it
         sg, sn = (stat(r, "stress")[0] for r in rows[0.1])
-        rel = f"{100 * (sg - sn) / sn:+.0f} %" if sn != 0 else "no relative figure: neo-Hooke 0"
+        rel_s = f"{100 * rel(sg, sn):+.0f} %" if sn != 0 else "no relative figure: neo-Hooke 0"
         claims.append(("10", "neo-Hooke and Gent hydrogels evolve the same for t < 0.1",
                        f"Gent − neo-Hooke, vertical and horizontal at t = 0.05 and 0.1: largest "
                        f"|z| = {abs(z_w):.1f} ({col_w} at t = {t_w}: Gent {g_w:.1f}, neo-Hooke "
@@ -286,7 +293,7 @@ def stretched_claims(ens, edge_shares, t_end):
                        "horizontal count first exceeds the vertical one at t = "
                        + ", ".join("–" if f is None else f"{f:.3g}" for f in flips)
                        + f" (neo-Hooke, Gent). The sheet's σ_eng at t = 0.1: Gent {sg:.3g}, "
-                       f"neo-Hooke {sn:.3g} ({rel})",
+                       f"neo-Hooke {sn:.3g} ({rel_s})",
                        "agrees" if abs(z_w) < Z_SIGNIFICANT else "disagrees"))
         claims += _more_on_edges(edge_shares, (g, "Gent"), (nh, "neo-Hooke"), "11 e, 12 e",
                                  "cells gather at the clamped top and bottom edges faster on "

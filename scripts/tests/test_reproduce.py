@@ -511,6 +511,12 @@ def stretched(v05, n_dip_05=300.0, h3=300.0, stress_01=0.2):
                        1.0: c(60, 420, 20, 320), 3.0: c(60, h3, 20, 300)})
 
 
+def test_apart_is_the_spread_over_the_largest():
+    assert rc.apart(3.0, 4.0) == 0.25 and rc.apart(4.0, 3.0) == 0.25
+    assert rc.apart(1.0, 2.0, 4.0) == 0.75
+    assert rc.apart(0.0, 0.0) == 0.0  # no cells of that orientation in either: not apart
+
+
 def test_stretched_claims_as_computed_by_hand():
     ens = {"stretched_nh_ac": stretched(400), "stretched_gent_ac": stretched(400, h3=380)}
     shares = {"stretched_nh_ac": (0.10, 0.01), "stretched_gent_ac": (0.20, 0.01)}
